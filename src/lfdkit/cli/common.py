@@ -1,0 +1,39 @@
+"""Argument helpers shared by subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from lfdkit.motion.io import load_motion
+from lfdkit.motion.motion import Motion
+
+
+def add_motion_args(p: argparse.ArgumentParser, name: str = "motion", positional: bool = True) -> None:
+    if positional:
+        p.add_argument(name, help="motion file: .amc (with --asf or its .asf beside it), .bvh, .c3d, .npz, .txt")
+    else:
+        p.add_argument(f"--{name}", required=True, help="motion file (.amc, .bvh, .c3d, .npz, .txt)")
+    p.add_argument("--asf", help="ASF skeleton for an AMC file (default: found by subject prefix, 35_01.amc -> 35.asf)")
+    p.add_argument("--scale", help="metres per file unit (ASF/BVH); BVH also: auto, m, cm, mm, inch, cmu")
+    p.add_argument("--format", dest="fmt", help="force the input format (amc, bvh, c3d, npz, txt)")
+
+
+def scale_arg(v: str | None) -> float | str | None:
+    if v is None:
+        return None
+    try:
+        return float(v)
+    except ValueError:
+        return v
+
+
+def load_motion_args(args: argparse.Namespace, name: str = "motion") -> Motion:
+    return load_motion(getattr(args, name), asf=args.asf, scale=scale_arg(args.scale), fmt=args.fmt)
+
+
+def print_json(obj: Any) -> None:
+    from lfdkit.report import to_jsonable
+
+    print(json.dumps(to_jsonable(obj), indent=2))

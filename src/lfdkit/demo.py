@@ -1,0 +1,65 @@
+"""The main job on embedded data: every system of lfdkit on procedural demonstrations.
+
+Each part writes its files under the output folder and adds an entry to ``demo.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from lfdkit.report import write_report
+
+__all__ = ["run_demo", "DEMO_PARTS"]
+
+
+def _motions(out: Path, seed: int) -> dict[str, Any]:
+    from lfdkit.motion.io import save_motion
+    from lfdkit.motion.synth import PAIR_KINDS, SINGLE_KINDS, synth
+    from lfdkit.viz.motion_plot import plot_motion
+
+    d = out / "motions"
+    d.mkdir(parents=True, exist_ok=True)
+    infos = {}
+    for kind in SINGLE_KINDS + PAIR_KINDS:
+        res = synth(kind, seed)
+        people = res if isinstance(res, tuple) else (res,)
+        for who, m in zip(("", "_partner"), people, strict=False):
+            name = f"{kind}{who}"
+            save_motion(m, d / f"{name}.npz")
+            plot_motion(m, d / f"{name}.png", title=f"procedural {kind}{who.replace('_', ' ')} (seed {seed})")
+            info = m.info()
+            info.pop("joints")
+            infos[name] = info
+    (d / "info.json").write_text(json.dumps(infos, indent=2) + "\n")
+    return {"summary": f"{len(infos)} procedural demonstrations in {d}", "files": sorted(infos)}
+
+
+#: (name, function(out_dir, seed) -> dict with a "summary" line); later systems append themselves here.
+DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [("motions", _motions)]
+
+
+def run_demo(out: str | Path, *, seed: int = 0, progress: bool = True) -> dict[str, Any]:
+    """Run every demo part; returns the summary also written to ``out/demo.json``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    parts: dict[str, Any] = {}
+    t0 = time.perf_counter()
+    for name, fn in tqdm(DEMO_PARTS, desc="lfdkit demo", disable=not progress):
+        t = time.perf_counter()
+        parts[name] = fn(out, seed)
+        parts[name]["wall_s"] = round(time.perf_counter() - t, 2)
+    rep = write_report(
+        out / "demo.json",
+        "demo",
+        {"seed": seed, "out": str(out)},
+        {"wall_s": round(time.perf_counter() - t0, 2), "parts": list(parts)},
+    )
+    rep["parts"] = parts
+    (out / "demo.json").write_text(json.dumps(rep, indent=2, default=str) + "\n")
+    return {"report": str(out / "demo.json"), "parts": parts}

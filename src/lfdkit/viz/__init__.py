@@ -1,0 +1,1 @@
+"""Figures and videos. Matplotlib runs with the non-interactive Agg backend."""

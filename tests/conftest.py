@@ -1,0 +1,47 @@
+"""Shared fixtures: paths to the real shared recordings (skipped when absent) and small project-made files."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = Path(os.environ.get("LFDKIT_SHARED", ROOT.parent / "shared"))
+CMU = SHARED / "data" / "cmu"
+INTERACTION = SHARED / "data" / "interaction" / "buetepage_hri" / "data4"
+
+
+def _need(path: Path) -> Path:
+    if not path.exists():
+        pytest.skip(f"real data not present at {path} (the shared recordings live outside the repository)")
+    return path
+
+
+@pytest.fixture(scope="session")
+def cmu_dir() -> Path:
+    return _need(CMU)
+
+
+@pytest.fixture(scope="session")
+def interaction_dir() -> Path:
+    return _need(INTERACTION)
+
+
+@pytest.fixture(scope="session")
+def synth_files(tmp_path_factory) -> dict[str, Path]:
+    """A small procedural ASF/AMC pair and BVH written by lfdkit itself (for fuzzing and CLI tests)."""
+    from lfdkit.motion.io import write_amc, write_asf, write_bvh
+    from lfdkit.motion.ops import trim
+    from lfdkit.motion.synth import make_skeleton, synth
+
+    d = tmp_path_factory.mktemp("synth")
+    m = trim(synth("wave", seed=3, height=1.7), 0, 40)
+    asf = make_skeleton(1.7)
+    write_asf(asf, d / "77.asf")
+    write_amc(asf.motion_from_channels(m.channels, 120.0, {"path": "x", "format": "synth"}), asf, d / "77_01.amc")
+    write_bvh(m, d / "77_01.bvh")
+    return {"asf": d / "77.asf", "amc": d / "77_01.amc", "bvh": d / "77_01.bvh", "dir": d}

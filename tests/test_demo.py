@@ -1,0 +1,18 @@
+"""`lfdkit demo`: the main job on embedded data writes every part's files and a summary report."""
+
+from __future__ import annotations
+
+import json
+
+from lfdkit.cli import main
+
+
+def test_demo_runs_end_to_end(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--quiet"]) == 0
+    rep = json.loads((out / "demo.json").read_text())
+    assert rep["system"] == "demo" and "motions" in rep["parts"]
+    info = json.loads((out / "motions/info.json").read_text())
+    assert {"walk", "wave", "handshake", "handshake_partner", "one_leg_balance"} <= set(info)
+    assert all(1.5 < v["height_m"] < 2.0 for v in info.values())
+    assert (out / "motions/walk.png").read_bytes()[:4] == b"\x89PNG"
