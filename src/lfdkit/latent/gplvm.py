@@ -1,0 +1,597 @@
+"""Gaussian-process latent variable models: GPLVM and the shared, scaled GPLVM of GPCCA.
+
+Model (Lawrence 2005; shared and scaled as in Ek et al. / Grochow et al.): latent points
+``X`` (N, Q) generate each observation space ``s`` through a GP with kernel ``k_s`` and noise
+``sigma_s^2``, independently per output dimension::
+
+    p(Y_s | X) = prod_d N(w_sd y_sd | 0, K_s(X, X) + sigma_s^2 I) * |W_s|^N
+
+``W_s = diag(w_s)`` are per-dimension scales (only when ``scaled``; then the RBF variance is fixed
+to 1 because the overall scale of ``W`` and of the kernel are not separately identifiable).
+``X`` and all hyperparameters are maximum-likelihood estimates found by L-BFGS on exact analytic
+gradients. ``log_likelihood_`` is ``sum_s ln p(Y_s | X, theta_s)`` on the normalised data, the
+same quantity as GPy's ``GPLVM.log_likelihood()`` for one unscaled space.
+
+Shapes: ``Y`` (N, D) observations, ``X`` (N, Q) latent points, predictions (M, D) with one
+variance (M,) per point (the GP variance is shared by the output dimensions).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from lfdkit.errors import DataError, InvalidArgument, ModelFileError
+from lfdkit.latent._linalg import cho_solve, gp_objective, single_blas_thread
+from lfdkit.latent.kernels import RBF, Kernel, Sum, kernel_from_dict, make_kernel
+
+__all__ = ["GPLVM", "SharedGPLVM", "check_observations"]
+
+_NOISE_BOUNDS = (np.log(1e-6), np.log(10.0))
+
+
+def check_observations(Y: np.ndarray, name: str = "Y", min_rows: int = 2) -> np.ndarray:
+    """Validate an observation matrix: 2-D, finite, enough rows, no constant columns."""
+    Y = np.asarray(Y, dtype=float)
+    if Y.ndim != 2:
+        raise DataError(f"{name} must be a 2-D array (N, D), got shape {Y.shape}")
+    if Y.shape[0] < min_rows:
+        raise DataError(f"{name} has {Y.shape[0]} rows; need at least {min_rows}")
+    bad = ~np.isfinite(Y)
+    if bad.any():
+        r, c = np.argwhere(bad)[0]
+        raise DataError(f"{name} has a non-finite value at row {r}, column {c}")
+    const = np.flatnonzero(Y.std(axis=0) < 1e-12)
+    if const.size:
+        raise DataError(
+            f"{name} has zero-variance column(s) {const.tolist()[:10]}: drop constant columns before fitting"
+        )
+    return Y
+
+
+@dataclass
+class _Space:
+    kernel: Kernel
+    log_noise: float
+    log_w: np.ndarray | None  # scaled spaces only
+    mean: np.ndarray
+    std: np.ndarray
+    Yn: np.ndarray  # normalised observations
+
+
+class SharedGPLVM:
+    """One latent space shared by several observation spaces (paper 000's GPCCA when there are two).
+
+    Parameters
+    ----------
+    latent_dim : Q
+    kernel : "rbf", "linear" or "rbf+linear" (each with a bias term)
+    ard : one lengthscale per latent dimension
+    scaled : learn per-dimension scales W for every space
+    max_iter : L-BFGS iterations of a direct fit, or of the coarsest level of a multiscale fit
+    noise_init : initial noise variance (normalised units)
+    seed : random state for the (rare) random parts: padding latent dimensions beyond the data's rank
+    tol : relative tolerance on the objective for stopping
+    schedule : ``"multiscale"`` or ``"direct"``. Direct optimises all points from the PCA
+        initialisation (GPy's procedure). Multiscale first fits an evenly spaced subset of about
+        ``min_points`` rows to convergence, then doubles the subset level by level: the new rows are
+        placed by projecting them into the previous level's model, and every level refines all
+        points and hyperparameters for ``refine_iter`` iterations. The model and its likelihood are
+        the same; multiscale reaches better optima in a fraction of the evaluations at O(N^3) cost.
+    min_points, refine_iter : multiscale settings
+    n_restarts : the coarsest level (or the direct fit) starts from up to 3 noise levels
+        (``noise_init`` x 1, 0.3, 0.1; default the first two) and keeps the best likelihood; GPLVM likelihoods have many
+        local optima and the noise level decides which basin the optimiser falls into
+    """
+
+    def __init__(
+        self,
+        latent_dim: int = 2,
+        *,
+        kernel: str = "rbf",
+        ard: bool = True,
+        scaled: bool = True,
+        max_iter: int = 1000,
+        noise_init: float = 1.0,
+        seed: int = 0,
+        tol: float = 1e-9,
+        schedule: str = "multiscale",
+        min_points: int = 64,
+        refine_iter: int = 50,
+        n_restarts: int = 2,
+    ) -> None:
+        self.latent_dim = latent_dim
+        self.kernel = kernel
+        self.ard = ard
+        self.scaled = scaled
+        self.max_iter = max_iter
+        self.noise_init = noise_init
+        self.seed = seed
+        self.tol = tol
+        self.schedule = schedule
+        self.min_points = min_points
+        self.refine_iter = refine_iter
+        self.n_restarts = n_restarts
+
+    # ------------------------------------------------------------------ fitting
+    def _init_spaces(self, Ys: list[np.ndarray]) -> None:
+        Q = self.latent_dim
+        if not isinstance(Q, (int, np.integer)) or Q < 1:
+            raise InvalidArgument(f"latent_dim must be a positive integer, got {Q!r}")
+        Ys = [check_observations(Y, f"space {i}", min_rows=Q + 1) for i, Y in enumerate(Ys)]
+        N = Ys[0].shape[0]
+        for i, Y in enumerate(Ys[1:], start=1):
+            if Y.shape[0] != N:
+                raise DataError(f"all spaces need the same number of rows: space 0 has {N}, space {i} has {Y.shape[0]}")
+        self.spaces_: list[_Space] = []
+        for Y in Ys:
+            mu, sd = Y.mean(0), Y.std(0)
+            self.spaces_.append(
+                _Space(
+                    self._fresh_kernel(),
+                    float(np.log(self.noise_init)),
+                    np.zeros(Y.shape[1]) if self.scaled else None,
+                    mu,
+                    sd,
+                    (Y - mu) / sd,
+                )
+            )
+
+    def _fresh_kernel(self) -> Kernel:
+        """The initial kernel of a space; scaled spaces fix the RBF variance (W carries the scale)."""
+        k = make_kernel(self.kernel, self.latent_dim, ard=self.ard)
+        if self.scaled:
+            rbf = k.part(RBF) if isinstance(k, Sum) else k
+            if isinstance(rbf, RBF):
+                rbf.fixed = ("variance",)
+        return k
+
+    def _pca_init(self) -> np.ndarray:
+        Z = np.concatenate([s.Yn / np.sqrt(s.Yn.shape[1]) for s in self.spaces_], axis=1)
+        U, S, _ = np.linalg.svd(Z - Z.mean(0), full_matrices=False)
+        Q = self.latent_dim
+        X = U[:, :Q] * S[:Q]
+        if X.shape[1] < Q:  # fewer data dimensions than latent ones
+            rng = np.random.default_rng(self.seed)
+            X = np.concatenate([X, rng.normal(0, 1e-3, (X.shape[0], Q - X.shape[1]))], axis=1)
+        for q in range(Q):  # deterministic sign: largest-magnitude entry positive
+            if X[np.argmax(np.abs(X[:, q])), q] < 0:
+                X[:, q] = -X[:, q]
+        X = X - X.mean(0)
+        return X / np.where(X.std(0) > 0, X.std(0), 1.0)
+
+    def _pack(self, X: np.ndarray) -> np.ndarray:
+        parts = [X.ravel()]
+        for s in self.spaces_:
+            parts.append(s.kernel.log_params[s.kernel.free_mask])
+            parts.append([s.log_noise])
+            if s.log_w is not None:
+                parts.append(s.log_w)
+        return np.concatenate(parts)
+
+    def _bounds(self, N: int) -> list[tuple[float | None, float | None]]:
+        b: list[tuple[float | None, float | None]] = [(None, None)] * (N * self.latent_dim)
+        for s in self.spaces_:
+            b += [(-12.0, 12.0)] * int(s.kernel.free_mask.sum())
+            b.append(_NOISE_BOUNDS)
+            if s.log_w is not None:
+                b += [(-10.0, 10.0)] * s.log_w.size
+        return b
+
+    def _unpack(self, theta: np.ndarray, N: int) -> np.ndarray:
+        Q = self.latent_dim
+        X = theta[: N * Q].reshape(N, Q)
+        i = N * Q
+        for s in self.spaces_:
+            m = s.kernel.free_mask
+            lp = s.kernel.log_params
+            lp[m] = theta[i : i + m.sum()]
+            s.kernel.log_params = lp
+            i += int(m.sum())
+            s.log_noise = float(theta[i])
+            i += 1
+            if s.log_w is not None:
+                s.log_w = theta[i : i + s.log_w.size].copy()
+                i += s.log_w.size
+        return X
+
+    def _objective(self, theta: np.ndarray, N: int) -> tuple[float, np.ndarray]:
+        X = self._unpack(theta, N)
+        total = 0.0
+        gX = np.zeros_like(X)
+        g_rest = []
+        for s in self.spaces_:
+            Kf, parts = s.kernel.K_parts(X)
+            w = None if s.log_w is None else np.exp(s.log_w)
+            nll, dK, g_logw, _ = gp_objective(Kf, s.Yn, w, np.exp(s.log_noise))
+            total += nll
+            gk, gx, _ = s.kernel.grads(X, None, dK, parts)
+            gX += gx
+            g_rest.append(gk[s.kernel.free_mask])
+            g_rest.append([np.exp(s.log_noise) * np.trace(dK)])  # d/dlog noise
+            if g_logw is not None:
+                g_rest.append(g_logw)
+        return total, np.concatenate([gX.ravel()] + [np.asarray(g, float) for g in g_rest])
+
+    def fit(self, Ys: list[np.ndarray], X_init: np.ndarray | None = None) -> SharedGPLVM:
+        """Fit the latent points and hyperparameters to observation spaces ``Ys`` (each (N, D_s))."""
+        if isinstance(Ys, np.ndarray):
+            raise InvalidArgument("SharedGPLVM.fit takes a list of observation arrays, one per space")
+        if self.schedule not in ("multiscale", "direct"):
+            raise InvalidArgument(f"schedule must be 'multiscale' or 'direct', got {self.schedule!r}")
+        t0 = time.perf_counter()
+        Ys = list(Ys)
+        self._init_spaces(Ys)
+        Ys = [np.asarray(Y, float) for Y in Ys]
+        N = self.spaces_[0].Yn.shape[0]
+        self.n_fev_ = 0
+        if X_init is not None:
+            X0 = np.asarray(X_init, float).copy()
+            if X0.shape != (N, self.latent_dim):
+                raise DataError(f"X_init must have shape {(N, self.latent_dim)}, got {X0.shape}")
+            self._optimize(X0, self.max_iter)
+        elif self.schedule == "direct" or N < 2 * self.min_points:
+            self._optimize_restarts()
+        else:
+            sizes = [N]
+            while sizes[0] // 2 >= self.min_points:
+                sizes.insert(0, sizes[0] // 2)
+            prev: SharedGPLVM | None = None
+            prev_rows = np.array([], dtype=int)
+            for n in sizes:
+                rows = np.linspace(0, N - 1, n).round().astype(int)
+                m = self if n == N else self._clone_settings()
+                if m is not self:
+                    m._init_spaces([Y[rows] for Y in Ys])
+                if prev is None:
+                    m._optimize_restarts()
+                else:
+                    X0 = np.empty((n, self.latent_dim))
+                    old = np.isin(rows, prev_rows)
+                    X0[old] = prev.X_[np.searchsorted(prev_rows, rows[old])]
+                    with single_blas_thread():
+                        X0[~old] = prev.project(Ys[0][rows[~old]], 0, max_iter=50)
+                    for dst, src in zip(m.spaces_, prev.spaces_, strict=True):
+                        dst.kernel.log_params = src.kernel.log_params.copy()
+                        dst.log_noise = src.log_noise
+                        if src.log_w is not None:
+                            dst.log_w = src.log_w.copy()
+                    m._optimize(X0, self.refine_iter)
+                if m is not self:
+                    self.n_fev_ += m.n_fev_
+                prev, prev_rows = m, rows
+            self.levels_ = sizes
+        self._refresh()
+        self.fit_time_ = time.perf_counter() - t0
+        return self
+
+    def _clone_settings(self) -> SharedGPLVM:
+        m = type(self).__new__(type(self))
+        m.__dict__.update({k: v for k, v in self.__dict__.items() if not k.endswith("_")})
+        m.n_fev_ = 0
+        return m
+
+    def _optimize_restarts(self) -> None:
+        """Fit from the PCA initialisation at several initial noise levels; keep the best likelihood."""
+        X0 = self._pca_init()
+        best = None
+        for f in (1.0, 0.3, 0.1)[: max(1, int(self.n_restarts))]:
+            for s in self.spaces_:
+                s.kernel = self._fresh_kernel()
+                s.log_noise = float(np.log(self.noise_init * f))
+                if s.log_w is not None:
+                    s.log_w = np.zeros_like(s.log_w)
+            self._optimize(X0, self.max_iter)
+            if best is None or self.log_likelihood_ > best[0]:
+                best = (
+                    self.log_likelihood_,
+                    self.X_.copy(),
+                    [(s.kernel.copy(), s.log_noise, None if s.log_w is None else s.log_w.copy()) for s in self.spaces_],
+                )
+        _, self.X_, states = best
+        for s, (k, ln, lw) in zip(self.spaces_, states, strict=True):
+            s.kernel, s.log_noise, s.log_w = k, ln, lw
+        self._refresh()
+
+    def _optimize(self, X0: np.ndarray, max_iter: int) -> None:
+        N = X0.shape[0]
+        with single_blas_thread():
+            res = minimize(
+                self._objective,
+                self._pack(X0),
+                args=(N,),
+                jac=True,
+                method="L-BFGS-B",
+                bounds=self._bounds(N),
+                options={
+                    "maxiter": max_iter,
+                    "maxfun": 2 * max_iter + 20,
+                    "ftol": self.tol,
+                    "gtol": 1e-6,
+                    "maxcor": 30,
+                },
+            )
+        self.X_ = self._unpack(res.x, N).copy()
+        self.n_iter_ = int(res.nit)
+        self.n_fev_ = getattr(self, "n_fev_", 0) + int(res.nfev)
+        self.converged_ = bool(res.success)
+        self._refresh()
+
+    def _refresh(self) -> None:
+        """Recompute the per-space Cholesky factors and weights used by predictions."""
+        total = 0.0
+        self._caches = []
+        for s in self.spaces_:
+            w = None if s.log_w is None else np.exp(s.log_w)
+            nll, _, _, cache = gp_objective(s.kernel.K(self.X_), s.Yn, w, np.exp(s.log_noise))
+            total += nll
+            self._caches.append(cache)
+        self.log_likelihood_ = -float(total)
+
+    # ------------------------------------------------------------------ prediction
+    @property
+    def n_spaces(self) -> int:
+        return len(self.spaces_)
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "X_"):
+            raise InvalidArgument("model is not fitted: call fit() first")
+
+    def _space(self, space: int) -> tuple[_Space, dict]:
+        self._check_fitted()
+        if not (0 <= space < self.n_spaces):
+            raise InvalidArgument(f"space must be in 0..{self.n_spaces - 1}, got {space}")
+        return self.spaces_[space], self._caches[space]
+
+    def _latent(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.shape[1] != self.latent_dim:
+            raise DataError(f"latent points must have {self.latent_dim} columns, got {X.shape[1]}")
+        if not np.isfinite(X).all():
+            raise DataError("latent points contain NaN or inf")
+        return X
+
+    def predict_normalized(self, X: np.ndarray, space: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Mean in the space's normalised, scaled units (M, D) and predictive variance (M,) incl. noise."""
+        s, c = self._space(space)
+        X = self._latent(X)
+        Ks = s.kernel.K(X, self.X_)
+        mean = Ks @ c["alpha"]
+        v = cho_solve(c["L"], Ks.T)
+        var = s.kernel.Kdiag(X) - np.einsum("mn,nm->m", Ks, v) + np.exp(s.log_noise)
+        return mean, np.maximum(var, 1e-12)
+
+    def predict(self, X: np.ndarray, space: int = 0, return_var: bool = True):
+        """Predict observations at latent points.
+
+        Returns
+        -------
+        mean : array, shape (M, D), original units of the space
+        var : array, shape (M,), predictive variance in the space's normalised, scaled units
+            (the quantity the certainty uses); only with ``return_var``
+        """
+        s, _ = self._space(space)
+        m, var = self.predict_normalized(X, space)
+        w = 1.0 if s.log_w is None else np.exp(s.log_w)
+        mean = m / w * s.std + s.mean
+        return (mean, var) if return_var else mean
+
+    def certainty(self, X: np.ndarray) -> np.ndarray:
+        """``1 / sum_s sigma_s^2(x)`` (paper 000: ``1 / (sigma_Y^2 + sigma_Z^2)``), shape (M,)."""
+        return 1.0 / sum(self.predict_normalized(X, s)[1] for s in range(self.n_spaces))
+
+    # ------------------------------------------------------------------ projection
+    def _normalize(self, Y: np.ndarray, space: int) -> np.ndarray:
+        s, _ = self._space(space)
+        Y = np.atleast_2d(np.asarray(Y, dtype=float))
+        if Y.shape[1] != s.Yn.shape[1]:
+            raise DataError(f"space {space} has {s.Yn.shape[1]} dimensions, got {Y.shape[1]}")
+        if not np.isfinite(Y).all():
+            raise DataError("observations contain NaN or inf")
+        Yn = (Y - s.mean) / s.std
+        return Yn if s.log_w is None else Yn * np.exp(s.log_w)
+
+    def project(
+        self,
+        Y: np.ndarray,
+        space: int = 0,
+        *,
+        X_init: np.ndarray | None = None,
+        refine: bool = True,
+        max_iter: int = 100,
+    ) -> np.ndarray:
+        """Latent points for new observations of one space, shape (M, Q).
+
+        Initialised by the inverse GP when one was fitted (:meth:`fit_inverse`), else by the
+        nearest training point; then refined by maximising ``ln N(y | mu(x), sigma^2(x) I)`` per point.
+        """
+        Yw = self._normalize(Y, space)
+        if X_init is not None:
+            X0 = self._latent(X_init)
+        elif getattr(self, "inverse_", {}).get(space) is not None:
+            X0 = self.inverse_[space].predict(np.atleast_2d(np.asarray(Y, float)))
+        else:
+            s, c = self._space(space)
+            Ytr = s.Yn if s.log_w is None else s.Yn * np.exp(s.log_w)
+            d = np.sum(Yw**2, 1)[:, None] + np.sum(Ytr**2, 1)[None] - 2 * Yw @ Ytr.T
+            X0 = self.X_[np.argmin(d, axis=1)]
+        if not refine:
+            return X0
+        return self._refine(Yw, X0, space, max_iter)
+
+    def _refine(self, Yw: np.ndarray, X0: np.ndarray, space: int, max_iter: int) -> np.ndarray:
+        s, c = self._space(space)
+        M, Q = X0.shape
+        D = Yw.shape[1]
+        noise = np.exp(s.log_noise)
+
+        def f(x: np.ndarray) -> tuple[float, np.ndarray]:
+            Xs = x.reshape(M, Q)
+            Ks = s.kernel.K(Xs, self.X_)
+            mu = Ks @ c["alpha"]
+            v = cho_solve(c["L"], Ks.T).T  # (M, N) = K^-1 k*
+            var = np.maximum(s.kernel.Kdiag(Xs) - np.sum(Ks * v, 1) + noise, 1e-12)
+            r = Yw - mu
+            rr = np.sum(r * r, 1)
+            obj = 0.5 * D * np.log(var) + 0.5 * rr / var
+            d_mu = -r / var[:, None]
+            d_var = 0.5 * D / var - 0.5 * rr / var**2
+            dKs = d_mu @ c["alpha"].T - 2.0 * d_var[:, None] * v
+            _, gX, _ = s.kernel.grads(Xs, self.X_, dKs)
+            _, gdiag = s.kernel.grads_diag(Xs, d_var)
+            return float(obj.sum()), (gX + gdiag).ravel()
+
+        res = minimize(f, X0.ravel(), jac=True, method="L-BFGS-B", options={"maxiter": max_iter})
+        return res.x.reshape(M, Q)
+
+    # ------------------------------------------------------------------ inverse GP
+    def fit_inverse(self, space: int = 0, **gp_kwargs) -> SharedGPLVM:
+        """Fit a GP regression from observations of ``space`` to the latent points (the "inverse" map)."""
+        from lfdkit.latent.gp import GPRegression
+
+        s, _ = self._space(space)
+        Y = s.Yn * s.std + s.mean
+        if not hasattr(self, "inverse_"):
+            self.inverse_ = {}
+        self.inverse_[space] = GPRegression(**gp_kwargs).fit(Y, self.X_)
+        return self
+
+    # ------------------------------------------------------------------ persistence
+    def _state(self) -> tuple[dict[str, np.ndarray], dict]:
+        arrays: dict[str, np.ndarray] = {"X": self.X_}
+        meta_spaces = []
+        for i, s in enumerate(self.spaces_):
+            arrays[f"space{i}/Yn"] = s.Yn
+            arrays[f"space{i}/mean"] = s.mean
+            arrays[f"space{i}/std"] = s.std
+            if s.log_w is not None:
+                arrays[f"space{i}/log_w"] = s.log_w
+            meta_spaces.append({"kernel": s.kernel.to_dict(), "log_noise": s.log_noise})
+        inv = {}
+        for sp, gp in getattr(self, "inverse_", {}).items():
+            a, m = gp._state()
+            for k, v in a.items():
+                arrays[f"inverse{sp}/{k}"] = v
+            inv[str(sp)] = m
+        meta = {
+            "params": {
+                k: getattr(self, k)
+                for k in (
+                    "latent_dim",
+                    "kernel",
+                    "ard",
+                    "scaled",
+                    "max_iter",
+                    "noise_init",
+                    "seed",
+                    "tol",
+                    "schedule",
+                    "min_points",
+                    "refine_iter",
+                    "n_restarts",
+                )
+            },
+            "spaces": meta_spaces,
+            "inverse": inv,
+            "log_likelihood": self.log_likelihood_,
+        }
+        return arrays, meta
+
+    @classmethod
+    def _from_state(cls, arrays: dict[str, np.ndarray], meta: dict):
+        from lfdkit.latent.gp import GPRegression
+
+        m = cls.__new__(cls)
+        for k, v in meta["params"].items():
+            setattr(m, k, v)
+        m.X_ = arrays["X"]
+        m.spaces_ = []
+        for i, ms in enumerate(meta["spaces"]):
+            m.spaces_.append(
+                _Space(
+                    kernel_from_dict(ms["kernel"]),
+                    float(ms["log_noise"]),
+                    arrays.get(f"space{i}/log_w"),
+                    arrays[f"space{i}/mean"],
+                    arrays[f"space{i}/std"],
+                    arrays[f"space{i}/Yn"],
+                )
+            )
+        m.inverse_ = {}
+        for sp, im in meta.get("inverse", {}).items():
+            sub = {k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith(f"inverse{sp}/")}
+            m.inverse_[int(sp)] = GPRegression._from_state(sub, im)
+        m._refresh()
+        return m
+
+    def save(self, path) -> None:
+        """Write ``.npz`` arrays + JSON metadata (format version, checksum); never pickle."""
+        from lfdkit.latent.modelio import save_model
+
+        self._check_fitted()
+        arrays, meta = self._state()
+        save_model(path, type(self).__name__, arrays, meta)
+
+    @classmethod
+    def load(cls, path):
+        from lfdkit.latent.modelio import load_model
+
+        arrays, meta = load_model(path, cls.__name__)
+        try:
+            return cls._from_state(arrays, meta)
+        except (KeyError, ValueError, TypeError) as e:
+            raise ModelFileError(f"{path}: inconsistent {cls.__name__} file ({e})") from None
+
+
+class GPLVM(SharedGPLVM):
+    """GPLVM of one observation space (Lawrence 2005), with PCA initialisation.
+
+    ``GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0)``; ``fit(Y)`` with Y (N, D).
+    Unscaled by default, so ``log_likelihood_`` matches GPy's ``GPLVM.log_likelihood()`` (RBF + Bias
+    kernel, Gaussian noise) on the same normalised data.
+    """
+
+    def __init__(
+        self,
+        latent_dim: int = 2,
+        *,
+        kernel: str = "rbf",
+        ard: bool = True,
+        scaled: bool = False,
+        max_iter: int = 1000,
+        noise_init: float = 1.0,
+        seed: int = 0,
+        tol: float = 1e-9,
+        schedule: str = "multiscale",
+        min_points: int = 64,
+        refine_iter: int = 50,
+        n_restarts: int = 2,
+    ) -> None:
+        super().__init__(
+            latent_dim,
+            kernel=kernel,
+            ard=ard,
+            scaled=scaled,
+            max_iter=max_iter,
+            noise_init=noise_init,
+            seed=seed,
+            tol=tol,
+            schedule=schedule,
+            min_points=min_points,
+            refine_iter=refine_iter,
+            n_restarts=n_restarts,
+        )
+
+    def fit(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:  # type: ignore[override]
+        if isinstance(Y, (list, tuple)):
+            raise InvalidArgument("GPLVM.fit takes one array (N, D); use SharedGPLVM for several spaces")
+        return super().fit([Y], X_init)  # type: ignore[return-value]
+
+    def predict(self, X, space: int = 0, return_var: bool = True):
+        return super().predict(X, space, return_var)
+
+    def project(self, Y, space: int = 0, **kw):
+        return super().project(Y, space, **kw)

@@ -1,0 +1,241 @@
+"""GP / GPLVM core: gradients, recovery of known latents, shared spaces, persistence, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import procrustes
+
+from lfdkit.errors import DataError, LfdError, ModelFileError
+from lfdkit.latent import GPLVM, RBF, Bias, GPRegression, Linear, SharedGPLVM
+from lfdkit.latent.kernels import Sum
+from lfdkit.latent.sparse import SparseGPLVM
+
+
+def _fd(f, x, eps=1e-6):
+    g = np.zeros_like(x)
+    for i in range(x.size):
+        a, b = x.copy(), x.copy()
+        a.flat[i] += eps
+        b.flat[i] -= eps
+        g.flat[i] = (f(a) - f(b)) / (2 * eps)
+    return g
+
+
+@pytest.mark.parametrize(
+    "kernel",
+    [
+        RBF(2, 1.3, [0.7, 1.9]),
+        RBF(2, 0.8, 1.1, ard=False),
+        Linear(2, [0.5, 2.0]),
+        Bias(0.3),
+        Sum([RBF(2), Linear(2), Bias()]),
+    ],
+)
+def test_kernel_gradients(kernel):
+    rng = np.random.default_rng(0)
+    X, X2 = rng.normal(size=(7, 2)), rng.normal(size=(5, 2))
+    W = rng.normal(size=(7, 5))
+    S = rng.normal(size=(7, 7))
+    S = S + S.T
+    p0 = kernel.log_params.copy()
+
+    def f_p(p, X=X, X2=X2, W=W):
+        kernel.log_params = p
+        return float(np.sum(W * kernel.K(X, X2)))
+
+    gp, gX, gX2 = kernel.grads(X, X2, W)
+    kernel.log_params = p0
+    np.testing.assert_allclose(gp, _fd(f_p, p0), atol=1e-6)
+    kernel.log_params = p0
+    np.testing.assert_allclose(gX, _fd(lambda x: float(np.sum(W * kernel.K(x, X2))), X), atol=1e-6)
+    np.testing.assert_allclose(gX2, _fd(lambda x: float(np.sum(W * kernel.K(X, x))), X2), atol=1e-6)
+    gp, gX, _ = kernel.grads(X, None, S)
+    np.testing.assert_allclose(gX, _fd(lambda x: float(np.sum(S * kernel.K(x))), X), atol=1e-6)
+    np.testing.assert_allclose(gp, _fd(lambda p: f_p(p, X, None, S), p0), atol=1e-6)
+    kernel.log_params = p0
+
+
+@pytest.mark.parametrize("scaled", [False, True])
+def test_gplvm_objective_gradient(scaled):
+    rng = np.random.default_rng(1)
+    Y1, Y2 = rng.normal(size=(12, 4)), rng.normal(size=(12, 3))
+    m = SharedGPLVM(2, scaled=scaled)
+    m._init_spaces([Y1, Y2])
+    th = m._pack(rng.normal(size=(12, 2)))
+    th[24:] += rng.normal(0, 0.3, th.size - 24)
+    f, g = m._objective(th.copy(), 12)
+    num = _fd(lambda t: m._objective(t, 12)[0], th.copy(), 1e-6)
+    np.testing.assert_allclose(g, num, rtol=1e-5, atol=1e-5)
+
+
+def _gp_data(n=80, d=12, noise=0.02, seed=0):
+    """Observations from a known 2-D latent (a spiral) through a random smooth map."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 3 * np.pi, n)
+    Xt = np.stack([t * np.cos(t), t * np.sin(t)], 1) / 5.0
+    k = RBF(2, 1.0, 0.8)
+    K = k.K(Xt) + 1e-8 * np.eye(n)
+    F = np.linalg.cholesky(K) @ rng.normal(size=(n, d))
+    return Xt, F + noise * rng.normal(size=F.shape)
+
+
+def _known_latent(seed):
+    """A 9 x 9 latent grid mapped to 20-D by a draw from a GP with an RBF + linear kernel (injective)."""
+    rng = np.random.default_rng(seed)
+    g = np.linspace(-1.5, 1.5, 9)
+    Xt = np.array([[a, b] for a in g for b in g])
+    K = RBF(2, 1.0, 1.0).K(Xt) + Linear(2, 1.0).K(Xt) + 1e-8 * np.eye(81)
+    Y = np.linalg.cholesky(K) @ rng.normal(size=(81, 20))
+    return Xt, Y + 0.02 * rng.normal(size=Y.shape)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_recovers_known_latent_up_to_similarity(seed):
+    Xt, Y = _known_latent(seed)
+    m = GPLVM(2).fit(Y)
+    disparity = procrustes(Xt, m.X_)[2]
+    pca = np.linalg.svd(Y - Y.mean(0), full_matrices=False)[0][:, :2]
+    assert disparity < 0.005
+    assert disparity < 0.5 * procrustes(Xt, pca)[2]  # clearly better than the linear (PCA) embedding
+
+
+def test_predict_reconstructs_training_points_and_variance_grows():
+    _, Y = _gp_data()
+    m = GPLVM(2).fit(Y)
+    mean, var = m.predict(m.X_)
+    rel = np.sqrt(np.mean((mean - Y) ** 2)) / Y.std()
+    assert rel < 0.1
+    far = m.X_.mean(0) + 10 * m.X_.std(0)
+    _, vfar = m.predict(far[None])
+    assert vfar[0] > 5 * var.mean()
+    assert m.certainty(m.X_).min() > m.certainty(far[None])[0]
+    assert np.isfinite(m.log_likelihood_) and m.n_fev_ > 0
+
+
+def test_log_likelihood_definition_matches_exact_formula():
+    _, Y = _gp_data(n=30, d=4)
+    m = GPLVM(2, max_iter=50).fit(Y)
+    s = m.spaces_[0]
+    K = s.kernel.K(m.X_) + np.exp(s.log_noise) * np.eye(30)
+    Yn = s.Yn
+    sign, logdet = np.linalg.slogdet(K)
+    ll = -0.5 * Yn.size * np.log(2 * np.pi) - 0.5 * Yn.shape[1] * logdet - 0.5 * np.trace(Yn.T @ np.linalg.solve(K, Yn))
+    assert m.log_likelihood_ == pytest.approx(ll, rel=1e-9)
+
+
+def test_same_seed_same_fit_and_multiscale_levels():
+    _, Y = _gp_data(n=150)
+    a, b = GPLVM(2, max_iter=100).fit(Y), GPLVM(2, max_iter=100).fit(Y)
+    np.testing.assert_array_equal(a.X_, b.X_)
+    assert a.levels_ == [75, 150]
+    d = GPLVM(2, max_iter=100, schedule="direct").fit(Y)
+    assert not hasattr(d, "levels_") and np.isfinite(d.log_likelihood_)
+
+
+def test_shared_gplvm_reconstructs_and_transfers():
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 2 * np.pi, 100, endpoint=False)
+    X = np.stack([np.cos(t), np.sin(2 * t)], 1)
+    A, B = rng.normal(size=(2, 9)), rng.normal(size=(2, 5))
+    Y = np.tanh(X @ A) * 3.0 + 0.01 * rng.normal(size=(100, 9))
+    Z = np.sin(X @ B) * 0.2 + 0.002 * rng.normal(size=(100, 5))  # very different variance
+    train, test = np.arange(100) % 5 != 0, np.arange(100) % 5 == 0
+    m = SharedGPLVM(2).fit([Y[train], Z[train]])
+    for s, D in ((0, Y), (1, Z)):
+        rec = m.predict(m.X_, s, return_var=False)
+        assert np.sqrt(np.mean((rec - D[train]) ** 2)) < 0.1 * D.std()
+    m.fit_inverse(0)
+    Xp = m.project(Y[test], 0)
+    Zp = m.predict(Xp, 1, return_var=False)
+    err = np.sqrt(np.mean((Zp - Z[test]) ** 2))
+    baseline = np.sqrt(np.mean((Z[test] - Z[train].mean(0)) ** 2))
+    assert err < 0.25 * baseline
+    assert m.spaces_[0].log_w is not None and m.spaces_[0].log_w.shape == (9,)
+
+
+def test_save_load_identical_and_tamper_refused(tmp_path):
+    _, Y = _gp_data(n=40, d=5)
+    m = SharedGPLVM(2, max_iter=60).fit([Y, Y[:, :3] ** 2])
+    m.fit_inverse(0)
+    m.save(tmp_path / "m.npz")
+    m2 = SharedGPLVM.load(tmp_path / "m.npz")
+    Xs = np.random.default_rng(0).normal(size=(6, 2))
+    for s in (0, 1):
+        np.testing.assert_array_equal(m.predict(Xs, s)[0], m2.predict(Xs, s)[0])
+    np.testing.assert_array_equal(m.project(Y[:4]), m2.project(Y[:4]))
+    # tamper: change one array, keep the header
+    z = dict(np.load(tmp_path / "m.npz", allow_pickle=False))
+    z["X"] = z["X"] + 1e-9
+    np.savez(tmp_path / "t.npz", **z)
+    with pytest.raises(ModelFileError, match="checksum mismatch"):
+        SharedGPLVM.load(tmp_path / "t.npz")
+    raw = (tmp_path / "m.npz").read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(ModelFileError):
+        SharedGPLVM.load(tmp_path / "cut.npz")
+    with pytest.raises(ModelFileError, match="expected GPRegression"):
+        GPRegression.load(tmp_path / "m.npz")
+
+
+def test_other_format_version_refused(tmp_path):
+    import json
+
+    _, Y = _gp_data(n=30, d=4)
+    GPLVM(2, max_iter=20).fit(Y).save(tmp_path / "g.npz")
+    z = dict(np.load(tmp_path / "g.npz", allow_pickle=False))
+    h = json.loads(str(z["__header__"]))
+    h["version"] = 99
+    z["__header__"] = np.array(json.dumps(h))
+    np.savez(tmp_path / "v.npz", **z)
+    with pytest.raises(ModelFileError, match="version 99"):
+        GPLVM.load(tmp_path / "v.npz")
+
+
+@pytest.mark.parametrize(
+    "bad, msg",
+    [
+        (np.array([[1.0, np.nan], [2, 3], [4, 5], [1, 1]]), "non-finite value at row 0, column 1"),
+        (np.array([[1.0, 2.0], [2.0, 1.0]]), "need at least 3"),
+        (np.array([[1.0, 2], [1, 3], [1, 4], [1, 9]]), "zero-variance column"),
+    ],
+)
+def test_bad_observations(bad, msg):
+    with pytest.raises(DataError, match=msg):
+        GPLVM(2).fit(bad)
+
+
+def test_shared_spaces_need_same_rows():
+    with pytest.raises(LfdError, match="space 0 has 10, space 1 has 9"):
+        rng = np.random.default_rng(0)
+        SharedGPLVM(2).fit([rng.normal(size=(10, 3)), rng.normal(size=(9, 3))])
+
+
+def test_gp_regression_fits_a_function():
+    x = np.linspace(0, 6, 40)[:, None]
+    y = np.sin(x) + 0.01 * np.random.default_rng(0).normal(size=x.shape)
+    g = GPRegression().fit(x, y)
+    xs = np.linspace(0.2, 5.8, 17)[:, None]
+    mean, var = g.predict(xs, return_var=True)
+    assert np.abs(mean - np.sin(xs)).max() < 0.05
+    assert g.predict(np.array([[30.0]]), return_var=True)[1][0] > 10 * var.max()
+
+
+def test_sparse_gradient_and_fit(tmp_path):
+    rng = np.random.default_rng(0)
+    from lfdkit.latent.kernels import make_kernel
+
+    m = SparseGPLVM(2, n_inducing=8)
+    m.Yn_ = rng.normal(size=(30, 4))
+    m.kernel_ = make_kernel("rbf", 2)
+    th = np.concatenate([rng.normal(size=60), rng.normal(size=16), [0.1, -0.2, 0.3, -1.0], [np.log(0.3)]])
+    f, g = m._objective(th, 30, 8)
+    num = _fd(lambda t: m._objective(t, 30, 8)[0], th, 1e-6)
+    np.testing.assert_allclose(g, num, rtol=1e-4, atol=1e-4)
+    Xt, Y = _known_latent(0)
+    sp = SparseGPLVM(2, n_inducing=30, max_iter=300).fit(Y)
+    rec = sp.predict(sp.X_, return_var=False)
+    assert np.sqrt(np.mean((rec - Y) ** 2)) < 0.1 * Y.std()
+    assert procrustes(Xt, sp.X_)[2] < 0.005
+    sp.save(tmp_path / "s.npz")
+    np.testing.assert_array_equal(SparseGPLVM.load(tmp_path / "s.npz").predict(Xt)[0], sp.predict(Xt)[0])
