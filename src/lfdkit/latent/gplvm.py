@@ -99,7 +99,7 @@ class SharedGPLVM:
         seed: int = 0,
         tol: float = 1e-9,
         schedule: str = "multiscale",
-        min_points: int = 64,
+        min_points: int = 48,
         refine_iter: int = 50,
         n_restarts: int = 2,
     ) -> None:
@@ -566,7 +566,7 @@ class GPLVM(SharedGPLVM):
         seed: int = 0,
         tol: float = 1e-9,
         schedule: str = "multiscale",
-        min_points: int = 64,
+        min_points: int = 48,
         refine_iter: int = 50,
         n_restarts: int = 2,
     ) -> None:

@@ -1,0 +1,188 @@
+"""``lfdkit robots list|show``, ``lfdkit retarget``, ``lfdkit replay``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from lfdkit.cli.common import print_json, scale_arg
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("robots", help="built-in robots and their joints")
+    s = p.add_subparsers(dest="robots_command", metavar="ACTION")
+    s.required = True
+    q = s.add_parser("list", help="name, dof, kind and source of each built-in robot")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=_list)
+    q = s.add_parser("show", help="joints and limits of a robot (JSON with --json)")
+    q.add_argument("name", help="built-in name or a .xml/.urdf model (with --mapping)")
+    q.add_argument("--mapping", help="mapping JSON for a user model")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=_show)
+
+    p = sub.add_parser("retarget", help="human motion -> robot joint trajectory (one file, or a folder/glob batch)")
+    p.add_argument("motion", help="motion file, folder or glob pattern")
+    p.add_argument("--robot", required=True, help="built-in name (jaco, nao, hoap2, humanoid_cmu) or a model file")
+    p.add_argument("--mapping", help="mapping JSON for a user model (or to override a built-in one)")
+    p.add_argument("--mode", choices=("full", "arm"), help="default: full for humanoids, arm for arms")
+    p.add_argument("--side", choices=("right", "left"), default="right")
+    p.add_argument("--fps", type=float, default=30.0, help="output rate (default 30)")
+    p.add_argument("--asf", help="ASF skeleton for an AMC file")
+    p.add_argument("--scale", help="metres per file unit (BVH/ASF)")
+    p.add_argument("--out", help="output trajectory (.npz, .csv, .json, .yaml) for one motion")
+    p.add_argument("--out-dir", help="output folder for a batch")
+    p.add_argument("--workers", type=int, default=2, help="processes for a batch (default 2)")
+    p.add_argument("--engine", choices=("process", "ray"), default="process")
+    p.add_argument("--ray-address", help="Ray cluster address (default: a local Ray instance)")
+    p.add_argument("--video", help="MP4 of the retargeted motion (one motion)")
+    p.add_argument("--report", help="JSON report")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_retarget)
+
+    p = sub.add_parser("replay", help="play a trajectory on its robot (kinematic or physics) into a video")
+    p.add_argument("trajectory")
+    p.add_argument("--robot", required=True)
+    p.add_argument("--mapping")
+    p.add_argument("--out", required=True, help="video file (.mp4 or .gif)")
+    p.add_argument("--physics", action="store_true", help="simulate with the position servos")
+    p.add_argument("--size", default="320x240", help="WxH (default 320x240)")
+    p.add_argument("--report", help="JSON report")
+    p.set_defaults(func=_replay)
+
+
+def _list(args: argparse.Namespace) -> int:
+    from lfdkit.robots import list_robots
+
+    rows = list_robots()
+    if args.json:
+        print_json(rows)
+    else:
+        print(f"{'name':<14}{'dof':>4}  {'kind':<9}{'source':<11}description")
+        for r in rows:
+            print(f"{r['name']:<14}{r['dof']:>4}  {r['kind']:<9}{r['source']:<11}{r['description']}")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from lfdkit.robots import load_robot
+
+    info = load_robot(args.name, args.mapping).info()
+    if args.json:
+        print_json(info)
+    else:
+        print(f"{info['name']} ({info['kind']}, {info['dof']} dof, {info['mass_kg']} kg, source {info['source']})")
+        for j in info["joints"]:
+            print(
+                f"  {j['name']:<16} [{j['lower']:+.4f}, {j['upper']:+.4f}] rad  v_max {j['velocity_limit']:.3f} rad/s"
+            )
+    return 0
+
+
+def _size(s: str) -> tuple[int, int]:
+    from lfdkit.errors import InvalidArgument
+
+    try:
+        w, h = (int(v) for v in s.lower().split("x"))
+        if w < 16 or h < 16:
+            raise ValueError
+        return w, h
+    except ValueError:
+        raise InvalidArgument(f"--size must look like 320x240, got {s!r}") from None
+
+
+def _retarget(args: argparse.Namespace) -> int:
+    from lfdkit.errors import InvalidArgument
+    from lfdkit.report import write_report
+
+    p = Path(args.motion)
+    if p.is_dir() or any(c in args.motion for c in "*?["):
+        from lfdkit.robots.batch import expand_inputs, retarget_batch
+
+        if not args.out_dir:
+            raise InvalidArgument("a folder or glob of motions needs --out-dir")
+        files = expand_inputs(args.motion)
+        res = retarget_batch(
+            files,
+            args.robot,
+            args.out_dir,
+            workers=args.workers,
+            engine=args.engine,
+            ray_address=args.ray_address,
+            progress=not args.quiet,
+            mode=args.mode,
+            side=args.side,
+            fps=args.fps,
+            mapping=args.mapping,
+        )
+        ok = [r for r in res if r["ok"]]
+        print(f"{'clip':<40}{'frames':>7}{'fps':>9}{'viol':>6}{'key_err_m':>11}  status")
+        for r in res:
+            name = Path(r["clip"]).name[:39]
+            if r["ok"]:
+                print(
+                    f"{name:<40}{r['frames']:>7}{r['fps']:>9.0f}{r['joint_limit_violations']:>6}"
+                    f"{r['key_position_error_m']:>11.4f}  ok"
+                )
+            else:
+                print(f"{name:<40}{'':>33}  FAILED: {r['error']}")
+        write_report(
+            args.report,
+            "retarget",
+            {"motion": args.motion, "robot": args.robot, "mode": args.mode},
+            {"clips": len(res), "failed": len(res) - len(ok), "results": res},
+        )
+        return 0 if ok else 2
+    from lfdkit.motion.io import load_motion
+    from lfdkit.robots import load_robot
+    from lfdkit.robots.retarget import retarget
+
+    robot = load_robot(args.robot, args.mapping)
+    motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
+    res = retarget(motion, robot, mode=args.mode, side=args.side, fps=args.fps)
+    if args.out:
+        res.trajectory.save(args.out)
+    if args.video:
+        from lfdkit.robots.sim import render_trajectory, write_video
+
+        write_video(render_trajectory(robot, res.trajectory), args.video, res.trajectory.fps)
+    write_report(
+        args.report,
+        "retarget",
+        {
+            "motion": args.motion,
+            "robot": robot.name,
+            "mode": res.trajectory.meta["mode"],
+            "side": args.side,
+            "fps": args.fps,
+        },
+        res.metrics,
+    )
+    m = res.metrics
+    print(
+        f"retargeted {m['frames']} frames to {robot.name} at {m['fps']} frames/s: key error {m['key_position_error_m']:.4f} m, "
+        f"{m['joint_limit_violations']} limit violations" + (f"; wrote {args.out}" if args.out else "")
+    )
+    return 0
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from lfdkit.report import write_report
+    from lfdkit.robots import JointTrajectory, load_robot
+    from lfdkit.robots.sim import render_trajectory, replay_physics, write_video
+
+    robot = load_robot(args.robot, args.mapping)
+    traj = JointTrajectory.load(args.trajectory)
+    robot.check_trajectory(traj)
+    size = _size(args.size)
+    metrics = {"frames": traj.n_frames, "physics": args.physics}
+    if args.physics:
+        sim = replay_physics(robot, traj)
+        frames = render_trajectory(robot, qpos=sim["qpos"], size=size)
+        metrics["fell"] = sim["fell"]
+    else:
+        frames = render_trajectory(robot, traj, size=size)
+    write_video(frames, args.out, traj.fps)
+    write_report(args.report, "replay", {"trajectory": args.trajectory, "robot": robot.name}, metrics)
+    print(f"wrote {args.out} ({traj.n_frames} frames)" + (f", fell: {metrics['fell']}" if args.physics else ""))
+    return 0

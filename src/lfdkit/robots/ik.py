@@ -1,0 +1,151 @@
+"""Inverse kinematics on MuJoCo models with mink (differential IK as a QP, solved by daqp).
+
+``IKSolver`` holds one mink problem: position or pose tasks on named frames, a posture
+regularisation towards the robot's neutral pose, the model's equality constraints (e.g. NAO's coupled
+HipYawPitch), hard joint-position limits and joint-velocity limits; ``solve`` warm-starts from the
+previous solution, so consecutive frames of a motion cost one or two QP iterations each.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import mink
+import numpy as np
+
+from lfdkit.errors import InvalidArgument
+from lfdkit.robots.robot import Robot
+
+__all__ = ["IKSolver", "IKTask"]
+
+
+@dataclass(frozen=True)
+class IKTask:
+    """A task on one robot frame: ``position_cost`` (and ``orientation_cost`` for pose tasks)."""
+
+    frame: str
+    position_cost: float = 1.0
+    orientation_cost: float = 0.0
+
+
+class IKSolver:
+    """Differential IK for a robot.
+
+    Parameters
+    ----------
+    robot : Robot
+    tasks : the frames to track
+    joints : only these joints move (others, and a floating base unless ``move_base``, are frozen)
+    posture_cost : weight of the pull towards ``robot.neutral``
+    velocity_limits : enforce ``robot.velocity_limits`` (per frame time ``1 / fps``)
+    iterations : QP iterations per :meth:`solve` call
+    tol : stop iterating once every position error is below this (metres)
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        tasks: Sequence[IKTask],
+        *,
+        joints: Sequence[str] | None = None,
+        move_base: bool = True,
+        posture_cost: float = 1e-3,
+        velocity_limits: bool = True,
+        iterations: int = 3,
+        tol: float = 5e-4,
+        damping: float = 1e-4,
+    ) -> None:
+        self.robot = robot
+        model = robot.model
+        self.configuration = mink.Configuration(model)
+        self.tasks = list(tasks)
+        self._mink_tasks: list[mink.FrameTask] = []
+        for t in self.tasks:
+            kind, _ = robot.frame_id(t.frame)
+            self._mink_tasks.append(
+                mink.FrameTask(
+                    t.frame, kind, position_cost=t.position_cost, orientation_cost=t.orientation_cost, lm_damping=1.0
+                )
+            )
+        self.posture = mink.PostureTask(model, cost=posture_cost)
+        self.posture.set_target(robot.qpos(robot.neutral))
+        self.extra: list = [self.posture]
+        if model.neq > 0:
+            self.extra.append(mink.EqualityConstraintTask(model, cost=100.0))
+        self.limits: list = [mink.ConfigurationLimit(model, gain=0.95)]
+        if velocity_limits:
+            vel = {j: float(v) for j, v in zip(robot.joints, robot.velocity_limits, strict=True)}
+            self.limits.append(mink.VelocityLimit(model, vel))
+        frozen: list[int] = []
+        if joints is not None:
+            keep = set(robot.joint_index(list(joints)))
+            frozen += [robot._dadr[i] for i in range(robot.n_joints) if i not in keep]
+        if robot.floating and (joints is not None or not move_base):
+            frozen += list(range(6))
+        self.constraints = [mink.DofFreezingTask(model, dof_indices=sorted(frozen))] if frozen else []
+        self.iterations = iterations
+        self.tol = tol
+        self.damping = damping
+        self.qpos = robot.qpos(robot.neutral)
+
+    def reset(self, qpos: np.ndarray | None = None) -> None:
+        self.qpos = self.robot.qpos(self.robot.neutral) if qpos is None else np.asarray(qpos, float).copy()
+
+    def solve(
+        self,
+        targets: Mapping[str, np.ndarray | tuple[np.ndarray, np.ndarray]],
+        dt: float = 1 / 30,
+        iterations: int | None = None,
+    ) -> np.ndarray:
+        """Track ``targets`` (frame -> position (3,) or (position, rotation matrix (3, 3))) from the last solution.
+
+        Returns the full MuJoCo qpos; joint limits always hold.
+        """
+        for t, mt in zip(self.tasks, self._mink_tasks, strict=True):
+            if t.frame not in targets:
+                raise InvalidArgument(f"IK target for frame {t.frame!r} missing")
+            v = targets[t.frame]
+            if isinstance(v, tuple):
+                pos, rot = v
+                R = mink.SO3.from_matrix(np.asarray(rot, float))
+            else:
+                pos = v
+                R = mink.SO3.identity()
+            mt.set_target(mink.SE3.from_rotation_and_translation(R, np.asarray(pos, float)))
+        conf = self.configuration
+        conf.update(self.qpos)
+        n = self.iterations if iterations is None else iterations
+        step = dt / n
+        tasks = self._mink_tasks + self.extra
+        for _ in range(n):
+            vel = mink.solve_ik(
+                conf,
+                tasks,
+                step,
+                "daqp",
+                damping=self.damping,
+                limits=self.limits,
+                constraints=self.constraints or None,
+            )
+            conf.integrate_inplace(vel, step)
+            if self.tol and self.max_error(targets) < self.tol:
+                break
+        q = conf.q.copy()
+        lo, hi = self.robot.lower, self.robot.upper
+        qa = self.robot._qadr_arr
+        q[qa] = np.clip(q[qa], lo, hi)  # the QP keeps limits up to its tolerance; make them exact
+        self.qpos = q
+        return q
+
+    def max_error(self, targets: Mapping[str, np.ndarray | tuple]) -> float:
+        d = self.configuration.data
+        err = 0.0
+        for t in self.tasks:
+            kind, i = self.robot.frame_id(t.frame)
+            p = d.site_xpos[i] if kind == "site" else d.xpos[i]
+            v = targets[t.frame]
+            tgt = v[0] if isinstance(v, tuple) else v
+            if t.position_cost > 0:
+                err = max(err, float(np.linalg.norm(p - tgt)))
+        return err

@@ -1,0 +1,366 @@
+"""Reference retargeting: a human ``Motion`` to a robot ``JointTrajectory``.
+
+``full`` (humanoids): the robot's key frames follow the human's *link directions* with the robot's own
+link lengths. The pelvis moves like the human's, scaled by the leg-length ratio; hips and shoulders
+sit at the robot's offsets rotated by the human pelvis and chest orientations; knees, ankles, elbows,
+wrists and the head continue along the human's bone directions. Ankles of feet that the human has on
+the floor are put on the robot's floor; after IK the base is lifted if a sole would go through it.
+
+``arm`` (kinesthetic pairing, paper 001): shoulder-aligned; the robot end effector follows the human
+wrist relative to the shoulder, scaled by the arm-length ratio and expressed in the robot's frame;
+the elbow direction is a secondary task. The base (if any) stays fixed.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from lfdkit.errors import InvalidArgument
+from lfdkit.motion.motion import Motion
+from lfdkit.motion.ops import resample
+from lfdkit.robots.ik import IKSolver, IKTask
+from lfdkit.robots.robot import Robot
+from lfdkit.robots.trajectory import JointTrajectory
+
+__all__ = ["retarget", "RetargetResult", "human_body_axes", "robot_axes"]
+
+_LEG_CHAIN = ("hip", "knee", "ankle")
+_ARM_CHAIN = ("shoulder", "elbow", "wrist")
+
+
+@dataclass
+class RetargetResult:
+    trajectory: JointTrajectory
+    metrics: dict[str, Any]
+    targets: dict[str, np.ndarray] = field(default_factory=dict)  # frame -> (T, 3) target positions
+
+
+def human_body_axes(motion: Motion, a: str, b: str, up_from: str, up_to: str) -> np.ndarray:
+    """Per-frame rotation (T, 3, 3) whose columns are the person's forward, left and up axes.
+
+    ``a``/``b`` are the left/right landmarks giving the lateral axis, ``up_from``/``up_to`` the
+    landmarks giving the up direction (orthogonalised against the lateral one).
+    """
+    left = motion.landmark(a) - motion.landmark(b)
+    left /= np.linalg.norm(left, axis=1, keepdims=True)
+    up = motion.landmark(up_to) - motion.landmark(up_from)
+    up = up - np.sum(up * left, 1, keepdims=True) * left
+    up /= np.linalg.norm(up, axis=1, keepdims=True)
+    fwd = np.cross(left, up)
+    return np.stack([fwd, left, up], axis=2)
+
+
+def robot_axes(robot: Robot) -> np.ndarray:
+    """(3, 3) rotation with columns the robot's forward, left, up directions in its model frame."""
+    f = np.asarray(robot.mapping.get("forward", [1, 0, 0]), float)
+    lft = np.asarray(robot.mapping.get("left", [0, 1, 0]), float)
+    f, lft = f / np.linalg.norm(f), lft / np.linalg.norm(lft)
+    return np.stack([f, lft, np.cross(f, lft)], axis=1)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 1e-12, n, 1.0)
+
+
+def _check_motion(motion: Motion, landmarks: list[str]) -> None:
+    missing = [lm for lm in landmarks if not motion.has_landmarks(lm)]
+    if missing:
+        raise InvalidArgument(
+            f"motion {motion.source.get('path', '')!r} lacks landmarks the mapping needs: {', '.join(missing)}"
+        )
+
+
+def _metrics(
+    robot: Robot, traj: JointTrajectory, targets: dict[str, np.ndarray], wall: float, feet: list[str] | None
+) -> dict[str, Any]:
+    Q = traj.positions
+    frames = list(targets)
+    P = np.empty((traj.n_frames, len(frames) + (len(feet) if feet else 0), 3))
+    allf = frames + (feet or [])
+    for t in range(traj.n_frames):
+        robot.forward(
+            Q[t],
+            None if traj.base_pos is None else traj.base_pos[t],
+            None if traj.base_quat is None else traj.base_quat[t],
+        )
+        for k, f in enumerate(allf):
+            P[t, k] = robot.frame_pos(f)
+    err = np.linalg.norm(P[:, : len(frames)] - np.stack([targets[f] for f in frames], 1), axis=-1)
+    vel = np.abs(np.diff(Q, axis=0)) * traj.fps if traj.n_frames > 1 else np.zeros((1, Q.shape[1]))
+    m = {
+        "frames": traj.n_frames,
+        "fps": round(traj.n_frames / wall, 1) if wall > 0 else None,
+        "wall_s": round(wall, 3),
+        "joint_limit_violations": robot.limit_violations(Q),
+        "max_joint_velocity": float(vel.max()) if vel.size else 0.0,
+        "velocity_limit_violations": int(np.sum(vel > robot.velocity_limits * 1.001)),
+        "required_time_scale": float(max(1.0, (vel / robot.velocity_limits).max())) if vel.size else 1.0,
+        "key_position_error_m": float(err.mean()),
+        "key_position_error_max_m": float(err.max()),
+    }
+    if feet:
+        soles = P[:, len(frames) :]
+        m["foot_penetration_m"] = float(max(0.0, -soles[..., 2].min()))
+        contact = soles[..., 2] < 0.01
+        sp = np.linalg.norm(np.diff(soles[..., :2], axis=0), axis=-1) * traj.fps
+        both = contact[1:] & contact[:-1]
+        m["foot_sliding_m_per_s"] = float(sp[both].mean()) if both.any() else 0.0
+        m["foot_contact_fraction"] = [float(contact[:, 0].mean()), float(contact[:, 1].mean())]
+    return m
+
+
+def retarget(
+    motion: Motion,
+    robot: Robot,
+    *,
+    mode: str | None = None,
+    side: str = "right",
+    fps: float = 30.0,
+    iterations: int = 2,
+    velocity_limits: bool | None = None,
+) -> RetargetResult:
+    """Retarget a human motion to a robot.
+
+    Parameters
+    ----------
+    motion : Motion with a skeleton (or markers) whose landmarks the mapping names
+    robot : Robot
+    mode : "full" (humanoids, default) or "arm" (default for arm robots)
+    side : arm used in "arm" mode
+    fps : output frame rate (the motion is resampled first)
+    iterations : IK iterations per frame (warm-started)
+    velocity_limits : enforce the robot's joint-velocity limits; default True in "full" mode and False
+        in "arm" mode (kinesthetic pairing moves the arm at the human's pace, as when a person guides a
+        back-driven arm; ``required_time_scale`` in the metrics says how much slower it must be executed)
+    """
+    mode = mode or ("full" if robot.kind == "humanoid" else "arm")
+    if mode not in ("full", "arm"):
+        raise InvalidArgument(f"mode must be 'full' or 'arm', got {mode!r}")
+    if mode == "full" and robot.kind != "humanoid":
+        raise InvalidArgument(f"robot {robot.name!r} is an arm; use --mode arm")
+    if side not in ("right", "left"):
+        raise InvalidArgument(f"side must be 'right' or 'left', got {side!r}")
+    if not (np.isfinite(fps) and fps > 0):
+        raise InvalidArgument(f"fps must be positive, got {fps}")
+    m = resample(motion, fps) if abs(motion.fps - fps) > 1e-9 else motion
+    t0 = time.perf_counter()
+    vlim = (mode == "full") if velocity_limits is None else bool(velocity_limits)
+    if mode == "full":
+        traj, targets, feet = _full(m, robot, iterations, vlim)
+    else:
+        traj, targets = _arm(m, robot, side, iterations, vlim)
+        feet = None
+    wall = time.perf_counter() - t0
+    traj.meta.update({"mode": mode, "side": side if mode == "arm" else None, "source": motion.source.get("path")})
+    return RetargetResult(traj, _metrics(robot, traj, targets, wall, feet), targets)
+
+
+# ---------------------------------------------------------------------------- full body
+def _full(
+    m: Motion, robot: Robot, iterations: int, vlim: bool
+) -> tuple[JointTrajectory, dict[str, np.ndarray], list[str]]:
+    need = [
+        "pelvis",
+        "l_hip",
+        "r_hip",
+        "l_knee",
+        "r_knee",
+        "l_ankle",
+        "r_ankle",
+        "l_shoulder",
+        "r_shoulder",
+        "l_elbow",
+        "r_elbow",
+        "l_wrist",
+        "r_wrist",
+        "head",
+    ]
+    _check_motion(m, need)
+    mp = robot.mapping
+    fr = mp["frames"]
+    Rr = robot_axes(robot)  # robot model frame <- (fwd, left, up)
+    robot.forward(robot.neutral)
+    base_body = mp["base"]
+    base0 = robot.frame_pos(base_body)
+    rpos = {k: robot.frame_pos(v) for k, v in fr.items()}
+    soles = [mp["feet"]["left"], mp["feet"]["right"]]
+    sole_z0 = min(robot.frame_pos(s)[2] for s in soles)
+    ankle_h = float(np.mean([rpos["l_ankle"][2], rpos["r_ankle"][2]]) - sole_z0)
+    # robot offsets in its (fwd, left, up) frame
+    off = {k: Rr.T @ (rpos[k] - rpos["pelvis"]) for k in rpos}
+    chest_key = "torso" if "torso" in rpos else "neck"
+    for k in ("l_shoulder", "r_shoulder", "head"):
+        off[k] = Rr.T @ (rpos[k] - rpos[chest_key])
+    L = {
+        f"{s}_{a}-{b}": np.linalg.norm(rpos[f"{s}_{b}"] - rpos[f"{s}_{a}"])
+        for s in "lr"
+        for a, b in (("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow"), ("elbow", "wrist"))
+    }
+    # human quantities
+    H = {k: m.landmark(k) for k in need + (["torso"] if m.has_landmarks("torso") else [])}
+    R_pel = human_body_axes(m, "l_hip", "r_hip", "pelvis", "torso" if "torso" in H else "head")
+    chest_src = "torso" if "torso" in H else "pelvis"
+    R_chest = human_body_axes(m, "l_shoulder", "r_shoulder", chest_src, "head")
+    human_leg = float(
+        np.median(np.linalg.norm(H["l_hip"] - H["l_knee"], axis=1) + np.linalg.norm(H["l_knee"] - H["l_ankle"], axis=1))
+    )
+    robot_leg = L["l_hip-knee"] + L["l_knee-ankle"]
+    s = robot_leg / human_leg
+    floor_h = float(min(np.percentile(H["l_ankle"][:, 2], 2), np.percentile(H["r_ankle"][:, 2], 2)))
+    T = m.n_frames
+    tg: dict[str, np.ndarray] = {}
+    pel = np.empty((T, 3))
+    pel[:, :2] = rpos["pelvis"][:2] + s * (H["pelvis"][:, :2] - H["pelvis"][0, :2])
+    pel[:, 2] = sole_z0 + s * (H["pelvis"][:, 2] - floor_h) + (rpos["l_ankle"][2] - sole_z0) - s * 0.0
+    # pelvis height: keep the robot's standing hip-to-floor distance when the human stands straight
+    human_stand = float(np.percentile(H["pelvis"][:, 2] - floor_h, 95))
+    pel[:, 2] = (rpos["pelvis"][2] - sole_z0) * (H["pelvis"][:, 2] - floor_h) / human_stand + sole_z0
+    tg["pelvis"] = pel
+    Rw_pel = R_pel @ Rr.T  # rotates robot model-frame vectors into the world, following the human pelvis
+    Rw_chest = R_chest @ Rr.T
+    for sd in "lr":
+        hip = pel + np.einsum("tij,j->ti", R_pel, off[f"{sd}_hip"])
+        knee = hip + L[f"{sd}_hip-knee"] * _unit(H[f"{sd}_knee"] - H[f"{sd}_hip"])
+        ankle = knee + L[f"{sd}_knee-ankle"] * _unit(H[f"{sd}_ankle"] - H[f"{sd}_knee"])
+        on_floor = (H[f"{sd}_ankle"][:, 2] - floor_h) < 0.03
+        ankle[on_floor, 2] = sole_z0 + ankle_h
+        ankle[:, 2] = np.maximum(ankle[:, 2], sole_z0 + ankle_h)
+        tg[f"{sd}_knee"], tg[f"{sd}_ankle"] = knee, ankle
+    chest = pel + np.einsum("tij,j->ti", R_pel, Rr.T @ (rpos[chest_key] - rpos["pelvis"]))
+    if "torso" in fr:
+        tg["torso"] = chest
+    for sd in "lr":
+        sh = chest + np.einsum("tij,j->ti", R_chest, off[f"{sd}_shoulder"])
+        el = sh + L[f"{sd}_shoulder-elbow"] * _unit(H[f"{sd}_elbow"] - H[f"{sd}_shoulder"])
+        wr = el + L[f"{sd}_elbow-wrist"] * _unit(H[f"{sd}_wrist"] - H[f"{sd}_elbow"])
+        tg[f"{sd}_elbow"], tg[f"{sd}_wrist"] = el, wr
+    tg["head"] = chest + np.einsum("tij,j->ti", R_chest, off["head"])
+    # IK: pelvis pose, chest orientation, limb positions, soles flat
+    tasks = [IKTask(fr["pelvis"], 5.0, 1.0)]
+    if "torso" in fr:
+        tasks.append(IKTask(fr["torso"], 0.0, 0.5))
+    weights = {"knee": 0.5, "ankle": 3.0, "elbow": 0.5, "wrist": 1.0}
+    for sd in "lr":
+        for part, w in weights.items():
+            tasks.append(IKTask(fr[f"{sd}_{part}"], w, 0.0))
+    tasks.append(IKTask(fr["head"], 0.3, 0.0))
+    for sole in soles:
+        tasks.append(IKTask(sole, 0.0, 0.5))
+    ik = IKSolver(robot, tasks, iterations=iterations, posture_cost=1e-3, velocity_limits=vlim)
+    q0 = robot.qpos(robot.neutral, pel[0] + (base0 - rpos["pelvis"]))
+    ik.reset(q0)
+    dt = 1.0 / m.fps
+    Q = np.empty((T, robot.n_joints))
+    BP = np.empty((T, 3))
+    BQ = np.empty((T, 4))
+    yaw_only = np.zeros((T, 3, 3))
+    for t in range(T):
+        fwd = R_pel[t][:, 0].copy()
+        fwd[2] = 0
+        fwd /= np.linalg.norm(fwd) + 1e-12
+        yaw_only[t] = np.stack([fwd, np.cross([0, 0, 1.0], fwd), [0, 0, 1.0]], 1) @ Rr.T
+    sole_rot = {sole: yaw_only for sole in soles}
+    for t in range(T):
+        targets: dict[str, Any] = {fr["pelvis"]: (pel[t], Rw_pel[t])}
+        if "torso" in fr:
+            targets[fr["torso"]] = (chest[t], Rw_chest[t])
+        for sd in "lr":
+            for part in weights:
+                targets[fr[f"{sd}_{part}"]] = tg[f"{sd}_{part}"][t]
+        targets[fr["head"]] = tg["head"][t]
+        for sole in soles:
+            targets[sole] = (np.zeros(3), sole_rot[sole][t])
+        # first frame: converge from the neutral pose without the velocity limit (dt = 1 s)
+        qpos = ik.solve(targets, dt if t else 1.0, iterations=iterations if t else max(30, iterations))
+        # never through the floor: lift the base by any sole penetration
+        robot.forward(robot.joints_of(qpos), *robot.base_of(qpos))
+        zmin = min(robot.frame_pos(sole)[2] for sole in soles)
+        if zmin < 0:
+            qpos[robot._free_qadr + 2] -= zmin
+            ik.qpos = qpos
+        Q[t] = robot.joints_of(qpos)
+        BP[t], BQ[t] = robot.base_of(qpos)
+    traj = JointTrajectory(Q, robot.joints, m.fps, robot.name, BP, BQ, {"scale": s})
+    return traj, {fr[k]: tg[k] for k in tg if k in fr}, soles
+
+
+# ---------------------------------------------------------------------------- arm
+def _arm(
+    m: Motion, robot: Robot, side: str, iterations: int, vlim: bool
+) -> tuple[JointTrajectory, dict[str, np.ndarray]]:
+    arms = robot.mapping.get("arms", {})
+    if side not in arms:
+        raise InvalidArgument(f"robot {robot.name!r} has no {side} arm in its mapping; arms: {', '.join(arms)}")
+    arm = arms[side]
+    sd = side[0]
+    _check_motion(m, [f"{sd}_shoulder", f"{sd}_elbow", f"{sd}_wrist"])
+    from lfdkit.motion.ops import arm_xyz
+
+    X = arm_xyz(m, side)  # body frame: (fwd, left, up)
+    sh_h, el_h, wr_h = X[:, :3], X[:, 3:6], X[:, 6:]
+    robot.forward(robot.neutral)
+    Rr = robot_axes(robot)
+    sh_r = robot.frame_pos(arm["shoulder"])
+    el0, ee0 = robot.frame_pos(arm["elbow"]), robot.frame_pos(arm["end_effector"])
+    # the robot's reach: shoulder -> elbow -> end effector with the arm straightened
+    upper_r = np.linalg.norm(el0 - sh_r)
+    reach_r = upper_r + _straight_forearm(robot, arm)
+    upper_h = float(np.median(np.linalg.norm(el_h - sh_h, axis=1)))
+    reach_h = upper_h + float(np.median(np.linalg.norm(wr_h - el_h, axis=1)))
+    k = float(arm.get("scale", reach_r / reach_h))
+    # a fixed-base arm may put the human shoulder at a virtual point above its own (mapping "shoulder_offset",
+    # metres in the robot's fwd/left/up axes) so the hanging-arm workspace lands in front of it
+    sh_v = sh_r + Rr @ np.asarray(arm.get("shoulder_offset", [0.0, 0.0, 0.0]), float)
+    ee_t = sh_v + (k * (wr_h - sh_h)) @ Rr.T
+    el_t = sh_r + (upper_r * _unit(el_h - sh_h)) @ Rr.T
+    # fixed-base arms cannot reach below their mounting surface: clamp targets to the workspace
+    zmin = robot.mapping.get("workspace_min_z")
+    clamped = 0
+    if zmin is not None:
+        low = ee_t[:, 2] < zmin
+        clamped = int(low.sum())
+        ee_t[low, 2] = zmin
+        el_t[:, 2] = np.maximum(el_t[:, 2], zmin)
+    tasks = [IKTask(arm["end_effector"], 1.0, 0.0), IKTask(arm["elbow"], float(arm.get("elbow_cost", 0.1)), 0.0)]
+    ik = IKSolver(robot, tasks, joints=arm["joints"], iterations=iterations, posture_cost=1e-3, velocity_limits=vlim)
+    ik.reset()
+    T = m.n_frames
+    Q = np.empty((T, robot.n_joints))
+    dt = 1.0 / m.fps
+    for t in range(T):
+        qpos = ik.solve(
+            {arm["end_effector"]: ee_t[t], arm["elbow"]: el_t[t]},
+            dt if t else 1.0,
+            iterations=iterations if t else max(30, iterations),
+        )
+        Q[t] = robot.joints_of(qpos)
+    bp, bq = robot.base_of(robot.qpos(robot.neutral))
+    BP = None if bp is None else np.tile(bp, (T, 1))
+    BQ = None if bq is None else np.tile(bq, (T, 1))
+    traj = JointTrajectory(
+        Q, robot.joints, m.fps, robot.name, BP, BQ, {"arm_scale": k, "arm": side, "targets_clamped": clamped}
+    )
+    tracked = {arm["end_effector"]: ee_t}
+    if float(arm.get("elbow_cost", 0.1)) > 0:
+        tracked[arm["elbow"]] = el_t
+    return traj, tracked
+
+
+def _straight_forearm(robot: Robot, arm: dict) -> float:
+    """Distance elbow -> end effector with the elbow straightened as far as its limits allow."""
+    best = 0.0
+    q = robot.neutral.copy()
+    idx = robot.joint_index(arm["joints"])
+    for j in idx:
+        for v in np.linspace(max(robot.lower[j], -np.pi), min(robot.upper[j], np.pi), 13):
+            qq = q.copy()
+            qq[j] = v
+            robot.forward(qq)
+            d = np.linalg.norm(robot.frame_pos(arm["end_effector"]) - robot.frame_pos(arm["elbow"]))
+            best = max(best, d)
+    return float(best)
