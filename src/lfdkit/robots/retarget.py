@@ -306,7 +306,7 @@ def _arm(
     robot.forward(robot.neutral)
     Rr = robot_axes(robot)
     sh_r = robot.frame_pos(arm["shoulder"])
-    el0, ee0 = robot.frame_pos(arm["elbow"]), robot.frame_pos(arm["end_effector"])
+    el0 = robot.frame_pos(arm["elbow"])
     # the robot's reach: shoulder -> elbow -> end effector with the arm straightened
     upper_r = np.linalg.norm(el0 - sh_r)
     reach_r = upper_r + _straight_forearm(robot, arm)

@@ -156,8 +156,8 @@ class Robot:
         ids = [self.frame_id(f) for f in frames]
         out = np.empty((Q.shape[0], len(frames), 3))
         for t in range(Q.shape[0]):
-            bp = None if base_pos is None else np.asarray(base_pos)[t if not single else ...]
-            bq = None if base_quat is None else np.asarray(base_quat)[t if not single else ...]
+            bp = None if base_pos is None else (base_pos if single else base_pos[t])
+            bq = None if base_quat is None else (base_quat if single else base_quat[t])
             self.forward(Q[t], bp, bq)
             for k, (kind, i) in enumerate(ids):
                 out[t, k] = self.data.site_xpos[i] if kind == "site" else self.data.xpos[i]
