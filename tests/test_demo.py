@@ -16,3 +16,6 @@ def test_demo_runs_end_to_end(tmp_path, capsys):
     assert {"walk", "wave", "handshake", "handshake_partner", "one_leg_balance"} <= set(info)
     assert all(1.5 < v["height_m"] < 2.0 for v in info.values())
     assert (out / "motions/walk.png").read_bytes()[:4] == b"\x89PNG"
+    walk = json.loads((out / "robots/walk_nao.json").read_text())["metrics"]
+    assert walk["joint_limit_violations"] == 0 and walk["foot_penetration_m"] < 0.01
+    assert (out / "robots/push_forward_jaco.npz").exists()

@@ -40,8 +40,50 @@ def _motions(out: Path, seed: int) -> dict[str, Any]:
     return {"summary": f"{len(infos)} procedural demonstrations in {d}", "files": sorted(infos)}
 
 
+def _robots(out: Path, seed: int) -> dict[str, Any]:
+    """Retarget the procedural walk to NAO (full body) and a push-forward to JACO (arm); videos when possible."""
+    from lfdkit.errors import LfdError
+    from lfdkit.motion.synth import synth
+    from lfdkit.robots import load_robot
+    from lfdkit.robots.retarget import retarget
+    from lfdkit.robots.sim import render_trajectory, write_video
+
+    d = out / "robots"
+    d.mkdir(parents=True, exist_ok=True)
+    runs = {
+        "walk_nao": (synth("walk", seed), "nao", "full"),
+        "push_forward_jaco": (synth("push_forward", seed), "jaco", "arm"),
+    }
+    metrics: dict[str, Any] = {}
+    videos = []
+    for name, (motion, robot_name, mode) in runs.items():
+        robot = load_robot(robot_name)
+        res = retarget(motion, robot, mode=mode)
+        res.trajectory.save(d / f"{name}.npz")
+        write_report(
+            d / f"{name}.json",
+            "retarget",
+            {"motion": f"synth:{motion.source['synth']['kind']}", "robot": robot_name, "mode": mode},
+            res.metrics,
+        )
+        metrics[name] = res.metrics
+        try:
+            write_video(
+                render_trajectory(robot, res.trajectory, size=(320, 240)), d / f"{name}.mp4", res.trajectory.fps
+            )
+            videos.append(f"{name}.mp4")
+        except LfdError as e:  # no offscreen GL here: trajectories and reports are still written
+            metrics[name]["video"] = f"skipped: {e}"
+    w = metrics["walk_nao"]
+    return {
+        "summary": f"walk -> nao: {w['frames']} frames, key error {w['key_position_error_m']:.3f} m, "
+        f"{w['joint_limit_violations']} limit violations; push -> jaco; videos: {', '.join(videos) or 'none'}",
+        "metrics": metrics,
+    }
+
+
 #: (name, function(out_dir, seed) -> dict with a "summary" line); later systems append themselves here.
-DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [("motions", _motions)]
+DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [("motions", _motions), ("robots", _robots)]
 
 
 def run_demo(out: str | Path, *, seed: int = 0, progress: bool = True) -> dict[str, Any]:

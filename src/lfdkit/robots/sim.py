@@ -122,7 +122,7 @@ def render_trajectory(
     mujoco.mjv_defaultFreeCamera(m, cam)
     robot.forward(robot.neutral)
     height = float(max(robot.data.xpos[1:, 2].max(), 0.3))
-    cam.distance = camera_distance or 3.0 * height
+    cam.distance = camera_distance or (3.0 if robot.floating else 1.8) * height
     cam.azimuth, cam.elevation = 135.0, -15.0
     frames = np.empty((len(qpos), h, w, 3), dtype=np.uint8)
     body = None
