@@ -323,3 +323,47 @@ def test_cli_retarget_report(cmu_dir, tmp_path):
         "max_joint_velocity",
         "key_position_error_m",
     } <= set(rep["metrics"])
+
+
+def test_batch_on_local_ray(cmu_dir, tmp_path):
+    pytest.importorskip("ray", reason="Ray is an optional extra: pip install 'lfdkit[ray]'")
+    from lfdkit.robots.batch import retarget_batch
+
+    res = retarget_batch(
+        [cmu_dir / "bvh/141_16.bvh", tmp_path / "missing.bvh"],
+        "jaco",
+        tmp_path / "out",
+        engine="ray",
+        workers=2,
+        progress=False,
+        mode="arm",
+    )
+    import ray
+
+    ray.shutdown()
+    assert [r["ok"] for r in res] == [True, False]
+    assert (tmp_path / "out/141_16.npz").exists() and "no such file" in res[1]["error"]
+
+
+def test_side_by_side_video(cmu_dir, tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    try:
+        rc = main(
+            [
+                "retarget",
+                str(cmu_dir / "bvh/141_16.bvh"),
+                "--robot",
+                "nao",
+                "--out",
+                str(tmp_path / "t.npz"),
+                "--video",
+                str(tmp_path / "v.mp4"),
+            ]
+        )
+    except LfdError as e:  # pragma: no cover
+        pytest.skip(f"no offscreen rendering here: {e}")
+    assert rc == 0
+    import imageio.v2 as imageio
+
+    frame = imageio.get_reader(tmp_path / "v.mp4").get_data(10)
+    assert frame.shape == (240, 640, 3)  # human skeleton | robot

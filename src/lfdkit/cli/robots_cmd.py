@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=2, help="processes for a batch (default 2)")
     p.add_argument("--engine", choices=("process", "ray"), default="process")
     p.add_argument("--ray-address", help="Ray cluster address (default: a local Ray instance)")
-    p.add_argument("--video", help="MP4 of the retargeted motion (one motion)")
+    p.add_argument("--video", help="MP4 of the retargeted motion (one motion), the human skeleton beside the robot")
     p.add_argument("--report", help="JSON report")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_retarget)
@@ -46,6 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mapping")
     p.add_argument("--out", required=True, help="video file (.mp4 or .gif)")
     p.add_argument("--physics", action="store_true", help="simulate with the position servos")
+    p.add_argument("--motion", help="human motion to show beside the robot (side-by-side video)")
     p.add_argument("--size", default="320x240", help="WxH (default 320x240)")
     p.add_argument("--report", help="JSON report")
     p.set_defaults(func=_replay)
@@ -143,9 +144,12 @@ def _retarget(args: argparse.Namespace) -> int:
     if args.out:
         res.trajectory.save(args.out)
     if args.video:
-        from lfdkit.robots.sim import render_trajectory, write_video
+        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.viz.motion_plot import render_skeleton_frames
 
-        write_video(render_trajectory(robot, res.trajectory), args.video, res.trajectory.fps)
+        robot_frames = render_trajectory(robot, res.trajectory)
+        human = render_skeleton_frames(motion, (320, 240), fps=res.trajectory.fps)
+        write_video(side_by_side(human, robot_frames), args.video, res.trajectory.fps)
     write_report(
         args.report,
         "retarget",
@@ -182,6 +186,13 @@ def _replay(args: argparse.Namespace) -> int:
         metrics["fell"] = sim["fell"]
     else:
         frames = render_trajectory(robot, traj, size=size)
+    if args.motion:
+        from lfdkit.motion.io import load_motion
+        from lfdkit.robots.sim import side_by_side
+        from lfdkit.viz.motion_plot import render_skeleton_frames
+
+        human = render_skeleton_frames(load_motion(args.motion), (size[0], size[1]), fps=traj.fps)
+        frames = side_by_side(human, frames)
     write_video(frames, args.out, traj.fps)
     write_report(args.report, "replay", {"trajectory": args.trajectory, "robot": robot.name}, metrics)
     print(f"wrote {args.out} ({traj.n_frames} frames)" + (f", fell: {metrics['fell']}" if args.physics else ""))
