@@ -216,7 +216,6 @@ def _full(
     tg: dict[str, np.ndarray] = {}
     pel = np.empty((T, 3))
     pel[:, :2] = rpos["pelvis"][:2] + s * (H["pelvis"][:, :2] - H["pelvis"][0, :2])
-    pel[:, 2] = sole_z0 + s * (H["pelvis"][:, 2] - floor_h) + (rpos["l_ankle"][2] - sole_z0) - s * 0.0
     # pelvis height: keep the robot's standing hip-to-floor distance when the human stands straight
     human_stand = float(np.percentile(H["pelvis"][:, 2] - floor_h, 95))
     pel[:, 2] = (rpos["pelvis"][2] - sole_z0) * (H["pelvis"][:, 2] - floor_h) / human_stand + sole_z0

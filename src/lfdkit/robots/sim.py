@@ -17,7 +17,7 @@ from lfdkit.errors import InvalidArgument, LfdError
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
-__all__ = ["replay_physics", "render_trajectory", "write_video"]
+__all__ = ["replay_physics", "render_trajectory", "write_video", "side_by_side"]
 
 
 def _ctrl_map(robot: Robot, traj: JointTrajectory) -> tuple[np.ndarray, np.ndarray]:

@@ -148,6 +148,18 @@ def _order(tok: str, path: str, line: int) -> str:
     return o
 
 
+def breadth_first(bones: list[str], parents: dict[str, str]) -> list[str]:
+    """Bones reachable from ``root`` in breadth-first order (parents before children, file order among siblings)."""
+    order: list[str] = []
+    frontier = ["root"]
+    while frontier:
+        p = frontier.pop(0)
+        kids = [b for b in bones if parents[b] == p]
+        order += kids
+        frontier += kids
+    return order
+
+
 def parse_asf(path: str | Path, *, scale: float | None = None) -> AsfSkeleton:
     """Parse an ASF file.
 
@@ -326,13 +338,7 @@ def parse_asf(path: str | Path, *, scale: float | None = None) -> AsfSkeleton:
     missing = [b for b in bones if b not in parents]
     if missing:
         raise ParseError(path, f"bone(s) missing from the :hierarchy: {', '.join(missing)}")
-    order: list[str] = []
-    frontier = ["root"]
-    while frontier:
-        p = frontier.pop(0)
-        kids = [b for b in bones if parents[b] == p]
-        order += kids
-        frontier += kids
+    order = breadth_first(list(bones), parents)
     if len(order) != len(bones):
         cyc = [b for b in bones if b not in order]
         raise ParseError(path, f"hierarchy has a cycle or is not connected to root: {', '.join(cyc)}")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lfdkit.motion.io.asf_amc import AsfBone, AsfSkeleton
+from lfdkit.motion.io.asf_amc import AsfBone, AsfSkeleton, breadth_first
 
 __all__ = ["make_skeleton", "CMU_UNIT_M"]
 
@@ -80,14 +80,7 @@ def make_skeleton(
         )
         parents[nm] = par
         order.append(nm)
-    # breadth-first order as parse_asf produces
-    bfs: list[str] = []
-    frontier = ["root"]
-    while frontier:
-        p = frontier.pop(0)
-        kids = [b for b in order if parents[b] == p]
-        bfs += kids
-        frontier += kids
+    bfs = breadth_first(order, parents)  # the order parse_asf produces
     return AsfSkeleton(
         path=f"<{name}>",
         bones=bones,
