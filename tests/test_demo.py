@@ -19,3 +19,6 @@ def test_demo_runs_end_to_end(tmp_path, capsys):
     walk = json.loads((out / "robots/walk_nao.json").read_text())["metrics"]
     assert walk["joint_limit_violations"] == 0 and walk["foot_penetration_m"] < 0.01
     assert (out / "robots/push_forward_jaco.npz").exists()
+    g = json.loads((out / "gpcca/report.json").read_text())["metrics"]
+    assert g["joint_limit_violations"] == 0 and g["joint_rmse_deg"] < 6
+    assert (out / "gpcca/latent.png").exists()

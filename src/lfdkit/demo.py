@@ -82,8 +82,37 @@ def _robots(out: Path, seed: int) -> dict[str, Any]:
     }
 
 
+def _gpcca(out: Path, seed: int) -> dict[str, Any]:
+    """Paper 000 on a procedural walk: fit a decomposed GPCCA on one cycle, imitate the whole walk on NAO."""
+    from lfdkit.motion.ops import trim
+    from lfdkit.motion.synth import synth
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.gpcca import GPCCA, evaluate, paired_data
+    from lfdkit.viz.gpcca_plots import plot_certainty_maps
+
+    d = out / "gpcca"
+    d.mkdir(parents=True, exist_ok=True)
+    robot = load_robot("nao")
+    walk = synth("walk", seed, duration=5.0)
+    model = GPCCA("decomposed").fit(paired_data(walk, robot, fps=30.0, start=30, frames=37), robot)
+    model.save(d / "model.npz")
+    traj, metrics, extra = evaluate(model, trim(walk, 96), robot)
+    traj.save(d / "imitation.npz")
+    plot_certainty_maps(model, d / "latent.png", extra["inference"]["latent"])
+    write_report(d / "report.json", "gpcca", {"motion": "synth:walk", "robot": "nao", "model": "decomposed"}, metrics)
+    return {
+        "summary": f"decomposed GPCCA, 37 training frames -> {metrics['frames']} imitated: joint RMSE "
+        f"{metrics['joint_rmse_deg']:.2f} deg, p99 {metrics['latency_ms_p99']:.3f} ms/frame",
+        "metrics": metrics,
+    }
+
+
 #: (name, function(out_dir, seed) -> dict with a "summary" line); later systems append themselves here.
-DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [("motions", _motions), ("robots", _robots)]
+DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [
+    ("motions", _motions),
+    ("robots", _robots),
+    ("gpcca", _gpcca),
+]
 
 
 def run_demo(out: str | Path, *, seed: int = 0, progress: bool = True) -> dict[str, Any]:

@@ -14,6 +14,7 @@ or body name of the model; see ``docs/robots.md``)::
                          "end_effector": "..."}},
       "segments": {"left_leg": [joints], ...},             # paper 000's body segments (optional)
       "posture": {"joint": radians, ...},                 # neutral pose for IK regularisation
+      "posture_cost": {"joint": weight, ...},             # stronger pull for redundant joints
       "velocity_limits": {"default": 5.0, "joint": rad/s, ...},
       "forward": [1, 0, 0], "left": [0, 1, 0],            # the robot's facing axes in its model frame
       "workspace_min_z": 0.08                             # arms: lowest reachable target height (optional)
@@ -138,6 +139,9 @@ def validate_mapping(d: dict[str, Any], frames: set[str], joints: set[str]) -> d
     for j, v in d.get("posture", {}).items():
         if j not in joints or not isinstance(v, (int, float)):
             raise InvalidArgument(f"{src}: field 'posture.{j}' must map a model joint to a number")
+    for j, v in d.get("posture_cost", {}).items():
+        if j not in joints or not isinstance(v, (int, float)) or v < 0:
+            raise InvalidArgument(f"{src}: field 'posture_cost.{j}' must map a model joint to a non-negative number")
     for j, v in d.get("velocity_limits", {}).items():
         if (j != "default" and j not in joints) or not isinstance(v, (int, float)) or v <= 0:
             raise InvalidArgument(

@@ -250,7 +250,7 @@ def _full(
     tasks.append(IKTask(fr["head"], 0.3, 0.0))
     for sole in soles:
         tasks.append(IKTask(sole, 0.0, 0.5))
-    ik = IKSolver(robot, tasks, iterations=iterations, posture_cost=1e-3, velocity_limits=vlim)
+    ik = IKSolver(robot, tasks, iterations=iterations, posture_cost=_posture_costs(robot, 1e-2), velocity_limits=vlim)
     q0 = robot.qpos(robot.neutral, pel[0] + (base0 - rpos["pelvis"]))
     ik.reset(q0)
     dt = 1.0 / m.fps
@@ -348,6 +348,20 @@ def _arm(
     if float(arm.get("elbow_cost", 0.1)) > 0:
         tracked[arm["elbow"]] = el_t
     return traj, tracked
+
+
+def _posture_costs(robot: Robot, default: float) -> np.ndarray:
+    """Per-DOF posture weights (nv,): ``default`` unless the mapping's ``posture_cost`` names the joint.
+
+    Redundant joints (an arm's twist with a straight elbow, the head's yaw with a position-only head
+    target) are otherwise free to drift; a stronger pull keeps the reference poses well defined.
+    """
+    cost = np.full(robot.model.nv, default)
+    if robot.floating:
+        cost[:6] = 0.0  # the base follows the pelvis task
+    for j, c in robot.mapping.get("posture_cost", {}).items():
+        cost[robot._dadr[robot.joints.index(j)]] = float(c)
+    return cost
 
 
 def _straight_forearm(robot: Robot, arm: dict) -> float:

@@ -1,0 +1,113 @@
+"""``lfdkit gpcca fit|imitate`` (paper 000)."""
+
+from __future__ import annotations
+
+import argparse
+
+from lfdkit.cli.common import scale_arg
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("gpcca", help="paper 000: imitation through a shared GPLVM latent space (GPCCA)")
+    s = p.add_subparsers(dest="gpcca_command", metavar="ACTION")
+    s.required = True
+    q = s.add_parser("fit", help="learn a GPCCA model from a human motion and its reference retargeting")
+    q.add_argument("--motion", required=True)
+    q.add_argument("--asf")
+    q.add_argument("--scale")
+    q.add_argument("--robot", required=True, help="humanoid: nao, hoap2, humanoid_cmu or a model file")
+    q.add_argument("--mapping")
+    q.add_argument("--model", choices=("decomposed", "comprehensive"), default="decomposed")
+    q.add_argument("--start", type=int, default=0, help="first training frame (at --fps)")
+    q.add_argument("--frames", type=int, default=37, help="training frames (37 at 30 Hz = one walking cycle)")
+    q.add_argument("--fps", type=float, default=30.0)
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--out", required=True, help="model file (.npz)")
+    q.add_argument("--report")
+    q.set_defaults(func=_fit)
+    q = s.add_parser("imitate", help="human motion -> robot commands through a fitted model")
+    q.add_argument("--model", required=True)
+    q.add_argument("--motion", required=True)
+    q.add_argument("--asf")
+    q.add_argument("--scale")
+    q.add_argument("--robot", help="checked against the model's robot (default: the model's)")
+    q.add_argument("--mapping")
+    q.add_argument("--out", required=True, help="trajectory (.npz, .csv, .json, .yaml)")
+    q.add_argument("--video")
+    q.add_argument("--plot", help="latent certainty maps (PNG)")
+    q.add_argument("--report")
+    q.set_defaults(func=_imitate)
+
+
+def _fit(args: argparse.Namespace) -> int:
+    import time
+
+    from lfdkit.motion.io import load_motion
+    from lfdkit.report import write_report
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.gpcca import GPCCA, paired_data
+
+    robot = load_robot(args.robot, args.mapping)
+    motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
+    data = paired_data(motion, robot, fps=args.fps, start=args.start, frames=args.frames)
+    t = time.perf_counter()
+    model = GPCCA(args.model, seed=args.seed).fit(data, robot)
+    wall = time.perf_counter() - t
+    model.save(args.out)
+    out = model.infer(data.human)
+    metrics = {
+        "frames": data.human.shape[0],
+        "components": [c.name for c in model.components_],
+        "fit_s": round(wall, 3),
+        "train_human_wsse_mean": float(model.weighted_sse(out["human"], data.human, "human").mean()),
+        "train_robot_wsse_mean": float(model.weighted_sse(out["robot"], data.robot, "robot").mean()),
+        "log_likelihood": [c.model.log_likelihood_ for c in model.components_],
+    }
+    write_report(
+        args.report,
+        "gpcca",
+        {
+            "motion": args.motion,
+            "robot": robot.name,
+            "model": args.model,
+            "start": args.start,
+            "frames": args.frames,
+            "fps": args.fps,
+        },
+        metrics,
+    )
+    print(
+        f"fitted a {args.model} GPCCA model ({len(model.components_)} latent spaces) on {metrics['frames']} "
+        f"frames in {wall:.1f} s; wrote {args.out}"
+    )
+    return 0
+
+
+def _imitate(args: argparse.Namespace) -> int:
+    from lfdkit.motion.io import load_motion
+    from lfdkit.report import write_report
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.gpcca import GPCCA, evaluate
+
+    model = GPCCA.load(args.model)
+    robot = load_robot(args.robot or model.robot_, args.mapping)
+    motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
+    traj, metrics, extra = evaluate(model, motion, robot)
+    traj.save(args.out)
+    if args.plot:
+        from lfdkit.viz.gpcca_plots import plot_certainty_maps
+
+        plot_certainty_maps(model, args.plot, extra["inference"]["latent"])
+    if args.video:
+        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.viz.motion_plot import render_skeleton_frames
+
+        frames = side_by_side(render_skeleton_frames(motion, (320, 240), fps=traj.fps), render_trajectory(robot, traj))
+        write_video(frames, args.video, traj.fps)
+    write_report(args.report, "gpcca", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics)
+    print(
+        f"imitated {metrics['frames']} frames: joint RMSE {metrics['joint_rmse_deg']:.2f} deg vs reference "
+        f"retargeting, {metrics['gated_frames']} gated frames, p99 {metrics['latency_ms_p99']:.3f} ms/frame; "
+        f"wrote {args.out}"
+    )
+    return 0

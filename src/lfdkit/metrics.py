@@ -1,0 +1,34 @@
+"""Shared metrics: joint RMSE, variance-weighted SSE (paper 000, Eq. 14), latency percentiles."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = ["joint_rmse_deg", "weighted_sse", "latency_ms"]
+
+
+def joint_rmse_deg(Q: np.ndarray, Q_ref: np.ndarray) -> float:
+    """Root-mean-square joint-angle error over frames and joints, degrees. Q, Q_ref: (T, n) radians."""
+    return float(np.rad2deg(np.sqrt(np.mean((np.asarray(Q) - np.asarray(Q_ref)) ** 2))))
+
+
+def weighted_sse(est: np.ndarray, true: np.ndarray, var: np.ndarray) -> np.ndarray:
+    """Per-frame sum over DOFs of squared errors divided by each DOF's variance (Eq. 14), shape (T,)."""
+    v = np.where(np.asarray(var) > 1e-12, var, 1.0)
+    return np.sum((np.asarray(est) - np.asarray(true)) ** 2 / v, axis=1)
+
+
+def latency_ms(fn: Callable[[np.ndarray], object], frames: np.ndarray, warmup: int = 20) -> dict[str, float]:
+    """Per-call latency of ``fn(frame)`` over ``frames`` (after ``warmup`` calls): p50, p99, mean in ms."""
+    for f in frames[: min(warmup, len(frames))]:
+        fn(f)
+    ts = np.empty(len(frames))
+    for i, f in enumerate(frames):
+        t = time.perf_counter()
+        fn(f)
+        ts[i] = time.perf_counter() - t
+    ts *= 1e3
+    return {"p50": float(np.percentile(ts, 50)), "p99": float(np.percentile(ts, 99)), "mean": float(ts.mean())}

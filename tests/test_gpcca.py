@@ -1,0 +1,209 @@
+"""GPCCA (paper 000): fit, imitate, certainty, gating, limits, persistence, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from lfdkit.cli import main
+from lfdkit.errors import DataError, InvalidArgument, LfdError
+from lfdkit.motion.synth import synth
+from lfdkit.robots import load_robot
+from lfdkit.systems.gpcca import GPCCA, ImitationController, evaluate, human_observation, paired_data
+
+
+@pytest.fixture(scope="module")
+def setup():
+    robot = load_robot("nao")
+    walk = synth("walk", seed=2, duration=5.0, height=1.75, speed=1.0)
+    train = paired_data(walk, robot, fps=30.0, start=30, frames=37)
+    models = {k: GPCCA(k, max_iter=300).fit(train, robot) for k in ("decomposed", "comprehensive")}
+    return robot, walk, train, models
+
+
+def test_fits_and_imitates_training_and_new_frames(setup):
+    robot, walk, train, models = setup
+    for kind, g in models.items():
+        assert len(g.components_) == (5 if kind == "decomposed" else 1)
+        out = g.infer(train.human)
+        assert np.rad2deg(np.sqrt(np.mean((out["robot"] - train.robot) ** 2))) < 1.0  # training frames
+    from lfdkit.motion.ops import trim
+
+    steady = trim(walk, 96)  # after the 0.6 s start-up ramp: four seconds of walking, mostly unseen frames
+    traj, metrics, extra = evaluate(models["decomposed"], steady, robot)
+    ref = extra["reference"].positions
+    mean_pose = np.rad2deg(np.sqrt(np.mean((ref - train.robot.mean(0)) ** 2)))
+    assert metrics["joint_rmse_deg_raw"] < 4.5 and metrics["joint_rmse_deg_raw"] < 0.5 * mean_pose
+    assert metrics["joint_limit_violations"] == 0
+    assert traj.n_frames == metrics["frames"] == 127
+    assert robot.limit_violations(traj.positions) == 0
+
+
+def test_certainty_higher_at_training_points(setup):
+    _, _, train, models = setup
+    comp = models["decomposed"].components_[0]
+    X = comp.model.X_
+    c_train = 1.0 / (comp.forward(X, 0)[1] + comp.forward(X, 1)[1])
+    far = X.mean(0) + 8 * X.std(0)
+    c_far = 1.0 / (comp.forward(far[None], 0)[1] + comp.forward(far[None], 1)[1])
+    assert c_train.min() > 5 * c_far[0]
+    assert c_far[0] == pytest.approx(comp.prior_certainty, rel=0.05)
+
+
+def test_step_equals_batch_inference(setup):
+    _, _, train, models = setup
+    g = models["decomposed"]
+    out = g.infer(train.human[:10])
+    for t in range(10):
+        r, c, _ = g.step(train.human[t])
+        np.testing.assert_allclose(r, out["robot"][t], atol=1e-10)
+        np.testing.assert_allclose(c, out["certainty"][t], rtol=1e-4)
+
+
+def test_gating_holds_the_pose_on_an_out_of_distribution_frame(setup):
+    _, _, train, models = setup
+    g = models["decomposed"]
+    ctl = ImitationController(g, gain=1.0)
+    for h in train.human[:5]:
+        q_before, _ = ctl.step(h)
+    odd = train.human[5].copy()
+    odd += 3.0  # every joint three radians off: no training pose is like it
+    q, info = ctl.step(odd)
+    assert info["gated"].sum() >= 4 and ctl.gated_frames == 1
+    for c in np.flatnonzero(info["gated"]):
+        cols = g.components_[c].rcols
+        np.testing.assert_allclose(q[cols], q_before[cols], atol=1e-12)  # the last confident command is held
+
+
+def test_output_never_violates_limits(setup):
+    robot, _, train, models = setup
+    ctl = ImitationController(models["comprehensive"])
+    rng = np.random.default_rng(0)
+    H = train.human + rng.normal(0, 0.5, train.human.shape)  # noisy pose estimates
+    Q, _, _ = ctl.run(H)
+    assert robot.limit_violations(Q) == 0
+    step = np.abs(np.diff(Q, axis=0))
+    assert np.all(step <= robot.velocity_limits / 30.0 + 1e-12)
+
+
+def test_saved_model_reloads_to_identical_output(setup, tmp_path):
+    _, _, train, models = setup
+    g = models["decomposed"]
+    g.save(tmp_path / "g.npz")
+    g2 = GPCCA.load(tmp_path / "g.npz")
+    np.testing.assert_array_equal(g2.infer(train.human)["robot"], g.infer(train.human)["robot"])
+    np.testing.assert_array_equal(g2.step(train.human[3])[0], g.step(train.human[3])[0])
+
+
+def test_bad_input(setup, tmp_path):
+    robot, walk, train, models = setup
+    with pytest.raises(DataError, match="trained for robot 'nao', not 'hoap2'"):
+        evaluate(models["decomposed"], walk, load_robot("hoap2"))
+    from lfdkit.motion import Motion
+
+    with pytest.raises(LfdError):
+        evaluate(models["decomposed"], Motion(np.zeros((5, 2, 3)), ["a", "b"], 30.0), robot)
+    with pytest.raises(DataError, match="need more frames than latent dimensions"):
+        GPCCA("comprehensive").fit(paired_data(walk, robot, frames=8), robot)
+    with pytest.raises(InvalidArgument, match="outside the clip"):
+        paired_data(walk, robot, start=100, frames=500)
+    with pytest.raises(DataError, match="lacks joints the model needs"):
+        human_observation(synth("wave", 0).copy(channel_names=["x.rx"], channels=np.zeros((1, 1))), train.human_names)
+
+
+def test_cli_fit_imitate(tmp_path):
+    from lfdkit.motion.io import save_motion
+
+    save_motion(synth("walk", seed=5, duration=4.0), tmp_path / "w.npz")
+    assert (
+        main(
+            [
+                "gpcca",
+                "fit",
+                "--motion",
+                str(tmp_path / "w.npz"),
+                "--robot",
+                "hoap2",
+                "--model",
+                "decomposed",
+                "--start",
+                "20",
+                "--out",
+                str(tmp_path / "m.npz"),
+                "--report",
+                str(tmp_path / "f.json"),
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "gpcca",
+                "imitate",
+                "--model",
+                str(tmp_path / "m.npz"),
+                "--motion",
+                str(tmp_path / "w.npz"),
+                "--out",
+                str(tmp_path / "t.npz"),
+                "--plot",
+                str(tmp_path / "l.png"),
+                "--report",
+                str(tmp_path / "i.json"),
+            ]
+        )
+        == 0
+    )
+    m = json.loads((tmp_path / "i.json").read_text())["metrics"]
+    for k in (
+        "frames",
+        "joint_rmse_deg",
+        "human_wsse_mean",
+        "robot_wsse_mean",
+        "certainty_mean",
+        "gated_frames",
+        "error_certainty_spearman",
+        "latency_ms_p50",
+        "latency_ms_p99",
+        "joint_limit_violations",
+    ):
+        assert k in m
+    assert m["joint_limit_violations"] == 0 and m["joint_rmse_deg"] < 5
+    assert (tmp_path / "l.png").read_bytes()[:4] == b"\x89PNG"
+    assert (
+        main(
+            [
+                "gpcca",
+                "imitate",
+                "--model",
+                str(tmp_path / "m.npz"),
+                "--motion",
+                str(tmp_path / "w.npz"),
+                "--robot",
+                "nao",
+                "--out",
+                str(tmp_path / "x.npz"),
+            ]
+        )
+        == 2
+    )
+    assert (
+        main(
+            [
+                "gpcca",
+                "fit",
+                "--motion",
+                str(tmp_path / "w.npz"),
+                "--robot",
+                "hoap2",
+                "--frames",
+                "900",
+                "--out",
+                str(tmp_path / "y.npz"),
+            ]
+        )
+        == 2
+    )
