@@ -97,6 +97,23 @@ def main() -> None:
             "latency_ms_p99_comprehensive": round(c["latency_ms_p99"], 4),
             "joint_limit_violations": d["joint_limit_violations"] + c["joint_limit_violations"],
         }
+        # Fig. 3 of the paper compares training-frame errors of models trained for 10 gradient iterations
+        for label, iters in (("converged", 1000), ("paper_10_iterations", 10)):
+            dm, cm = (
+                GPCCA("decomposed", max_iter=iters).fit(tr, robot),
+                GPCCA("comprehensive", max_iter=iters).fit(tr, robot),
+            )
+            od, oc = dm.infer(tr.human), cm.infer(tr.human)
+            summary[f"train_decomposed_lower_human_wsse_fraction_{label}"] = float(
+                np.mean(
+                    dm.weighted_sse(od["human"], tr.human, "human") < cm.weighted_sse(oc["human"], tr.human, "human")
+                )
+            )
+            summary[f"train_decomposed_lower_robot_wsse_fraction_{label}"] = float(
+                np.mean(
+                    dm.weighted_sse(od["robot"], tr.robot, "robot") < cm.weighted_sse(oc["robot"], tr.robot, "robot")
+                )
+            )
         summary["goal_rmse_le_4_deg"] = summary["decomposed_rmse_deg"] <= 4.0
         summary["beats_baselines"] = summary["decomposed_rmse_deg"] < min(
             summary["ridge_rmse_deg"], summary["nearest_neighbour_rmse_deg"]
