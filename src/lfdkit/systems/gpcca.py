@@ -23,7 +23,6 @@ import numpy as np
 
 from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 from lfdkit.latent import SharedGPLVM
-from lfdkit.latent.gplvm import _Space  # noqa: F401  (re-exported state type for persistence)
 from lfdkit.latent.kernels import RBF, Bias, Sum
 from lfdkit.metrics import weighted_sse
 from lfdkit.motion.motion import Motion
