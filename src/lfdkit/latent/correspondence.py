@@ -1,0 +1,144 @@
+"""Mapping between two latent spaces from corresponding points (paper 001, Alg. 1), and the
+maximum-likelihood intrinsic dimension (Levina & Bickel 2004).
+
+The homography / affine map is estimated by scikit-learn's ``RANSACRegressor`` around a small
+direct-linear-transform estimator written here (scikit-learn has none for projective maps).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lfdkit.errors import DataError, InvalidArgument
+
+__all__ = ["LatentMap", "fit_latent_map", "intrinsic_dimension"]
+
+
+def _dlt_class():
+    from sklearn.base import BaseEstimator, RegressorMixin
+
+    class _DLT(RegressorMixin, BaseEstimator):
+        """2-D projective (``kind="homography"``) or affine map fitted by least squares (a scikit-learn estimator)."""
+
+        def __init__(self, kind: str = "homography") -> None:
+            self.kind = kind
+
+        fit = _dlt_fit
+        predict = _dlt_predict
+
+        def score(self, X: np.ndarray, Y: np.ndarray) -> float:
+            return -float(np.mean(np.sum((self.predict(X) - Y) ** 2, 1)))
+
+    return _DLT
+
+
+def _dlt_fit(self, X: np.ndarray, Y: np.ndarray):
+    X, Y = np.asarray(X, float), np.asarray(Y, float)
+    # normalise both point sets (Hartley) for a well-conditioned solve
+    self.Tx, self.Ty = _norm(X), _norm(Y)
+    Xn, Yn = _apply(self.Tx, X), _apply(self.Ty, Y)
+    n = len(X)
+    if self.kind == "affine":
+        A = np.column_stack([Xn, np.ones(n)])
+        P, *_ = np.linalg.lstsq(A, Yn, rcond=None)
+        Hn = np.vstack([P.T, [0.0, 0.0, 1.0]])
+    else:
+        rows = []
+        for (x, y), (u, v) in zip(Xn, Yn, strict=True):
+            rows.append([-x, -y, -1, 0, 0, 0, u * x, u * y, u])
+            rows.append([0, 0, 0, -x, -y, -1, v * x, v * y, v])
+        _, _, Vt = np.linalg.svd(np.array(rows))
+        Hn = Vt[-1].reshape(3, 3)
+    H = np.linalg.solve(self.Ty, Hn @ self.Tx)
+    self.H_ = H / H[2, 2] if abs(H[2, 2]) > 1e-12 else H
+    return self
+
+
+def _dlt_predict(self, X: np.ndarray) -> np.ndarray:
+    return _apply(self.H_, np.asarray(X, float))
+
+
+def _norm(P: np.ndarray) -> np.ndarray:
+    c = P.mean(0)
+    s = np.sqrt(2) / max(float(np.mean(np.linalg.norm(P - c, axis=1))), 1e-12)
+    return np.array([[s, 0, -s * c[0]], [0, s, -s * c[1]], [0, 0, 1.0]])
+
+
+def _apply(H: np.ndarray, P: np.ndarray) -> np.ndarray:
+    Ph = np.column_stack([P, np.ones(len(P))]) @ H.T
+    w = Ph[:, 2:3]
+    w = np.where(np.abs(w) < 1e-12, 1e-12, w)
+    return Ph[:, :2] / w
+
+
+class LatentMap:
+    """A fitted map ``T`` between two 2-D latent spaces: ``apply(X)`` (M, 2) -> (M, 2)."""
+
+    def __init__(self, H: np.ndarray, kind: str, inliers: np.ndarray) -> None:
+        self.H, self.kind, self.inliers = np.asarray(H, float), kind, np.asarray(inliers, bool)
+
+    @property
+    def inlier_ratio(self) -> float:
+        return float(self.inliers.mean()) if self.inliers.size else 0.0
+
+    def apply(self, X: np.ndarray) -> np.ndarray:
+        return _apply(self.H, np.atleast_2d(np.asarray(X, float)))
+
+
+def fit_latent_map(
+    Xa: np.ndarray,
+    Xb: np.ndarray,
+    *,
+    kind: str = "homography",
+    threshold: float | None = None,
+    max_trials: int = 1000,
+    seed: int = 0,
+) -> LatentMap:
+    """RANSAC estimate of the map from latent points ``Xa`` (N, 2) to their correspondents ``Xb`` (N, 2).
+
+    threshold : inlier distance in ``Xb`` units (default: the median absolute deviation of ``Xb``, as
+        scikit-learn does); max_trials : RANSAC iterations.
+    """
+    from sklearn.linear_model import RANSACRegressor
+
+    if kind not in ("homography", "affine"):
+        raise InvalidArgument(f"map kind must be 'homography' or 'affine', got {kind!r}")
+    Xa, Xb = np.asarray(Xa, float), np.asarray(Xb, float)
+    if Xa.ndim != 2 or Xa.shape[1] != 2 or Xa.shape != Xb.shape:
+        raise DataError(f"need two (N, 2) arrays of corresponding latent points, got {Xa.shape} and {Xb.shape}")
+    need = 4 if kind == "homography" else 3
+    if len(Xa) < need:
+        raise DataError(f"a {kind} needs at least {need} correspondences, got {len(Xa)}")
+    for name, P in (("source", Xa), ("target", Xb)):
+        c = P - P.mean(0)
+        sv = np.linalg.svd(c, compute_uv=False)
+        if sv[-1] < 1e-9 * max(sv[0], 1e-12):
+            raise DataError(f"the {name} latent points are collinear (or all equal): a {kind} is not determined")
+    r = RANSACRegressor(
+        _dlt_class()(kind),
+        min_samples=need,
+        residual_threshold=threshold,
+        max_trials=max_trials,
+        random_state=seed,
+        loss=lambda y, p: np.linalg.norm(y - p, axis=1),
+    )
+    try:
+        r.fit(Xa, Xb)
+    except ValueError as e:
+        raise DataError(f"RANSAC found no consistent {kind}: {e}") from None
+    return LatentMap(r.estimator_.H_, kind, r.inlier_mask_)
+
+
+def intrinsic_dimension(Y: np.ndarray, k: int = 10) -> float:
+    """Levina-Bickel maximum-likelihood estimate of the intrinsic dimension of the rows of Y (N, D)."""
+    from sklearn.neighbors import NearestNeighbors
+
+    Y = np.unique(np.asarray(Y, float), axis=0)  # repeated rows (held poses) would give zero distances
+    if len(Y) <= k + 1:
+        raise DataError(f"intrinsic dimension with k={k} needs more than {k + 1} points, got {len(Y)}")
+    d, _ = NearestNeighbors(n_neighbors=k + 1).fit(Y).kneighbors(Y)
+    d = d[:, 1:]  # drop the point itself
+    d = np.maximum(d, 1e-9 * max(float(d.max()), 1e-12))
+    logs = np.log(d[:, -1:] / d[:, :-1])
+    m = (k - 1) / np.maximum(logs.sum(1), 1e-12)
+    return float(np.mean(m))

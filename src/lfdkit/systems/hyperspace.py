@@ -1,0 +1,270 @@
+"""Paper 001: latent hyperspace for human-robot collaboration (work in progress, see issue 6).
+
+Status: the training, mapping and reproduction pipeline below runs end to end; its errors are far
+from the paper's (ERROR_Traj about 0.2-0.3 m on procedural actions against the paper's 0.04-0.09 m)
+and there is no CLI, HRC scene or benchmark yet.
+
+1. training actions: human arm demonstrations and the robot's poses for the same frames from
+   kinesthetic pairing (``arm`` retargeting) (:func:`paired_actions`);
+2. one GPLVM per agent (human ``arm_xyz`` 9-D; robot arm joints), 2-D latents (:class:`Hyperspace`);
+3. a RANSAC homography T from the human latent to the robot latent on corresponding frames (Alg. 1);
+4. INV-Tr: a grid of robot configurations within the joint limits projected into the robot latent,
+   kept where the GPLVM reproduces them, then scattered-data interpolation latent -> joints;
+5. novel actions: human trajectory -> human latent -> T -> robot latent -> INV-Tr -> joints, scored by
+   ERROR_Traj (Eq. 15) and ERROR_Latent (Eq. 16) (:meth:`Hyperspace.reproduce`).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from lfdkit.errors import DataError, InvalidArgument, ModelFileError
+from lfdkit.latent import GPLVM
+from lfdkit.latent.correspondence import LatentMap, fit_latent_map, intrinsic_dimension
+from lfdkit.motion.motion import Motion
+from lfdkit.motion.ops import arm_xyz, resample
+from lfdkit.robots.retarget import retarget
+from lfdkit.robots.robot import Robot
+
+__all__ = ["Action", "paired_actions", "Hyperspace"]
+
+MODEL_KIND = "Hyperspace"
+_PARAMS = ("hyper", "map_kind", "ransac_threshold", "ransac_trials", "grid_steps", "max_iter", "max_frames", "seed")
+
+
+@dataclass
+class Action:
+    """One demonstration: human arm (T, 9) metres, robot arm joints (T, k) rad, end-effector target (T, 3)."""
+
+    name: str
+    human: np.ndarray
+    robot: np.ndarray
+    ee_target: np.ndarray
+
+
+def paired_actions(
+    motions: list[Motion], robot: Robot, *, side: str = "right", fps: float = 30.0, names: list[str] | None = None
+) -> list[Action]:
+    """Kinesthetic pairing of each motion (``arm`` mode retargeting) into training actions."""
+    arm = robot.mapping.get("arms", {}).get(side)
+    if arm is None:
+        raise InvalidArgument(f"robot {robot.name!r} has no {side} arm in its mapping")
+    idx = robot.joint_index(arm["joints"])
+    out = []
+    for i, m in enumerate(motions):
+        mm = resample(m, fps) if abs(m.fps - fps) > 1e-9 else m
+        res = retarget(mm, robot, mode="arm", side=side, fps=fps)
+        out.append(
+            Action(
+                names[i] if names else m.source.get("synth", {}).get("kind", f"action{i}"),
+                arm_xyz(mm, side),
+                res.trajectory.positions[:, idx],
+                res.targets[arm["end_effector"]],
+            )
+        )
+    return out
+
+
+class Hyperspace:
+    """Human and robot latent spaces, the RANSAC map between them, and INV-Tr.
+
+    Parameters
+    ----------
+    hyper : "learned" (ML-II kernel hyperparameters) or "paper" (alpha = 1, gamma = 2 fixed: RBF variance 1,
+        lengthscale 1/sqrt(2); the noise is still learned)
+    map_kind : "homography" or "affine"; ransac_threshold, ransac_trials : RANSAC settings
+    grid_steps : values per joint in the INV-Tr grid (within the joint limits)
+    max_frames : the GPLVMs are fitted on at most this many evenly spaced training frames (exact GPs
+        cost O(N^3); thirty 3-s actions at 30 Hz are 2700 frames)
+    """
+
+    def __init__(
+        self,
+        *,
+        hyper: str = "learned",
+        map_kind: str = "homography",
+        ransac_threshold: float | None = None,
+        ransac_trials: int = 1000,
+        grid_steps: int = 6,
+        max_iter: int = 500,
+        max_frames: int = 600,
+        seed: int = 0,
+    ) -> None:
+        if hyper not in ("learned", "paper"):
+            raise InvalidArgument(f"hyper must be 'learned' or 'paper', got {hyper!r}")
+        self.hyper, self.map_kind = hyper, map_kind
+        self.ransac_threshold, self.ransac_trials = ransac_threshold, ransac_trials
+        self.grid_steps, self.max_iter, self.seed = grid_steps, max_iter, seed
+        self.max_frames = max_frames
+
+    def _gplvm(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:
+        m = GPLVM(2, max_iter=self.max_iter, seed=self.seed, n_restarts=1 if self.hyper == "paper" else 2)
+        if self.hyper == "paper":
+            orig = m._fresh_kernel
+
+            def paper_kernel():
+                from lfdkit.latent.kernels import RBF
+
+                return RBF(2, 1.0, 1.0 / np.sqrt(2.0), ard=False, fixed=("variance", "lengthscale0"))
+
+            m._fresh_kernel = paper_kernel  # type: ignore[method-assign]
+            m.fit(Y, X_init)
+            m._fresh_kernel = orig  # type: ignore[method-assign]
+            return m
+        return m.fit(Y, X_init)
+
+    def fit(self, actions: list[Action], robot: Robot, side: str = "right") -> Hyperspace:
+        if not actions:
+            raise DataError("no training actions")
+        H = np.concatenate([a.human for a in actions])
+        R = np.concatenate([a.robot for a in actions])
+        if len(H) > self.max_frames:
+            rows = np.linspace(0, len(H) - 1, self.max_frames).round().astype(int)
+            H, R = H[rows], R[rows]
+        arm = robot.mapping["arms"][side]
+        self.robot_, self.side_, self.joints_ = robot.name, side, list(arm["joints"])
+        idx = robot.joint_index(self.joints_)
+        self.lower_, self.upper_ = robot.lower[idx], robot.upper[idx]
+        self.actions_ = [a.name for a in actions]
+        self.action_frames_ = np.array([len(a.human) for a in actions])
+        # constant columns (a shoulder that never moves in the body frame, a gripper) carry no information
+        self.hcols_ = np.flatnonzero(H.std(0) > 1e-9)
+        self.rcols_ = np.flatnonzero(R.std(0) > 1e-9)
+        self.hconst_, self.rconst_ = H.mean(0), R.mean(0)
+        self.intrinsic_dim_ = {
+            "human": intrinsic_dimension(H[:, self.hcols_]),
+            "robot": intrinsic_dimension(R[:, self.rcols_]),
+        }
+        self.human_model_ = self._gplvm(H[:, self.hcols_])
+        # the robot's latent points start from the human's for the same frames (the frames correspond), so
+        # the two spaces come out alike and the RANSAC map between them is close to a similarity
+        self.robot_model_ = self._gplvm(R[:, self.rcols_], self.human_model_.X_)
+        self.human_model_.fit_inverse(0)
+        self.robot_model_.fit_inverse(0)
+        self.map_ = fit_latent_map(
+            self.human_model_.X_,
+            self.robot_model_.X_,
+            kind=self.map_kind,
+            threshold=self.ransac_threshold,
+            max_trials=self.ransac_trials,
+            seed=self.seed,
+        )
+        self._build_inv_tr(robot, idx)
+        return self
+
+    # ------------------------------------------------------------------ INV-Tr
+    def _build_inv_tr(self, robot: Robot, idx: list[int]) -> None:
+        lo = np.maximum(self.lower_, -np.pi)
+        hi = np.minimum(self.upper_, np.pi)
+        axes = [
+            np.linspace(a, b, self.grid_steps) if j in self.rcols_ else np.array([self.rconst_[j]])
+            for j, (a, b) in enumerate(zip(lo, hi, strict=True))
+        ]
+        full = np.array(list(itertools.product(*axes)))
+        grid = full[:, self.rcols_]
+        # keep configurations the robot GPLVM reproduces (they lie on the learned manifold), plus the
+        # training configurations themselves
+        X = self.robot_model_.project(grid, 0, refine=False)
+        rec = self.robot_model_.predict(X, 0, return_var=False)
+        err = np.linalg.norm((rec - grid) / self.robot_model_.spaces_[0].std, axis=1)
+        R_train = self.robot_model_.spaces_[0].Yn * self.robot_model_.spaces_[0].std + self.robot_model_.spaces_[0].mean
+        keep = err < np.percentile(err, 5)
+        train_full = np.tile(self.rconst_, (len(R_train), 1))
+        train_full[:, self.rcols_] = R_train
+        self.grid_q_ = np.concatenate([full[keep], train_full])
+        self.grid_x_ = np.concatenate([X[keep], self.robot_model_.X_])
+        self.grid_size_ = int(len(grid))
+
+    def inv_tr(self, X: np.ndarray, k: int = 4) -> np.ndarray:
+        """Robot latent points (M, 2) -> joint angles (M, k_joints): inverse-distance interpolation of the
+        k nearest INV-Tr grid pairs (scipy KD-tree), clipped to the joint limits."""
+        from scipy.spatial import cKDTree
+
+        if not hasattr(self, "_tree"):
+            self._tree = cKDTree(self.grid_x_)
+        d, i = self._tree.query(np.atleast_2d(X), k=k)
+        w = 1.0 / np.maximum(d, 1e-9)
+        q = np.sum(self.grid_q_[i] * w[..., None], 1) / w.sum(1, keepdims=True)
+        return np.clip(q, self.lower_, self.upper_)
+
+    # ------------------------------------------------------------------ reproduction
+    def reproduce(self, human_arm: np.ndarray) -> dict[str, np.ndarray]:
+        """Human arm trajectory (T, 9) -> human latent, mapped robot latent, robot joints (T, k)."""
+        human_arm = np.atleast_2d(np.asarray(human_arm, float))
+        if human_arm.shape[1] != 9:
+            raise DataError(f"human arm observations must be (T, 9), got {human_arm.shape}")
+        xa = self.human_model_.project(human_arm[:, self.hcols_], 0, max_iter=50)
+        xr = self.map_.apply(xa)
+        return {"human_latent": xa, "robot_latent": xr, "joints": self.inv_tr(xr)}
+
+    def errors(
+        self, out: dict[str, np.ndarray], robot: Robot, ee_target: np.ndarray, robot_joints: np.ndarray
+    ) -> dict[str, float]:
+        """ERROR_Traj (mean end-effector distance to the shoulder-aligned, scaled human wrist, metres) and
+        ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own)."""
+        arm = robot.mapping["arms"][self.side_]
+        q = np.tile(robot.neutral, (len(out["joints"]), 1))
+        q[:, robot.joint_index(self.joints_)] = out["joints"]
+        ee = robot.fk(q, [arm["end_effector"]])[:, 0]
+        err_traj = float(np.mean(np.linalg.norm(ee - ee_target, axis=1)))
+        own = self.robot_model_.project(np.asarray(robot_joints)[:, self.rcols_], 0, max_iter=50)
+        S = np.cov(self.robot_model_.X_.T)
+        d = out["robot_latent"] - own
+        maha = np.sqrt(np.einsum("ti,ij,tj->t", d, np.linalg.inv(S), d))
+        return {"error_traj_m": err_traj, "error_latent": float(maha.mean())}
+
+    # ------------------------------------------------------------------ files
+    def save(self, path) -> None:
+        from lfdkit.latent.modelio import save_model
+
+        arrays: dict[str, np.ndarray] = {
+            "H": self.map_.H,
+            "inliers": self.map_.inliers,
+            "grid_q": self.grid_q_,
+            "grid_x": self.grid_x_,
+            "lower": self.lower_,
+            "upper": self.upper_,
+            "action_frames": self.action_frames_,
+            "hcols": self.hcols_,
+            "rcols": self.rcols_,
+            "hconst": self.hconst_,
+            "rconst": self.rconst_,
+        }
+        meta: dict[str, Any] = {k: getattr(self, k) for k in _PARAMS}
+        for tag, m in (("human", self.human_model_), ("robot", self.robot_model_)):
+            a, mm = m._state()
+            arrays.update({f"{tag}/{k}": v for k, v in a.items()})
+            meta[f"{tag}_model"] = mm
+        meta.update(
+            robot=self.robot_,
+            side=self.side_,
+            joints=self.joints_,
+            actions=self.actions_,
+            intrinsic_dim=self.intrinsic_dim_,
+            grid_size=self.grid_size_,
+        )
+        save_model(path, MODEL_KIND, arrays, meta)
+
+    @classmethod
+    def load(cls, path) -> Hyperspace:
+        from lfdkit.latent.modelio import load_model
+
+        a, meta = load_model(path, MODEL_KIND)
+        try:
+            h = cls(**{k: meta[k] for k in _PARAMS})
+            for tag in ("human", "robot"):
+                sub = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith(f"{tag}/")}
+                setattr(h, f"{tag}_model_", GPLVM._from_state(sub, meta[f"{tag}_model"]))
+            h.map_ = LatentMap(a["H"], meta["map_kind"], a["inliers"])
+            h.grid_q_, h.grid_x_, h.lower_, h.upper_ = a["grid_q"], a["grid_x"], a["lower"], a["upper"]
+            h.action_frames_ = a["action_frames"]
+            h.hcols_, h.rcols_, h.hconst_, h.rconst_ = a["hcols"], a["rcols"], a["hconst"], a["rconst"]
+            h.robot_, h.side_, h.joints_, h.actions_ = meta["robot"], meta["side"], meta["joints"], meta["actions"]
+            h.intrinsic_dim_, h.grid_size_ = meta["intrinsic_dim"], meta["grid_size"]
+        except (KeyError, TypeError, ValueError) as e:
+            raise ModelFileError(f"{path}: inconsistent Hyperspace file ({e})") from None
+        return h

@@ -1,0 +1,59 @@
+"""RANSAC latent-space maps and the intrinsic-dimension estimate (paper 001 building blocks)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lfdkit.errors import DataError, InvalidArgument
+from lfdkit.latent.correspondence import fit_latent_map, intrinsic_dimension
+
+H_TRUE = np.array([[1.2, 0.3, 0.5], [-0.2, 0.9, -1.0], [0.05, 0.02, 1.0]])
+
+
+def _project(H, A):
+    P = np.column_stack([A, np.ones(len(A))]) @ H.T
+    return P[:, :2] / P[:, 2:]
+
+
+def test_homography_recovered_despite_outliers():
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(200, 2))
+    B = _project(H_TRUE, A)
+    B[:30] += rng.normal(0, 3, (30, 2))  # 15 % gross outliers
+    m = fit_latent_map(A, B, threshold=0.05)
+    np.testing.assert_allclose(m.H / m.H[2, 2], H_TRUE, atol=1e-9)
+    assert m.inlier_ratio == pytest.approx(170 / 200, abs=0.01)
+    np.testing.assert_allclose(m.apply(A[50:60]), B[50:60], atol=1e-9)
+
+
+def test_affine_option():
+    rng = np.random.default_rng(1)
+    A = rng.normal(size=(50, 2))
+    M = np.array([[0.7, -0.4, 2.0], [0.3, 1.1, -0.5], [0, 0, 1]])
+    m = fit_latent_map(A, _project(M, A), kind="affine")
+    np.testing.assert_allclose(m.H, M, atol=1e-9)
+
+
+def test_degenerate_inputs():
+    with pytest.raises(DataError, match="at least 4 correspondences"):
+        fit_latent_map(np.zeros((3, 2)), np.zeros((3, 2)))
+    t = np.linspace(0, 1, 20)
+    line = np.column_stack([t, 2 * t])
+    with pytest.raises(DataError, match="collinear"):
+        fit_latent_map(line, np.random.default_rng(0).normal(size=(20, 2)))
+    with pytest.raises(InvalidArgument, match="homography' or 'affine"):
+        fit_latent_map(line, line, kind="spline")
+    with pytest.raises(DataError, match="two \\(N, 2\\) arrays"):
+        fit_latent_map(np.zeros((10, 3)), np.zeros((10, 3)))
+
+
+def test_intrinsic_dimension():
+    rng = np.random.default_rng(0)
+    t = rng.uniform(0, 6, 600)
+    helix = np.column_stack([np.cos(t), np.sin(t), 0.3 * t])
+    assert intrinsic_dimension(helix) == pytest.approx(1.0, abs=0.25)
+    flat3 = rng.normal(size=(800, 3)) @ rng.normal(size=(3, 9))
+    assert intrinsic_dimension(flat3) == pytest.approx(3.0, abs=0.6)
+    held = np.repeat(helix[:100], 5, axis=0)  # repeated rows do not break it
+    assert np.isfinite(intrinsic_dimension(held))

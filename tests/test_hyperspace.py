@@ -1,0 +1,51 @@
+"""Paper 001 pipeline (work in progress): training, RANSAC map, INV-Tr, reproduction, persistence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lfdkit.errors import DataError
+from lfdkit.motion.synth import ARM_ACTIONS, synth
+from lfdkit.robots import load_robot
+from lfdkit.systems.hyperspace import Hyperspace, paired_actions
+
+
+@pytest.fixture(scope="module")
+def trained():
+    robot = load_robot("jaco")
+    acts = paired_actions([synth(k, s) for k in ARM_ACTIONS for s in (1, 2)], robot)
+    return robot, acts, Hyperspace(max_frames=300, grid_steps=5).fit(acts, robot)
+
+
+def test_training_actions_are_reproduced(trained):
+    robot, acts, hs = trained
+    assert hs.map_.inlier_ratio > 0.6
+    errs = [hs.errors(hs.reproduce(a.human), robot, a.ee_target, a.robot)["error_traj_m"] for a in acts]
+    assert np.median(errs) < 0.15
+    # a wrong map (identity instead of RANSAC's) reproduces much worse
+    from lfdkit.latent.correspondence import LatentMap
+
+    good = hs.map_
+    hs.map_ = LatentMap(np.diag([-1.0, -1.0, 1.0]), "homography", good.inliers)
+    bad = [hs.errors(hs.reproduce(a.human), robot, a.ee_target, a.robot)["error_traj_m"] for a in acts]
+    hs.map_ = good
+    assert np.median(bad) > 1.5 * np.median(errs)
+
+
+def test_inv_tr_stays_in_limits_and_round_trips(trained, tmp_path):
+    robot, acts, hs = trained
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(50, 2)) * 3
+    q = hs.inv_tr(X)
+    assert np.all(q >= hs.lower_ - 1e-12) and np.all(q <= hs.upper_ + 1e-12)
+    hs.save(tmp_path / "h.npz")
+    h2 = Hyperspace.load(tmp_path / "h.npz")
+    np.testing.assert_array_equal(h2.inv_tr(X), q)
+    np.testing.assert_allclose(h2.reproduce(acts[0].human)["joints"], hs.reproduce(acts[0].human)["joints"])
+
+
+def test_bad_input(trained):
+    _, _, hs = trained
+    with pytest.raises(DataError, match=r"\(T, 9\)"):
+        hs.reproduce(np.zeros((5, 6)))
