@@ -23,6 +23,7 @@ from lfdkit.errors import InvalidArgument
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.ops import resample
 from lfdkit.robots.ik import IKSolver, IKTask
+from lfdkit.robots.mapping import HUMAN_FRAMES
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
@@ -164,22 +165,7 @@ def retarget(
 def _full(
     m: Motion, robot: Robot, iterations: int, vlim: bool
 ) -> tuple[JointTrajectory, dict[str, np.ndarray], list[str]]:
-    need = [
-        "pelvis",
-        "l_hip",
-        "r_hip",
-        "l_knee",
-        "r_knee",
-        "l_ankle",
-        "r_ankle",
-        "l_shoulder",
-        "r_shoulder",
-        "l_elbow",
-        "r_elbow",
-        "l_wrist",
-        "r_wrist",
-        "head",
-    ]
+    need = [lm for lm in HUMAN_FRAMES if lm not in ("torso", "neck")]  # torso/neck are optional
     _check_motion(m, need)
     mp = robot.mapping
     fr = mp["frames"]
