@@ -33,7 +33,25 @@ from lfdkit.robots.robot import Robot
 __all__ = ["Action", "paired_actions", "Hyperspace"]
 
 MODEL_KIND = "Hyperspace"
-_PARAMS = ("hyper", "map_kind", "ransac_threshold", "ransac_trials", "grid_steps", "max_iter", "max_frames", "seed")
+_PARAMS = (
+    "hyper",
+    "map_kind",
+    "ransac_threshold",
+    "ransac_trials",
+    "grid_steps",
+    "max_iter",
+    "max_frames",
+    "normalize",
+    "seed",
+)
+
+
+def normalized_arm(X: np.ndarray) -> np.ndarray:
+    """(T, 9) shoulder/elbow/wrist -> (T, 9) relative to the shoulder, in units of the median arm length."""
+    sh, el, wr = X[:, :3], X[:, 3:6], X[:, 6:]
+    length = float(np.median(np.linalg.norm(el - sh, axis=1) + np.linalg.norm(wr - el, axis=1)))
+    rel = np.concatenate([np.zeros_like(sh), el - sh, wr - sh], axis=1)
+    return rel / max(length, 1e-9)
 
 
 @dataclass
@@ -80,6 +98,8 @@ class Hyperspace:
     grid_steps : values per joint in the INV-Tr grid (within the joint limits)
     max_frames : the GPLVMs are fitted on at most this many evenly spaced training frames (exact GPs
         cost O(N^3); thirty 3-s actions at 30 Hz are 2700 frames)
+    normalize : express the human arm relative to its shoulder in units of the person's arm length, so
+        demonstrators of different sizes share one latent space (``False``: the paper's raw 9-D vector)
     """
 
     def __init__(
@@ -92,6 +112,7 @@ class Hyperspace:
         grid_steps: int = 6,
         max_iter: int = 500,
         max_frames: int = 600,
+        normalize: bool = True,
         seed: int = 0,
     ) -> None:
         if hyper not in ("learned", "paper"):
@@ -100,6 +121,7 @@ class Hyperspace:
         self.ransac_threshold, self.ransac_trials = ransac_threshold, ransac_trials
         self.grid_steps, self.max_iter, self.seed = grid_steps, max_iter, seed
         self.max_frames = max_frames
+        self.normalize = normalize
 
     def _gplvm(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:
         m = GPLVM(2, max_iter=self.max_iter, seed=self.seed, n_restarts=1 if self.hyper == "paper" else 2)
@@ -117,10 +139,13 @@ class Hyperspace:
             return m
         return m.fit(Y, X_init)
 
+    def _human(self, X: np.ndarray) -> np.ndarray:
+        return normalized_arm(X) if self.normalize else X
+
     def fit(self, actions: list[Action], robot: Robot, side: str = "right") -> Hyperspace:
         if not actions:
             raise DataError("no training actions")
-        H = np.concatenate([a.human for a in actions])
+        H = np.concatenate([self._human(a.human) for a in actions])
         R = np.concatenate([a.robot for a in actions])
         if len(H) > self.max_frames:
             rows = np.linspace(0, len(H) - 1, self.max_frames).round().astype(int)
@@ -197,7 +222,7 @@ class Hyperspace:
         human_arm = np.atleast_2d(np.asarray(human_arm, float))
         if human_arm.shape[1] != 9:
             raise DataError(f"human arm observations must be (T, 9), got {human_arm.shape}")
-        xa = self.human_model_.project(human_arm[:, self.hcols_], 0, max_iter=50)
+        xa = self.human_model_.project(self._human(human_arm)[:, self.hcols_], 0, max_iter=50)
         xr = self.map_.apply(xa)
         return {"human_latent": xa, "robot_latent": xr, "joints": self.inv_tr(xr)}
 
