@@ -49,3 +49,70 @@ def test_bad_input(trained):
     _, _, hs = trained
     with pytest.raises(DataError, match=r"\(T, 9\)"):
         hs.reproduce(np.zeros((5, 6)))
+
+
+def test_cli_fit_imitate(tmp_path):
+    import json
+
+    from lfdkit.cli import main
+    from lfdkit.motion.io import save_motion
+
+    assert (
+        main(
+            [
+                "hyperspace",
+                "fit",
+                "--robot",
+                "nao",
+                "--builtin-actions",
+                "2",
+                "--grid-steps",
+                "4",
+                "--out",
+                str(tmp_path / "h.npz"),
+                "--report",
+                str(tmp_path / "f.json"),
+            ]
+        )
+        == 0
+    )
+    f = json.loads((tmp_path / "f.json").read_text())["metrics"]
+    assert f["actions"] == 10 and 0 < f["ransac_inlier_ratio"] <= 1
+    save_motion(synth("reach_side", 55), tmp_path / "m.npz")
+    assert (
+        main(
+            [
+                "hyperspace",
+                "imitate",
+                "--model",
+                str(tmp_path / "h.npz"),
+                "--motion",
+                str(tmp_path / "m.npz"),
+                "--out",
+                str(tmp_path / "t.npz"),
+                "--report",
+                str(tmp_path / "i.json"),
+            ]
+        )
+        == 0
+    )
+    m = json.loads((tmp_path / "i.json").read_text())["metrics"]
+    assert {"frames", "error_traj_m", "error_latent", "ransac_inlier_ratio", "joint_limit_violations"} <= set(m)
+    assert m["joint_limit_violations"] == 0 and m["error_traj_m"] < 0.3
+    assert (
+        main(
+            [
+                "hyperspace",
+                "imitate",
+                "--model",
+                str(tmp_path / "h.npz"),
+                "--motion",
+                str(tmp_path / "m.npz"),
+                "--robot",
+                "jaco",
+                "--out",
+                str(tmp_path / "x.npz"),
+            ]
+        )
+        == 2
+    )

@@ -1,0 +1,117 @@
+"""``lfdkit hyperspace fit|imitate`` (paper 001; work in progress: no HRC scenes yet)."""
+
+from __future__ import annotations
+
+import argparse
+
+from lfdkit.cli.common import scale_arg
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("hyperspace", help="paper 001: latent hyperspace between a human arm and a robot arm")
+    s = p.add_subparsers(dest="hyperspace_command", metavar="ACTION")
+    s.required = True
+    q = s.add_parser("fit", help="learn both latent spaces, the RANSAC map and INV-Tr from arm demonstrations")
+    q.add_argument("--builtin-actions", type=int, default=6, help="procedural demonstrations per action kind")
+    q.add_argument("--demos", nargs="*", default=[], help="extra demonstration files (any motion format)")
+    q.add_argument("--robot", required=True, help="jaco or nao (or a model with --mapping)")
+    q.add_argument("--mapping")
+    q.add_argument("--side", choices=("right", "left"), default="right")
+    q.add_argument("--hyper", choices=("learned", "paper"), default="learned")
+    q.add_argument("--map", dest="map_kind", choices=("homography", "affine"), default="homography")
+    q.add_argument("--ransac-threshold", type=float)
+    q.add_argument("--ransac-trials", type=int, default=1000)
+    q.add_argument("--grid-steps", type=int, default=6, help="INV-Tr values per joint")
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--out", required=True)
+    q.add_argument("--report")
+    q.set_defaults(func=_fit)
+    q = s.add_parser("imitate", help="reproduce a (novel) human arm motion on the robot")
+    q.add_argument("--model", required=True)
+    q.add_argument("--motion", required=True)
+    q.add_argument("--asf")
+    q.add_argument("--scale")
+    q.add_argument("--robot", help="checked against the model's robot (default: the model's)")
+    q.add_argument("--mapping")
+    q.add_argument("--out", required=True)
+    q.add_argument("--report")
+    q.set_defaults(func=_imitate)
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from lfdkit.motion.io import load_motion
+    from lfdkit.motion.synth import ARM_ACTIONS, synth
+    from lfdkit.report import write_report
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.hyperspace import Hyperspace, paired_actions
+
+    robot = load_robot(args.robot, args.mapping)
+    motions = [synth(k, args.seed * 1000 + s, side=args.side) for k in ARM_ACTIONS for s in range(args.builtin_actions)]
+    motions += [load_motion(f) for f in args.demos]
+    if not motions:
+        from lfdkit.errors import InvalidArgument
+
+        raise InvalidArgument("no demonstrations: use --builtin-actions N and/or --demos FILE ...")
+    acts = paired_actions(motions, robot, side=args.side)
+    hs = Hyperspace(
+        hyper=args.hyper,
+        map_kind=args.map_kind,
+        ransac_threshold=args.ransac_threshold,
+        ransac_trials=args.ransac_trials,
+        grid_steps=args.grid_steps,
+        seed=args.seed,
+    ).fit(acts, robot, args.side)
+    hs.save(args.out)
+    metrics = {
+        "actions": len(acts),
+        "frames": int(hs.action_frames_.sum()),
+        "ransac_inlier_ratio": hs.map_.inlier_ratio,
+        "intrinsic_dimension": hs.intrinsic_dim_,
+        "inv_tr_pairs": len(hs.grid_q_),
+        "inv_tr_grid": hs.grid_size_,
+    }
+    write_report(
+        args.report,
+        "hyperspace",
+        {"robot": robot.name, "builtin_actions": args.builtin_actions, "demos": args.demos, "side": args.side},
+        metrics,
+    )
+    print(
+        f"fitted a hyperspace on {len(acts)} actions for {robot.name}: RANSAC inliers "
+        f"{hs.map_.inlier_ratio:.2f}; wrote {args.out}"
+    )
+    return 0
+
+
+def _imitate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from lfdkit.errors import DataError
+    from lfdkit.motion.io import load_motion
+    from lfdkit.report import write_report
+    from lfdkit.robots import JointTrajectory, load_robot
+    from lfdkit.systems.hyperspace import Hyperspace, paired_actions
+
+    hs = Hyperspace.load(args.model)
+    robot = load_robot(args.robot or hs.robot_, args.mapping)
+    if robot.name != hs.robot_:
+        raise DataError(f"the model was trained for robot {hs.robot_!r}, not {robot.name!r}")
+    act = paired_actions([load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))], robot, side=hs.side_)[0]
+    out = hs.reproduce(act.human)
+    err = hs.errors(out, robot, act.ee_target, act.robot)
+    q = np.tile(robot.neutral, (len(out["joints"]), 1))
+    q[:, robot.joint_index(hs.joints_)] = out["joints"]
+    traj = JointTrajectory(q, robot.joints, 30.0, robot.name, meta={"system": "hyperspace", "source": args.motion})
+    traj.save(args.out)
+    metrics = {
+        "frames": traj.n_frames,
+        **err,
+        "ransac_inlier_ratio": hs.map_.inlier_ratio,
+        "joint_limit_violations": robot.limit_violations(q),
+    }
+    write_report(args.report, "hyperspace", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics)
+    print(
+        f"reproduced {traj.n_frames} frames on {robot.name}: ERROR_Traj {err['error_traj_m']:.3f} m, "
+        f"ERROR_Latent {err['error_latent']:.3f}; wrote {args.out}"
+    )
+    return 0
