@@ -84,9 +84,6 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _imitate(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from lfdkit.errors import DataError
     from lfdkit.motion.io import load_motion
     from lfdkit.report import write_report
     from lfdkit.robots import JointTrajectory, load_robot
@@ -94,13 +91,11 @@ def _imitate(args: argparse.Namespace) -> int:
 
     hs = Hyperspace.load(args.model)
     robot = load_robot(args.robot or hs.robot_, args.mapping)
-    if robot.name != hs.robot_:
-        raise DataError(f"the model was trained for robot {hs.robot_!r}, not {robot.name!r}")
+    hs.check_robot(robot)
     act = paired_actions([load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))], robot, side=hs.side_)[0]
     out = hs.reproduce(act.human)
     err = hs.errors(out, robot, act.ee_target, act.robot)
-    q = np.tile(robot.neutral, (len(out["joints"]), 1))
-    q[:, robot.joint_index(hs.joints_)] = out["joints"]
+    q = hs.full_joints(out["joints"], robot)
     traj = JointTrajectory(q, robot.joints, 30.0, robot.name, meta={"system": "hyperspace", "source": args.motion})
     traj.save(args.out)
     metrics = {

@@ -68,7 +68,8 @@ class SharedGPLVM:
     Parameters
     ----------
     latent_dim : Q
-    kernel : "rbf", "linear" or "rbf+linear" (each with a bias term)
+    kernel : "rbf", "linear" or "rbf+linear" (each with a bias term), or a ``Kernel`` instance (copied
+        for every space; its frozen parameters stay frozen)
     ard : one lengthscale per latent dimension
     scaled : learn per-dimension scales W for every space
     max_iter : L-BFGS iterations of a direct fit, or of the coarsest level of a multiscale fit
@@ -142,6 +143,10 @@ class SharedGPLVM:
 
     def _fresh_kernel(self) -> Kernel:
         """The initial kernel of a space; scaled spaces fix the RBF variance (W carries the scale)."""
+        if isinstance(self.kernel, Kernel):
+            return self.kernel.copy()
+        if isinstance(self.kernel, dict):  # a Kernel instance as saved in a model file
+            return kernel_from_dict(self.kernel)
         k = make_kernel(self.kernel, self.latent_dim, ard=self.ard)
         if self.scaled:
             rbf = k.part(RBF) if isinstance(k, Sum) else k
@@ -478,7 +483,7 @@ class SharedGPLVM:
             inv[str(sp)] = m
         meta = {
             "params": {
-                k: getattr(self, k)
+                k: (self.kernel.to_dict() if k == "kernel" and isinstance(self.kernel, Kernel) else getattr(self, k))
                 for k in (
                     "latent_dim",
                     "kernel",
@@ -589,9 +594,3 @@ class GPLVM(SharedGPLVM):
         if isinstance(Y, (list, tuple)):
             raise InvalidArgument("GPLVM.fit takes one array (N, D); use SharedGPLVM for several spaces")
         return super().fit([Y], X_init)  # type: ignore[return-value]
-
-    def predict(self, X, space: int = 0, return_var: bool = True):
-        return super().predict(X, space, return_var)
-
-    def project(self, Y, space: int = 0, **kw):
-        return super().project(Y, space, **kw)

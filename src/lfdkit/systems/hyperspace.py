@@ -25,6 +25,7 @@ import numpy as np
 from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 from lfdkit.latent import GPLVM
 from lfdkit.latent.correspondence import LatentMap, fit_latent_map, intrinsic_dimension
+from lfdkit.latent.kernels import RBF
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.ops import arm_xyz, resample
 from lfdkit.robots.retarget import retarget
@@ -124,20 +125,10 @@ class Hyperspace:
         self.normalize = normalize
 
     def _gplvm(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:
-        m = GPLVM(2, max_iter=self.max_iter, seed=self.seed, n_restarts=1 if self.hyper == "paper" else 2)
-        if self.hyper == "paper":
-            orig = m._fresh_kernel
-
-            def paper_kernel():
-                from lfdkit.latent.kernels import RBF
-
-                return RBF(2, 1.0, 1.0 / np.sqrt(2.0), ard=False, fixed=("variance", "lengthscale0"))
-
-            m._fresh_kernel = paper_kernel  # type: ignore[method-assign]
-            m.fit(Y, X_init)
-            m._fresh_kernel = orig  # type: ignore[method-assign]
-            return m
-        return m.fit(Y, X_init)
+        if self.hyper == "paper":  # alpha = 1, gamma = 2: RBF variance 1, lengthscale 1/sqrt(2), both fixed
+            kernel = RBF(2, 1.0, 1.0 / np.sqrt(2.0), ard=False, fixed=("variance", "lengthscale0"))
+            return GPLVM(2, kernel=kernel, max_iter=self.max_iter, seed=self.seed, n_restarts=1).fit(Y, X_init)
+        return GPLVM(2, max_iter=self.max_iter, seed=self.seed).fit(Y, X_init)
 
     def _human(self, X: np.ndarray) -> np.ndarray:
         return normalized_arm(X) if self.normalize else X
@@ -226,15 +217,23 @@ class Hyperspace:
         xr = self.map_.apply(xa)
         return {"human_latent": xa, "robot_latent": xr, "joints": self.inv_tr(xr)}
 
+    def check_robot(self, robot: Robot) -> None:
+        if robot.name != self.robot_:
+            raise DataError(f"the model was trained for robot {self.robot_!r}, not {robot.name!r}")
+
+    def full_joints(self, arm_joints: np.ndarray, robot: Robot) -> np.ndarray:
+        """Arm joint angles (T, k) -> the robot's whole joint vector (T, n), other joints at neutral."""
+        q = np.tile(robot.neutral, (len(arm_joints), 1))
+        q[:, robot.joint_index(self.joints_)] = arm_joints
+        return q
+
     def errors(
         self, out: dict[str, np.ndarray], robot: Robot, ee_target: np.ndarray, robot_joints: np.ndarray
     ) -> dict[str, float]:
         """ERROR_Traj (mean end-effector distance to the shoulder-aligned, scaled human wrist, metres) and
         ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own)."""
         arm = robot.mapping["arms"][self.side_]
-        q = np.tile(robot.neutral, (len(out["joints"]), 1))
-        q[:, robot.joint_index(self.joints_)] = out["joints"]
-        ee = robot.fk(q, [arm["end_effector"]])[:, 0]
+        ee = robot.fk(self.full_joints(out["joints"], robot), [arm["end_effector"]])[:, 0]
         err_traj = float(np.mean(np.linalg.norm(ee - ee_target, axis=1)))
         own = self.robot_model_.project(np.asarray(robot_joints)[:, self.rcols_], 0, max_iter=50)
         S = np.cov(self.robot_model_.X_.T)
