@@ -44,8 +44,25 @@ def test_degenerate_inputs():
         fit_latent_map(line, np.random.default_rng(0).normal(size=(20, 2)))
     with pytest.raises(InvalidArgument, match="homography' or 'affine"):
         fit_latent_map(line, line, kind="spline")
-    with pytest.raises(DataError, match="two \\(N, 2\\) arrays"):
-        fit_latent_map(np.zeros((10, 3)), np.zeros((10, 3)))
+    with pytest.raises(DataError, match="two \\(N, q\\) arrays"):
+        fit_latent_map(np.zeros((10, 3)), np.zeros((10, 2)))
+    flat = np.column_stack([t, t**2, t + t**2])  # 3-D points on a plane
+    with pytest.raises(DataError, match="lower-dimensional subspace"):
+        fit_latent_map(flat, np.random.default_rng(1).normal(size=(20, 3)))
+
+
+def test_homography_in_four_dimensions():
+    """q-D projective maps (latent dimension above the paper's 2) are recovered exactly."""
+    rng = np.random.default_rng(2)
+    H = np.eye(5) + rng.normal(0, 0.1, (5, 5))
+    H[-1, -1] = 1.0
+    A = rng.normal(size=(150, 4))
+    Ph = np.column_stack([A, np.ones(150)]) @ H.T
+    B = Ph[:, :4] / Ph[:, 4:]
+    B[:20] += rng.normal(0, 2, (20, 4))
+    m = fit_latent_map(A, B, threshold=0.05)
+    np.testing.assert_allclose(m.H / m.H[-1, -1], H, atol=1e-8)
+    assert m.inlier_ratio == pytest.approx(130 / 150, abs=0.01)
 
 
 def test_intrinsic_dimension():

@@ -37,3 +37,16 @@ def print_json(obj: Any) -> None:
     from lfdkit.report import to_jsonable
 
     print(json.dumps(to_jsonable(obj), indent=2))
+
+
+def size_arg(v: str) -> tuple[int, int]:
+    """``"320x240"`` -> (320, 240), with a clear error."""
+    from lfdkit.errors import InvalidArgument
+
+    try:
+        w, h = (int(x) for x in v.lower().split("x"))
+    except ValueError:
+        raise InvalidArgument(f"size must be WIDTHxHEIGHT like 320x240, got {v!r}") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise InvalidArgument(f"size {w}x{h} out of range (16..4096 per side)")
+    return w, h

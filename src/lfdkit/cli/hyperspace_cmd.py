@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--robot", required=True, help="jaco or nao (or a model with --mapping)")
     q.add_argument("--mapping")
     q.add_argument("--side", choices=("right", "left"), default="right")
-    q.add_argument("--hyper", choices=("learned", "paper"), default="learned")
+    q.add_argument("--hyper", choices=("learned", "paper"), default="paper", help="paper: RBF alpha=1, gamma=2 fixed (generalises better to new demonstrators, see docs/hyperspace.md)")
     q.add_argument("--map", dest="map_kind", choices=("homography", "affine"), default="homography")
     q.add_argument("--ransac-threshold", type=float)
     q.add_argument("--ransac-trials", type=int, default=1000)

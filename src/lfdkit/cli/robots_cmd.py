@@ -80,18 +80,6 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
-def _size(s: str) -> tuple[int, int]:
-    from lfdkit.errors import InvalidArgument
-
-    try:
-        w, h = (int(v) for v in s.lower().split("x"))
-        if w < 16 or h < 16:
-            raise ValueError
-        return w, h
-    except ValueError:
-        raise InvalidArgument(f"--size must look like 320x240, got {s!r}") from None
-
-
 def _retarget(args: argparse.Namespace) -> int:
     from lfdkit.errors import InvalidArgument
     from lfdkit.report import write_report
@@ -178,7 +166,7 @@ def _replay(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot, args.mapping)
     traj = JointTrajectory.load(args.trajectory)
     robot.check_trajectory(traj)
-    size = _size(args.size)
+    size = size_arg(args.size)
     metrics = {"frames": traj.n_frames, "physics": args.physics}
     if args.physics:
         sim = replay_physics(robot, traj)

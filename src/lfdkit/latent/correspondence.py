@@ -18,7 +18,7 @@ def _dlt_class():
     from sklearn.base import BaseEstimator, RegressorMixin
 
     class _DLT(RegressorMixin, BaseEstimator):
-        """2-D projective (``kind="homography"``) or affine map fitted by least squares (a scikit-learn estimator)."""
+        """Projective (``kind="homography"``) or affine map between q-D spaces, fitted by least squares (a scikit-learn estimator)."""
 
         def __init__(self, kind: str = "homography") -> None:
             self.kind = kind
@@ -37,20 +37,21 @@ def _dlt_fit(self, X: np.ndarray, Y: np.ndarray):
     # normalise both point sets (Hartley) for a well-conditioned solve
     self.Tx, self.Ty = _norm(X), _norm(Y)
     Xn, Yn = _apply(self.Tx, X), _apply(self.Ty, Y)
-    n = len(X)
+    n, q = X.shape
+    Xh = np.column_stack([Xn, np.ones(n)])
     if self.kind == "affine":
-        A = np.column_stack([Xn, np.ones(n)])
-        P, *_ = np.linalg.lstsq(A, Yn, rcond=None)
-        Hn = np.vstack([P.T, [0.0, 0.0, 1.0]])
+        P, *_ = np.linalg.lstsq(Xh, Yn, rcond=None)
+        Hn = np.vstack([P.T, np.eye(q + 1)[-1]])
     else:
-        rows = []
-        for (x, y), (u, v) in zip(Xn, Yn, strict=True):
-            rows.append([-x, -y, -1, 0, 0, 0, u * x, u * y, u])
-            rows.append([0, 0, 0, -x, -y, -1, v * x, v * y, v])
-        _, _, Vt = np.linalg.svd(np.array(rows))
-        Hn = Vt[-1].reshape(3, 3)
+        # projective map in q dimensions: for each point and output i, h_i . x~ - y_i (h_last . x~) = 0
+        A = np.zeros((n * q, (q + 1) ** 2))
+        for i in range(q):
+            A[i::q, i * (q + 1) : (i + 1) * (q + 1)] = -Xh
+            A[i::q, q * (q + 1) :] = Yn[:, i : i + 1] * Xh
+        _, _, Vt = np.linalg.svd(A)  # full: with the minimal sample A has fewer rows than unknowns
+        Hn = Vt[-1].reshape(q + 1, q + 1)
     H = np.linalg.solve(self.Ty, Hn @ self.Tx)
-    self.H_ = H / H[2, 2] if abs(H[2, 2]) > 1e-12 else H
+    self.H_ = H / H[-1, -1] if abs(H[-1, -1]) > 1e-12 else H
     return self
 
 
@@ -59,20 +60,24 @@ def _dlt_predict(self, X: np.ndarray) -> np.ndarray:
 
 
 def _norm(P: np.ndarray) -> np.ndarray:
+    q = P.shape[1]
     c = P.mean(0)
-    s = np.sqrt(2) / max(float(np.mean(np.linalg.norm(P - c, axis=1))), 1e-12)
-    return np.array([[s, 0, -s * c[0]], [0, s, -s * c[1]], [0, 0, 1.0]])
+    s = np.sqrt(q) / max(float(np.mean(np.linalg.norm(P - c, axis=1))), 1e-12)
+    T = np.eye(q + 1) * s
+    T[:q, q] = -s * c
+    T[q, q] = 1.0
+    return T
 
 
 def _apply(H: np.ndarray, P: np.ndarray) -> np.ndarray:
     Ph = np.column_stack([P, np.ones(len(P))]) @ H.T
-    w = Ph[:, 2:3]
+    w = Ph[:, -1:]
     w = np.where(np.abs(w) < 1e-12, 1e-12, w)
-    return Ph[:, :2] / w
+    return Ph[:, :-1] / w
 
 
 class LatentMap:
-    """A fitted map ``T`` between two 2-D latent spaces: ``apply(X)`` (M, 2) -> (M, 2)."""
+    """A fitted map ``T`` between two q-D latent spaces: ``apply(X)`` (M, q) -> (M, q); ``H`` is (q+1, q+1)."""
 
     def __init__(self, H: np.ndarray, kind: str, inliers: np.ndarray) -> None:
         self.H, self.kind, self.inliers = np.asarray(H, float), kind, np.asarray(inliers, bool)
@@ -94,7 +99,8 @@ def fit_latent_map(
     max_trials: int = 1000,
     seed: int = 0,
 ) -> LatentMap:
-    """RANSAC estimate of the map from latent points ``Xa`` (N, 2) to their correspondents ``Xb`` (N, 2).
+    """RANSAC estimate of the map from latent points ``Xa`` (N, q) to their correspondents ``Xb`` (N, q)
+    (q = 2 in the paper: a 3x3 homography).
 
     threshold : inlier distance in ``Xb`` units (default: the median absolute deviation of ``Xb``, as
         scikit-learn does); max_trials : RANSAC iterations.
@@ -104,16 +110,18 @@ def fit_latent_map(
     if kind not in ("homography", "affine"):
         raise InvalidArgument(f"map kind must be 'homography' or 'affine', got {kind!r}")
     Xa, Xb = np.asarray(Xa, float), np.asarray(Xb, float)
-    if Xa.ndim != 2 or Xa.shape[1] != 2 or Xa.shape != Xb.shape:
-        raise DataError(f"need two (N, 2) arrays of corresponding latent points, got {Xa.shape} and {Xb.shape}")
-    need = 4 if kind == "homography" else 3
+    if Xa.ndim != 2 or Xa.shape[1] < 1 or Xa.shape != Xb.shape:
+        raise DataError(f"need two (N, q) arrays of corresponding latent points, got {Xa.shape} and {Xb.shape}")
+    q = Xa.shape[1]
+    need = q + 2 if kind == "homography" else q + 1
     if len(Xa) < need:
         raise DataError(f"a {kind} needs at least {need} correspondences, got {len(Xa)}")
     for name, P in (("source", Xa), ("target", Xb)):
         c = P - P.mean(0)
         sv = np.linalg.svd(c, compute_uv=False)
         if sv[-1] < 1e-9 * max(sv[0], 1e-12):
-            raise DataError(f"the {name} latent points are collinear (or all equal): a {kind} is not determined")
+            what = "collinear" if q == 2 else "degenerate (they lie in a lower-dimensional subspace)"
+            raise DataError(f"the {name} latent points are {what} (or all equal): a {kind} is not determined")
     r = RANSACRegressor(
         _dlt_class()(kind),
         min_samples=need,

@@ -416,16 +416,29 @@ class SharedGPLVM:
         Yw = self._normalize(Y, space)
         if X_init is not None:
             X0 = self._latent(X_init)
-        elif getattr(self, "inverse_", {}).get(space) is not None:
-            X0 = self.inverse_[space].predict(np.atleast_2d(np.asarray(Y, float)))
         else:
             s, c = self._space(space)
             Ytr = s.Yn if s.log_w is None else s.Yn * np.exp(s.log_w)
             d = np.sum(Yw**2, 1)[:, None] + np.sum(Ytr**2, 1)[None] - 2 * Yw @ Ytr.T
             X0 = self.X_[np.argmin(d, axis=1)]
+            if getattr(self, "inverse_", {}).get(space) is not None:
+                # per point, start from whichever of the inverse GP and the nearest training point
+                # explains the observation better (the inverse GP alone averages across branches)
+                Xi = self.inverse_[space].predict(np.atleast_2d(np.asarray(Y, float)))
+                better = self._point_nll(Yw, Xi, space) < self._point_nll(Yw, X0, space)
+                X0 = np.where(better[:, None], Xi, X0)
         if not refine:
             return X0
         return self._refine(Yw, X0, space, max_iter)
+
+    def _point_nll(self, Yw: np.ndarray, X: np.ndarray, space: int) -> np.ndarray:
+        """Per-point ``-ln N(y | mu(x), sigma^2(x) I)`` up to a constant, shape (M,)."""
+        s, c = self._space(space)
+        Ks = s.kernel.K(X, self.X_)
+        mu = Ks @ c["alpha"]
+        v = cho_solve(c["L"], Ks.T).T
+        var = np.maximum(s.kernel.Kdiag(X) - np.sum(Ks * v, 1) + np.exp(s.log_noise), 1e-12)
+        return 0.5 * Yw.shape[1] * np.log(var) + 0.5 * np.sum((Yw - mu) ** 2, 1) / var
 
     def _refine(self, Yw: np.ndarray, X0: np.ndarray, space: int, max_iter: int) -> np.ndarray:
         s, c = self._space(space)

@@ -35,6 +35,7 @@ __all__ = ["Action", "paired_actions", "Hyperspace"]
 
 MODEL_KIND = "Hyperspace"
 _PARAMS = (
+    "latent_dim",
     "hyper",
     "map_kind",
     "ransac_threshold",
@@ -93,6 +94,8 @@ class Hyperspace:
 
     Parameters
     ----------
+    latent_dim : latent dimension of both spaces (the paper: 2; the fitted model reports the
+        Levina-Bickel intrinsic-dimension estimate of each agent's data as ``intrinsic_dim_``)
     hyper : "learned" (ML-II kernel hyperparameters) or "paper" (alpha = 1, gamma = 2 fixed: RBF variance 1,
         lengthscale 1/sqrt(2); the noise is still learned)
     map_kind : "homography" or "affine"; ransac_threshold, ransac_trials : RANSAC settings
@@ -106,7 +109,8 @@ class Hyperspace:
     def __init__(
         self,
         *,
-        hyper: str = "learned",
+        latent_dim: int = 2,
+        hyper: str = "paper",
         map_kind: str = "homography",
         ransac_threshold: float | None = None,
         ransac_trials: int = 1000,
@@ -118,6 +122,9 @@ class Hyperspace:
     ) -> None:
         if hyper not in ("learned", "paper"):
             raise InvalidArgument(f"hyper must be 'learned' or 'paper', got {hyper!r}")
+        if not 1 <= int(latent_dim) <= 8:
+            raise InvalidArgument(f"latent_dim must be 1..8, got {latent_dim}")
+        self.latent_dim = int(latent_dim)
         self.hyper, self.map_kind = hyper, map_kind
         self.ransac_threshold, self.ransac_trials = ransac_threshold, ransac_trials
         self.grid_steps, self.max_iter, self.seed = grid_steps, max_iter, seed
@@ -126,9 +133,9 @@ class Hyperspace:
 
     def _gplvm(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:
         if self.hyper == "paper":  # alpha = 1, gamma = 2: RBF variance 1, lengthscale 1/sqrt(2), both fixed
-            kernel = RBF(2, 1.0, 1.0 / np.sqrt(2.0), ard=False, fixed=("variance", "lengthscale0"))
-            return GPLVM(2, kernel=kernel, max_iter=self.max_iter, seed=self.seed, n_restarts=1).fit(Y, X_init)
-        return GPLVM(2, max_iter=self.max_iter, seed=self.seed).fit(Y, X_init)
+            kernel = RBF(self.latent_dim, 1.0, 1.0 / np.sqrt(2.0), ard=False, fixed=("variance", "lengthscale0"))
+            return GPLVM(self.latent_dim, kernel=kernel, max_iter=self.max_iter, seed=self.seed, n_restarts=1).fit(Y, X_init)
+        return GPLVM(self.latent_dim, max_iter=self.max_iter, seed=self.seed).fit(Y, X_init)
 
     def _human(self, X: np.ndarray) -> np.ndarray:
         return normalized_arm(X) if self.normalize else X
@@ -170,7 +177,31 @@ class Hyperspace:
             seed=self.seed,
         )
         self._build_inv_tr(robot, idx)
+        self.repertoire_ = self._repertoire(actions)
         return self
+
+    def _repertoire(self, actions: list[Action]) -> dict[str, np.ndarray]:
+        """Action kind -> robot-latent trajectory (T, Q) of its medoid demonstration (the learned repertoire)."""
+        out = {}
+        for name in dict.fromkeys(a.name for a in actions):
+            demos = [a.robot for a in actions if a.name == name]
+            s = np.linspace(0, 1, 50)
+            R = np.array([np.array([np.interp(s, np.linspace(0, 1, len(r)), c) for c in r.T]).T for r in demos])
+            cost = np.abs(R[:, None] - R[None]).mean((2, 3)).sum(1)
+            best = demos[int(np.argmin(cost))]
+            out[name] = self.robot_model_.project(best[:, self.rcols_], 0, max_iter=50)
+        return out
+
+    def action_joints(self, name: str, robot: Robot, fps: float = 30.0) -> np.ndarray:
+        """The repertoire action ``name`` as the robot's whole joint vector (T, n) at ``fps``: INV-Tr of its
+        latent trajectory, steps clamped to the joint velocity limits."""
+        if name not in self.repertoire_:
+            raise InvalidArgument(f"no action {name!r} in the repertoire ({', '.join(self.repertoire_)})")
+        q = self.inv_tr(self.repertoire_[name])
+        vmax = robot.velocity_limits[robot.joint_index(self.joints_)] / fps
+        for t in range(1, len(q)):
+            q[t] = q[t - 1] + np.clip(q[t] - q[t - 1], -vmax, vmax)
+        return self.full_joints(q, robot)
 
     # ------------------------------------------------------------------ INV-Tr
     def _build_inv_tr(self, robot: Robot, idx: list[int]) -> None:
@@ -257,6 +288,7 @@ class Hyperspace:
             "rcols": self.rcols_,
             "hconst": self.hconst_,
             "rconst": self.rconst_,
+            **{f"repertoire/{k}": v for k, v in self.repertoire_.items()},
         }
         meta: dict[str, Any] = {k: getattr(self, k) for k in _PARAMS}
         for tag, m in (("human", self.human_model_), ("robot", self.robot_model_)):
@@ -289,6 +321,7 @@ class Hyperspace:
             h.hcols_, h.rcols_, h.hconst_, h.rconst_ = a["hcols"], a["rcols"], a["hconst"], a["rconst"]
             h.robot_, h.side_, h.joints_, h.actions_ = meta["robot"], meta["side"], meta["joints"], meta["actions"]
             h.intrinsic_dim_, h.grid_size_ = meta["intrinsic_dim"], meta["grid_size"]
+            h.repertoire_ = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith("repertoire/")}
         except (KeyError, TypeError, ValueError) as e:
             raise ModelFileError(f"{path}: inconsistent Hyperspace file ({e})") from None
         return h
