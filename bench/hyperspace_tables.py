@@ -1,60 +1,100 @@
-"""Paper 001, Tables I-II: ERROR_Traj and ERROR_Latent of the five actions reproduced as novel actions.
+"""Paper 001, Tables I-II and the HRC scenarios: ERROR_Traj / ERROR_Latent and task success.
 
-For each action kind, the hyperspace is trained on procedural demonstrations of the four other kinds
-(``--seeds`` per kind) and the held-out kind is reproduced (seed 999, another person); robots JACO and
-NAO. Also reports the CMU 141_16 wave reproduced by a model trained on all five kinds.
-Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--out FILE]``. (The HRC scenarios of issue 6
-are not implemented yet.)
+Protocols (the paper's two kinds of novel action, section IV-A):
+* ``new_demonstrator``: trained on the five action kinds (``--seeds`` demonstrations each, the paper's
+  30 actions), each kind reproduced from a demonstration by another person (seed 999: other height,
+  targets and speed);
+* ``held_out_kind``: each kind reproduced by a model trained on the four other kinds.
+Hyperparameters: ``paper`` (alpha = 1, gamma = 2, the default) and ``learned`` (ML-II), new-demonstrator only.
+Also the CMU 141_16 wave, and the three HRC scenarios over ``--hrc-seeds`` seeds with the paper model.
+Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--hrc-seeds 20] [--robots jaco nao] [--out FILE]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, emit, machine  # noqa: E402
 
 
+def _row(hs, robot, act) -> dict:
+    e = hs.errors(hs.reproduce(act.human), robot, act.ee_target, act.robot)
+    return {k: round(v, 4) for k, v in e.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--hrc-seeds", type=int, default=20)
     ap.add_argument("--robots", nargs="+", default=["jaco", "nao"])
+    ap.add_argument("--skip-held-out", action="store_true")
     ap.add_argument("--out")
     a = ap.parse_args()
+    import numpy as np
+
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.synth import ARM_ACTIONS, synth
     from lfdkit.robots import load_robot
+    from lfdkit.systems.hrc import SCENARIOS, run_scenario
     from lfdkit.systems.hyperspace import Hyperspace, paired_actions
 
     out = {
         "benchmark": "hyperspace_tables",
         "machine": machine(),
-        "protocol": "held-out action kind, seed 999",
+        "training": f"{len(ARM_ACTIONS)} kinds x {a.seeds} procedural demonstrations (seeds 1..{a.seeds})",
         "paper": {"error_traj_m": [0.040, 0.089], "error_latent": [0.073, 0.099]},
-        "goal": {"error_traj_m": 0.03, "error_latent": 0.05},
+        "goal": {"error_traj_m": 0.03, "error_latent": 0.05, "hrc_success": "all, 20 seeds"},
         "robots": {},
     }
     for name in a.robots:
         robot = load_robot(name)
         acts = {k: paired_actions([synth(k, s) for s in range(1, a.seeds + 1)], robot) for k in ARM_ACTIONS}
-        table = {}
-        for held in ARM_ACTIONS:
-            train = [x for k in ARM_ACTIONS if k != held for x in acts[k]]
-            hs = Hyperspace().fit(train, robot)
-            novel = paired_actions([synth(held, 999)], robot)[0]
-            e = hs.errors(hs.reproduce(novel.human), robot, novel.ee_target, novel.robot)
-            table[held] = {k: round(v, 4) for k, v in e.items()} | {
-                "ransac_inlier_ratio": round(hs.map_.inlier_ratio, 3)
+        novel = {k: paired_actions([synth(k, 999)], robot)[0] for k in ARM_ACTIONS}
+        every = [x for k in ARM_ACTIONS for x in acts[k]]
+        res: dict = {}
+        for hyper in ("paper", "learned"):
+            t0 = time.perf_counter()
+            hs = Hyperspace(hyper=hyper).fit(every, robot)
+            fit_s = time.perf_counter() - t0
+            table = {k: _row(hs, robot, novel[k]) for k in ARM_ACTIONS}
+            if CMU.exists():
+                table["cmu_141_16_wave"] = _row(
+                    hs, robot, paired_actions([load_motion(CMU / "bvh/141_16.bvh")], robot)[0]
+                )
+            res[f"new_demonstrator_{hyper}"] = {
+                "fit_s": round(fit_s, 1),
+                "ransac_inlier_ratio": round(hs.map_.inlier_ratio, 3),
+                "intrinsic_dimension": {k: round(v, 2) for k, v in hs.intrinsic_dim_.items()},
+                "actions": table,
+                "max_error_traj_m": max(r["error_traj_m"] for k, r in table.items() if k in ARM_ACTIONS),
             }
-            print(name, held, table[held], file=sys.stderr, flush=True)
-        hs = Hyperspace().fit([x for k in ARM_ACTIONS for x in acts[k]], robot)
-        if CMU.exists():
-            w = paired_actions([load_motion(CMU / "bvh/141_16.bvh")], robot)[0]
-            e = hs.errors(hs.reproduce(w.human), robot, w.ee_target, w.robot)
-            table["cmu_141_16_wave"] = {k: round(v, 4) for k, v in e.items()}
-        out["robots"][name] = table
+            print(name, hyper, res[f"new_demonstrator_{hyper}"], file=sys.stderr, flush=True)
+            if hyper == "paper":
+                model = hs
+        if not a.skip_held_out:
+            table = {}
+            for held in ARM_ACTIONS:
+                hs = Hyperspace().fit([x for k in ARM_ACTIONS if k != held for x in acts[k]], robot)
+                table[held] = _row(hs, robot, novel[held])
+            res["held_out_kind_paper"] = {"actions": table}
+            print(name, "held out", table, file=sys.stderr, flush=True)
+        hrc = {}
+        for scen in SCENARIOS:
+            runs = [run_scenario(model, robot, scen, seed=s)[0] for s in range(a.hrc_seeds)]
+            times = [r.time_to_close_s for r in runs if r.success]
+            hrc[scen] = {
+                "success": f"{sum(r.success for r in runs)}/{len(runs)}",
+                "detected_correctly": sum(r.detected == scen for r in runs),
+                "time_to_close_s_mean": round(float(np.mean(times)), 2) if times else None,
+                "close_error_max": round(max(r.close_error for r in runs), 4),
+            }
+        res["hrc"] = hrc
+        print(name, "hrc", hrc, file=sys.stderr, flush=True)
+        out["robots"][name] = res
     emit(out, a.out)
 
 

@@ -22,3 +22,6 @@ def test_demo_runs_end_to_end(tmp_path, capsys):
     g = json.loads((out / "gpcca/report.json").read_text())["metrics"]
     assert g["joint_limit_violations"] == 0 and g["joint_rmse_deg"] < 6
     assert (out / "gpcca/latent.png").exists()
+    h = json.loads((out / "hyperspace/report.json").read_text())["metrics"]
+    assert h["error_traj_m"] < 0.15 and all(t["success"] for t in h["hrc"].values())
+    assert (out / "hyperspace/latent.png").exists() and (out / "hyperspace/model.npz").exists()

@@ -92,10 +92,22 @@ def test_cli_fit_imitate(tmp_path):
                 str(tmp_path / "t.npz"),
                 "--report",
                 str(tmp_path / "i.json"),
+                "--plot",
+                str(tmp_path / "latent.png"),
+                "--video",
+                str(tmp_path / "v.mp4"),
             ]
         )
         == 0
     )
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(tmp_path / "latent.png")
+    assert img.shape[1] > 600 and img[..., :3].std() > 0.05  # two panels with content
+    import imageio.v2 as imageio
+
+    reader = imageio.get_reader(tmp_path / "v.mp4")
+    assert reader.get_data(0).shape == (240, 640, 3)  # human | robot
     m = json.loads((tmp_path / "i.json").read_text())["metrics"]
     assert {"frames", "error_traj_m", "error_latent", "ransac_inlier_ratio", "joint_limit_violations"} <= set(m)
     assert m["joint_limit_violations"] == 0 and m["error_traj_m"] < 0.3

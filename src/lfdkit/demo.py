@@ -107,11 +107,42 @@ def _gpcca(out: Path, seed: int) -> dict[str, Any]:
     }
 
 
+def _hyperspace(out: Path, seed: int) -> dict[str, Any]:
+    """Paper 001 on JACO: learn the five actions (3 demonstrations each), reproduce a novel push, close the
+    drawer, the closet and the cabinet in physics."""
+    from lfdkit.motion.synth import ARM_ACTIONS, synth
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.hrc import SCENARIOS, run_scenario
+    from lfdkit.systems.hyperspace import Hyperspace, paired_actions
+    from lfdkit.viz.hyperspace_plots import plot_latent_spaces
+
+    d = out / "hyperspace"
+    d.mkdir(parents=True, exist_ok=True)
+    robot = load_robot("jaco")
+    acts = paired_actions([synth(k, seed * 1000 + s) for k in ARM_ACTIONS for s in range(1, 4)], robot)
+    hs = Hyperspace(max_frames=400, seed=seed).fit(acts, robot)
+    hs.save(d / "model.npz")
+    novel = paired_actions([synth("push_forward", seed * 1000 + 999)], robot)[0]
+    rep = hs.reproduce(novel.human)
+    err = hs.errors(rep, robot, novel.ee_target, novel.robot)
+    plot_latent_spaces(hs, d / "latent.png", rep)
+    tasks = {scen: run_scenario(hs, robot, scen, seed=seed)[0].metrics() for scen in SCENARIOS}
+    metrics = {**err, "ransac_inlier_ratio": hs.map_.inlier_ratio, "hrc": tasks}
+    write_report(d / "report.json", "hyperspace", {"robot": "jaco", "actions": len(acts)}, metrics)
+    ok = sum(t["success"] for t in tasks.values())
+    return {
+        "summary": f"JACO hyperspace from {len(acts)} actions: novel push ERROR_Traj {err['error_traj_m']:.3f} m; "
+        f"HRC tasks closed {ok}/{len(tasks)}",
+        "metrics": metrics,
+    }
+
+
 #: (name, function(out_dir, seed) -> dict with a "summary" line); later systems append themselves here.
 DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [
     ("motions", _motions),
     ("robots", _robots),
     ("gpcca", _gpcca),
+    ("hyperspace", _hyperspace),
 ]
 
 

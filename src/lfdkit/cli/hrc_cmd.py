@@ -54,5 +54,7 @@ def _run(args: argparse.Namespace) -> int:
     )
     state = "closed" if res.success else "NOT closed"
     when = f" after {res.time_to_close_s:.2f} s" if res.time_to_close_s is not None else ""
-    print(f"{robot.name}: detected the open {res.detected}, ran {res.action or 'nothing'}: {args.scenario} {state}{when}")
+    print(
+        f"{robot.name}: detected the open {res.detected}, ran {res.action or 'nothing'}: {args.scenario} {state}{when}"
+    )
     return 0 if res.success else 1

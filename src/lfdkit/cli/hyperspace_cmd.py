@@ -1,4 +1,4 @@
-"""``lfdkit hyperspace fit|imitate`` (paper 001; work in progress: no HRC scenes yet)."""
+"""``lfdkit hyperspace fit|imitate`` (paper 001; the HRC tasks are ``lfdkit hrc run``)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--robot", required=True, help="jaco or nao (or a model with --mapping)")
     q.add_argument("--mapping")
     q.add_argument("--side", choices=("right", "left"), default="right")
-    q.add_argument("--hyper", choices=("learned", "paper"), default="paper", help="paper: RBF alpha=1, gamma=2 fixed (generalises better to new demonstrators, see docs/hyperspace.md)")
+    q.add_argument(
+        "--hyper",
+        choices=("learned", "paper"),
+        default="paper",
+        help="paper: RBF alpha=1, gamma=2 fixed (generalises better to new demonstrators, see docs/hyperspace.md)",
+    )
     q.add_argument("--map", dest="map_kind", choices=("homography", "affine"), default="homography")
     q.add_argument("--ransac-threshold", type=float)
     q.add_argument("--ransac-trials", type=int, default=1000)
@@ -34,6 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--robot", help="checked against the model's robot (default: the model's)")
     q.add_argument("--mapping")
     q.add_argument("--out", required=True)
+    q.add_argument("--video", help="human skeleton | robot, side by side (.mp4/.gif)")
+    q.add_argument("--plot", help="both latent spaces with the repertoire and this action (PNG, paper Fig. 5/6)")
     q.add_argument("--report")
     q.set_defaults(func=_imitate)
 
@@ -92,12 +99,23 @@ def _imitate(args: argparse.Namespace) -> int:
     hs = Hyperspace.load(args.model)
     robot = load_robot(args.robot or hs.robot_, args.mapping)
     hs.check_robot(robot)
-    act = paired_actions([load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))], robot, side=hs.side_)[0]
+    motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
+    act = paired_actions([motion], robot, side=hs.side_)[0]
     out = hs.reproduce(act.human)
     err = hs.errors(out, robot, act.ee_target, act.robot)
     q = hs.full_joints(out["joints"], robot)
     traj = JointTrajectory(q, robot.joints, 30.0, robot.name, meta={"system": "hyperspace", "source": args.motion})
     traj.save(args.out)
+    if args.plot:
+        from lfdkit.viz.hyperspace_plots import plot_latent_spaces
+
+        plot_latent_spaces(hs, args.plot, out)
+    if args.video:
+        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.viz.motion_plot import render_skeleton_frames
+
+        human = render_skeleton_frames(motion, fps=30.0)
+        write_video(side_by_side(human, render_trajectory(robot, traj)), args.video, 30.0)
     metrics = {
         "frames": traj.n_frames,
         **err,

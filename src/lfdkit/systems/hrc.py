@@ -37,8 +37,11 @@ SCENARIOS: dict[str, tuple[str, str]] = {
     "cabinet": ("reach_top", "hinge_horizontal"),
 }
 PUSHER_RADIUS = 0.025  # m
-_TOL = {"slide": 0.015,  # m at JACO size (scaled with the furniture)
-       "hinge_vertical": np.deg2rad(5.0), "hinge_horizontal": np.deg2rad(5.0)}
+_TOL = {
+    "slide": 0.015,  # m at JACO size (scaled with the furniture)
+    "hinge_vertical": np.deg2rad(5.0),
+    "hinge_horizontal": np.deg2rad(5.0),
+}
 # magnetic catches: within this distance of closed a small force pulls the compartment shut
 _CATCH = {"slide": (0.015, 5.0), "hinge_vertical": (np.deg2rad(10.0), 0.5), "hinge_horizontal": (np.deg2rad(10.0), 0.5)}
 _FURNITURE = {"contype": 2, "conaffinity": 0}  # collides with the pusher only (not the robot, not each other)
@@ -262,7 +265,7 @@ def build_scene(
             )
             obj_pos = hinge + (u * 0.1 + v * 0.1) * sc_len
         act = spec.add_actuator(name=f"{scen}_human", target=f"{scen}_joint", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        kp = (400.0 if kind == "slide" else 20.0) * sc_len**2
+        kp = 400.0 * sc_len if kind == "slide" else 20.0 * sc_len**2  # the human beats the catch
         act.set_to_position(kp=kp, kv=kp / 10.0)
         lin = sc_len if kind == "slide" else 1.0
         catch = (_CATCH[kind][0] * lin, _CATCH[kind][1] * (sc_len if kind == "slide" else sc_len**2))
@@ -277,7 +280,9 @@ def build_scene(
     # the object the human takes out (put in the scenario's compartment at run time)
     ob = spec.worldbody.add_body(name="object", pos=[0, 0, -1.0])
     ob.add_freejoint(name="object_joint")
-    ob.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.02, 0.02], rgba=[0.85, 0.2, 0.2, 1], contype=0, conaffinity=0)
+    ob.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.02, 0.02], rgba=[0.85, 0.2, 0.2, 1], contype=0, conaffinity=0
+    )
     ob.gravcomp = 1.0
     model = spec.compile()
     for scen, c in comps.items():
@@ -423,9 +428,10 @@ def run_scenario(
         mujoco.mjv_defaultFreeCamera(m, cam)
         d0 = mujoco.MjData(m)
         mujoco.mj_forward(m, d0)
-        centre = np.mean([d0.xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, s)] for s in SCENARIOS], axis=0)
+        pts = np.array([d0.xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, s)] for s in SCENARIOS])
+        centre = pts.mean(0)
         cam.lookat[:] = centre
-        cam.distance = 3.0 * max(float(np.linalg.norm(centre)), 0.2)
+        cam.distance = max(0.5, 4.0 * float(np.linalg.norm(pts - centre, axis=1).max()))
         cam.azimuth, cam.elevation = 210.0, -25.0
 
         def cb(model, data):
