@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lfdkit.cli.common import print_json, scale_arg
+from lfdkit.cli.common import print_json, scale_arg, size_arg
 
 
 def register(sub: argparse._SubParsersAction) -> None:
