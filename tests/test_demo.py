@@ -25,3 +25,6 @@ def test_demo_runs_end_to_end(tmp_path, capsys):
     h = json.loads((out / "hyperspace/report.json").read_text())["metrics"]
     assert h["error_traj_m"] < 0.15 and all(t["success"] for t in h["hrc"].values())
     assert (out / "hyperspace/latent.png").exists() and (out / "hyperspace/model.npz").exists()
+    i = json.loads((out / "interaction/report.json").read_text())["metrics"]
+    assert i["hand_error_m"] < 0.2 and i["joint_limit_violations"] == 0
+    assert (out / "interaction/meshes.png").exists() and (out / "interaction/hand_heights.png").exists()

@@ -137,12 +137,42 @@ def _hyperspace(out: Path, seed: int) -> dict[str, Any]:
     }
 
 
+def _interaction(out: Path, seed: int) -> dict[str, Any]:
+    """Paper 003: learn hand-over, hand-shake and high-five from procedural two-person demonstrations, then
+    answer another pair's hand-over raised by 20 cm with NAO's arm."""
+    from lfdkit.motion.synth import synth
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.interaction import InteractionModel, demo_from_pair, evaluate_run
+    from lfdkit.viz.interaction_plots import plot_hand_heights, plot_meshes, plot_posture_space
+
+    d = out / "interaction"
+    d.mkdir(parents=True, exist_ok=True)
+    model = InteractionModel(seed=seed).fit(
+        [demo_from_pair(*synth(k, seed), k) for k in ("handover", "handshake", "high_five")]
+    )
+    model.save(d / "model.npz")
+    obs, par = synth("handover", seed + 5, offset=[0.0, 0.0, 0.2])
+    res = evaluate_run(model, obs, load_robot("nao"), partner=par)
+    res["trajectory"].save(d / "response_nao.npz")
+    plot_posture_space(model, d / "posture_space.png")
+    plot_meshes(model, d / "meshes.png")
+    plot_hand_heights(res, d / "hand_heights.png")
+    m = res["metrics"]
+    write_report(d / "report.json", "interaction", {"robot": "nao", "offset_m": [0, 0, 0.2]}, m)
+    return {
+        "summary": f"interaction model of 3 two-person demonstrations; a hand-over 20 cm higher answered with hand "
+        f"error {m['hand_error_m']:.3f} m, p99 {m['latency_ms_p99']:.2f} ms/step",
+        "metrics": m,
+    }
+
+
 #: (name, function(out_dir, seed) -> dict with a "summary" line); later systems append themselves here.
 DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [
     ("motions", _motions),
     ("robots", _robots),
     ("gpcca", _gpcca),
     ("hyperspace", _hyperspace),
+    ("interaction", _interaction),
 ]
 
 

@@ -1,0 +1,151 @@
+"""``lfdkit interact fit|run`` (paper 003): interaction models from two-person demonstrations."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+PROCEDURAL = ("handover", "handshake", "high_five")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("interact", help="paper 003: learn interactions from human-human demonstrations")
+    s = p.add_subparsers(dest="interact_command", metavar="ACTION")
+    s.required = True
+    q = s.add_parser("fit", help="learn an interaction model from pairs of simultaneous recordings")
+    q.add_argument("--pair", nargs=2, action="append", default=[], metavar=("OBSERVED", "CONTROLLED"),
+                   help="one demonstration: the observed agent's file and the controlled agent's (any format)")  # fmt: skip
+    q.add_argument(
+        "--label", action="append", default=[], help="interaction name per --pair (default: the folder name)"
+    )
+    q.add_argument("--builtin", type=int, metavar="SEED", help="add the procedural hand-over, hand-shake and high-five")
+    q.add_argument("--topology", choices=("correlation", "delaunay", "full"), default="correlation")
+    q.add_argument("--window", type=int, default=30, help="pose history H (frames at --fps)")
+    q.add_argument("--g-dim", type=float, default=0.95, help="global posture space: dims (int) or variance fraction")
+    q.add_argument("--l-dim", type=int, default=4)
+    q.add_argument("--k", type=int, help="key poses (default: chosen by BIC)")
+    q.add_argument("--fps", type=float, default=30.0)
+    q.add_argument("--asf")
+    q.add_argument("--out", required=True)
+    q.add_argument("--report")
+    q.set_defaults(func=_fit)
+    q = s.add_parser("run", help="respond to an observed agent online (batch replay) with a robot")
+    q.add_argument("--model", required=True)
+    q.add_argument("--observed", required=True)
+    q.add_argument("--partner", help="the real controlled agent of the same recording (for hand_error_m)")
+    q.add_argument("--truth-label", help="the interaction the recording shows (for selection_accuracy)")
+    q.add_argument("--segment", help="START:END frames (at the model rate) to score; default all")
+    q.add_argument("--robot", required=True, help="jaco or nao (or a model with --mapping)")
+    q.add_argument("--mapping")
+    q.add_argument("--side", choices=("right", "left"), default="right")
+    q.add_argument("--topology", choices=("correlation", "delaunay", "full"), help="override the model's")
+    q.add_argument("--offset", help="DX,DY,DZ metres added to the observed agent in the pair frame")
+    q.add_argument("--speed", type=float, default=1.0, help="play the observed agent this many times faster")
+    q.add_argument("--asf")
+    q.add_argument("--out", required=True)
+    q.add_argument("--video", help="markers (observed, adapted controlled) | robot, side by side")
+    q.add_argument("--plot", help="hand heights: observed, partner, demonstration, adapted, robot (Fig. 8)")
+    q.add_argument("--report")
+    q.set_defaults(func=_run)
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from lfdkit.errors import InvalidArgument
+    from lfdkit.motion.io import load_motion
+    from lfdkit.report import write_report
+    from lfdkit.systems.interaction import InteractionModel, demo_from_pair
+
+    if not args.pair and args.builtin is None:
+        raise InvalidArgument("no demonstrations: give --pair OBSERVED CONTROLLED (repeatable) and/or --builtin SEED")
+    if args.label and len(args.label) != len(args.pair):
+        raise InvalidArgument(f"{len(args.label)} --label for {len(args.pair)} --pair: give one label per pair or none")
+    demos = []
+    for i, (o, c) in enumerate(args.pair):
+        label = args.label[i] if args.label else Path(o).resolve().parent.name
+        demos.append(demo_from_pair(load_motion(o, asf=args.asf), load_motion(c, asf=args.asf), label, fps=args.fps))
+    if args.builtin is not None:
+        from lfdkit.motion.synth import synth
+
+        demos += [demo_from_pair(*synth(k, args.builtin), k, fps=args.fps) for k in PROCEDURAL]
+    g = int(args.g_dim) if args.g_dim >= 1 else args.g_dim
+    model = InteractionModel(g_dim=g, l_dim=args.l_dim, k=args.k, window=args.window, topology=args.topology)
+    model.fit(demos)
+    model.save(args.out)
+    metrics = {
+        "interactions": model.labels_,
+        "frames": [len(d.observed) for d in demos],
+        "global_dim": model.G_.dim,
+        "global_variance_explained": model.G_.explained_,
+        "key_poses": model.keys_.k,
+        "segments": [len(s) for s in model.seg_starts_],
+    }
+    write_report(args.report, "interaction", {"pairs": args.pair, "builtin": args.builtin}, metrics)
+    print(
+        f"fitted {len(demos)} interactions ({', '.join(model.labels_)}): G {model.G_.dim}-D, "
+        f"{model.keys_.k} key poses; wrote {args.out}"
+    )
+    return 0
+
+
+def _triple(v: str | None):
+    import numpy as np
+
+    from lfdkit.errors import InvalidArgument
+
+    if v is None:
+        return None
+    try:
+        x = np.array([float(t) for t in v.split(",")])
+    except ValueError:
+        x = np.array([])
+    if x.shape != (3,):
+        raise InvalidArgument(f"--offset must be DX,DY,DZ in metres, got {v!r}")
+    return x
+
+
+def _run(args: argparse.Namespace) -> int:
+    from lfdkit.motion.io import load_motion
+    from lfdkit.report import write_report
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.interaction import InteractionModel, evaluate_run
+
+    model = InteractionModel.load(args.model)
+    robot = load_robot(args.robot, args.mapping)
+    observed = load_motion(args.observed, asf=args.asf)
+    partner = load_motion(args.partner, asf=args.asf) if args.partner else None
+    res = evaluate_run(
+        model,
+        observed,
+        robot,
+        partner=partner,
+        truth_label=args.truth_label,
+        segment=args.segment,
+        offset=_triple(args.offset),
+        speed=args.speed,
+        side=args.side,
+        topology=args.topology,
+    )
+    res["trajectory"].save(args.out)
+    if args.plot:
+        from lfdkit.viz.interaction_plots import plot_hand_heights
+
+        plot_hand_heights(res, args.plot)
+    if args.video:
+        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.viz.interaction_plots import render_pair_frames
+
+        frames = side_by_side(render_pair_frames(res["observed"], res["replay"]["controlled"], model.markers_),
+                              render_trajectory(robot, res["trajectory"]))  # fmt: skip
+        write_video(frames, args.video, res["trajectory"].fps)
+    m = res["metrics"]
+    inputs = {"model": args.model, "observed": args.observed, "partner": args.partner, "robot": robot.name,
+              "offset": args.offset, "speed": args.speed}  # fmt: skip
+    write_report(args.report, "interaction", inputs, m)
+    acc = (
+        f", selection {m['selection_accuracy']:.2f} (Euclidean {m['baseline_accuracy']:.2f})"
+        if "selection_accuracy" in m
+        else ""
+    )
+    hand = f", hand error {m['hand_error_m']:.3f} m" if "hand_error_m" in m else ""
+    print(f"responded to {m['frames']} frames{acc}{hand}, p99 {m['latency_ms_p99']:.2f} ms/step; wrote {args.out}")
+    return 0

@@ -1,0 +1,638 @@
+"""Paper 003: learning continuous human-robot interaction from human-human demonstrations.
+
+Model learning (:class:`InteractionModel`): the observed agent's markers in the pair frame
+(:mod:`lfdkit.interact.frames`) -> global posture space G (PCA over all demonstrations) -> GMM key
+poses (K by BIC) -> an HMM with one state per interaction; per interaction a local posture space L_i
+(PCA, 4-D) segmented by Hotelling's T^2, per-segment weights (Eq. 5) and marker correlations for the
+interaction-mesh topology (Eq. 4).
+
+Runtime (:class:`Responder`, one ``step`` per observed pose): a window of H poses in G -> key poses ->
+HMM posterior -> interaction i; the window in L_i matched to a segment, then subsequence DTW
+(dtaidistance) -> the demonstration frame t; the interaction mesh of frame t deformed to the live
+observed pose (Eq. 6, observed markers hard constraints) -> the controlled agent's markers -> robot IK
+(mink) on the gesture hand, shoulder-aligned and scaled to the robot's reach -> joint command.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from lfdkit.errors import DataError, InvalidArgument, ModelFileError
+from lfdkit.interact.frames import PairFrame, facing, pair_frame
+from lfdkit.interact.mesh import TOPOLOGIES, deform, marker_correlation, mesh_edges, segment_weights
+from lfdkit.interact.posture import KeyPoses, PostureSpace, fit_key_poses, segment_trajectory
+from lfdkit.interact.selection import EuclideanSelector, HMMSelector
+from lfdkit.motion.motion import Motion
+
+__all__ = [
+    "MARKERS",
+    "Demo",
+    "demo_from_pair",
+    "InteractionModel",
+    "Responder",
+    "replay",
+    "prepare_observed",
+    "evaluate_run",
+]
+
+MODEL_KIND = "InteractionModel"
+#: the eight upper-body markers of each person (paper: six to eight per person)
+MARKERS = ["torso", "head", "r_shoulder", "l_shoulder", "r_elbow", "l_elbow", "r_hand", "l_hand"]
+_SYNONYMS = {
+    "torso": ["torso", "thorax", "pelvis", "root"],
+    "r_hand": ["r_hand", "r_wrist"],
+    "l_hand": ["l_hand", "l_wrist"],
+}
+
+
+def _marker_positions(m: Motion, markers: list[str], who: str) -> np.ndarray:
+    idx = []
+    for name in markers:
+        found = None
+        for cand in _SYNONYMS.get(name, [name]):
+            try:
+                found = m.joint_index(m.landmark_name(cand))
+                break
+            except Exception:  # noqa: BLE001 - try the next synonym
+                continue
+        if found is None:
+            raise DataError(
+                f"the {who} motion has no {name!r} marker (needs {', '.join(markers)}; joints: {', '.join(m.joints[:12])} ...)"
+            )
+        idx.append(found)
+    return m.positions[:, idx]
+
+
+@dataclass
+class Demo:
+    """One two-person demonstration in its pair frame: observed (T, No, 3), controlled (T, Nc, 3), metres."""
+
+    label: str
+    observed: np.ndarray
+    controlled: np.ndarray
+    fps: float
+    frame: PairFrame | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+def at_rate(m: Motion, fps: float | None) -> Motion:
+    """``m`` resampled to ``fps`` unless already within 2 % of it (None: unchanged)."""
+    from lfdkit.motion.ops import resample
+
+    if fps is None or abs(m.fps - fps) <= 0.02 * fps:
+        return m
+    return resample(m, fps)
+
+
+def _align_rates(observed: Motion, controlled: Motion, fps: float | None) -> tuple[Motion, Motion]:
+    observed = at_rate(observed, fps)
+    controlled = at_rate(controlled, observed.fps)
+    if observed.n_frames != controlled.n_frames:
+        raise DataError(
+            f"the partners' recordings differ in length ({observed.n_frames} vs {controlled.n_frames} frames at "
+            f"{observed.fps:.1f} Hz): two-person demonstrations must be recorded together"
+        )
+    return observed, controlled
+
+
+def demo_from_pair(
+    observed: Motion, controlled: Motion, label: str, markers: list[str] | None = None, fps: float | None = 30.0
+) -> Demo:
+    """A demonstration from two simultaneous recordings (any formats): markers in the pair frame, both
+    partners resampled to ``fps`` (the paper's 30 Hz; the window H counts frames at this rate)."""
+    markers = markers or MARKERS
+    observed, controlled = _align_rates(observed, controlled, fps)
+    O = _marker_positions(observed, markers, "observed")
+    C = _marker_positions(controlled, markers, "controlled")
+    f = pair_frame(O, markers.index("torso"), C)
+    filled = list(controlled.source.get("filled_joints", []))
+    return Demo(label, f.apply(O), f.apply(C), float(observed.fps), f, {"filled_controlled": filled})
+
+
+def posture_features(P: np.ndarray, markers: list[str], use: list[str] | None = None) -> np.ndarray:
+    """Observed poses (T, N, 3) -> (T, 3N) features for the posture spaces: markers relative to the torso
+    in units of the person's arm length (both arms' shoulder-elbow-hand, per frame), so that people of
+    different sizes standing at different distances share one posture space."""
+    P = np.asarray(P, float)
+    if P.ndim == 2:
+        P = P[None]
+    ti = markers.index("torso")
+    length = np.zeros(len(P))
+    for s in "rl":
+        sh, el, ha = (markers.index(f"{s}_{n}") for n in ("shoulder", "elbow", "hand"))
+        length += np.linalg.norm(P[:, el] - P[:, sh], axis=1) + np.linalg.norm(P[:, ha] - P[:, el], axis=1)
+    rel = (P - P[:, ti : ti + 1]) / np.maximum(0.5 * length, 1e-6)[:, None, None]
+    if use is not None:
+        rel = rel[:, [markers.index(n) for n in use]]
+    return rel.reshape(len(P), -1)
+
+
+class InteractionModel:
+    """The interaction model of paper 003 (section IV).
+
+    Parameters
+    ----------
+    g_dim : global posture space dimension (int) or variance fraction (paper: 18 -> 6 dims)
+    l_dim : local posture space dimension (paper: 4)
+    k : number of key poses (None: BIC over 2..20)
+    window : runtime pose history H (paper: 30)
+    topology : interaction-mesh topology, one of ``correlation``, ``delaunay``, ``full``
+    weight_scale : scale of the soft positional constraints of Eq. 6
+    features : the observed markers the posture spaces use (torso-relative, arm-length units); the default,
+        the gesture arm's elbow and hand, selected interactions across people twice as well as all eight
+        markers on the real recordings (``None``: all markers)
+    """
+
+    def __init__(
+        self,
+        *,
+        g_dim: int | float = 0.95,
+        l_dim: int = 4,
+        k: int | None = None,
+        window: int = 30,
+        topology: str = "correlation",
+        weight_scale: float = 1.0,
+        min_segment: int = 10,
+        features: tuple[str, ...] = ("r_elbow", "r_hand"),
+        seed: int = 0,
+    ) -> None:
+        if topology not in TOPOLOGIES:
+            raise InvalidArgument(f"topology must be one of {', '.join(TOPOLOGIES)}, got {topology!r}")
+        if window < 2:
+            raise InvalidArgument(f"window must be >= 2 poses, got {window}")
+        self.g_dim, self.l_dim, self.k, self.window = g_dim, l_dim, k, window
+        self.topology, self.weight_scale, self.min_segment, self.seed = topology, weight_scale, min_segment, seed
+        self.features = tuple(features) if features else None
+
+    # ------------------------------------------------------------------ fitting
+    def fit(self, demos: list[Demo], markers: list[str] | None = None) -> InteractionModel:
+        if not demos:
+            raise DataError("no demonstrations")
+        self.markers_ = list(markers or MARKERS)
+        shapes = {d.observed.shape[1:] for d in demos} | {d.controlled.shape[1:] for d in demos}
+        if len(shapes) != 1:
+            raise DataError(f"demonstrations disagree on the marker set: shapes {sorted(shapes)}")
+        self.labels_ = [d.label for d in demos]
+        if len(set(self.labels_)) != len(self.labels_):
+            raise DataError(f"one demonstration per interaction label, got {self.labels_}")
+        use = list(self.features) if self.features else None
+        missing = [n for n in use or [] if n not in self.markers_]
+        if missing:
+            raise InvalidArgument(f"feature markers {missing} are not in the marker set {self.markers_}")
+        flat = [posture_features(d.observed, self.markers_, use) for d in demos]
+        self.G_ = PostureSpace(self.g_dim).fit(np.concatenate(flat))
+        Zs = [self.G_.transform(f) for f in flat]
+        self.keys_ = fit_key_poses(np.concatenate(Zs), self.k, seed=self.seed)
+        self.hmm_ = HMMSelector().fit([self.keys_.assign(z) for z in Zs], self.keys_.k)
+        self.euclid_ = EuclideanSelector().fit(
+            np.concatenate(Zs), np.concatenate([np.full(len(z), i) for i, z in enumerate(Zs)])
+        )
+        self.demos_ = demos
+        self.local_, self.seg_starts_, self.seg_w_, self.seg_corr_, self.demo_L_ = [], [], [], [], []
+        for d, f in zip(demos, flat, strict=True):
+            L = PostureSpace(self.l_dim).fit(f)
+            ZL = L.transform(f)
+            starts = segment_trajectory(ZL, min_len=self.min_segment)
+            ends = np.append(starts[1:], len(ZL))
+            self.local_.append(L)
+            self.demo_L_.append(ZL)
+            self.seg_starts_.append(starts)
+            # Eq. 5 over each segment widened by min_segment frames: a hold (a still hand at the hand-over) is
+            # judged together with its approach, not pinned as a motionless marker
+            pad = self.min_segment
+            self.seg_w_.append(
+                np.array(
+                    [
+                        segment_weights(d.controlled[max(a - pad, 0) : b + pad])
+                        for a, b in zip(starts, ends, strict=True)
+                    ]
+                )
+            )
+            self.seg_corr_.append(
+                np.array(
+                    [marker_correlation(d.controlled[max(a - 1, 0) : b]) for a, b in zip(starts, ends, strict=True)]
+                )
+            )
+        # which way the shoulder line faces relative to the partner (the data's "right" may be mirrored)
+        ti, ri, li = (self.markers_.index(n) for n in ("torso", "r_shoulder", "l_shoulder"))
+        dots = [float(facing(d.observed[:10], ti, ri, li) @ np.array([1.0, 0, 0])) for d in demos]
+        self.facing_sign_ = 1.0 if np.median(dots) >= 0 else -1.0
+        return self
+
+    @property
+    def vel_scale_(self) -> list[float]:
+        """Per demonstration: ratio of the local trajectory's position to frame-step spread (velocity units)."""
+        return [float(np.std(z) / max(np.std(np.diff(z, axis=0)), 1e-9)) for z in self.demo_L_]
+
+    @property
+    def _use(self) -> list[str] | None:
+        return list(self.features) if self.features else None
+
+    @property
+    def n_interactions(self) -> int:
+        return len(self.labels_)
+
+    def frame_for(self, observed: Motion, partner: Motion | None = None, frames: int = 10) -> PairFrame:
+        """The pair frame of a new recording: toward the partner when given, else along the observed
+        agent's facing direction (sign learned from the demonstrations)."""
+        O = _marker_positions(observed, self.markers_, "observed")
+        ti = self.markers_.index("torso")
+        if partner is not None:
+            return pair_frame(O, ti, _marker_positions(partner, self.markers_, "partner"), frames=frames)
+        f = facing(O[:frames], ti, self.markers_.index("r_shoulder"), self.markers_.index("l_shoulder"))
+        return pair_frame(O, ti, direction=self.facing_sign_ * f, frames=frames)
+
+    def check_markers(self, n_markers: int) -> None:
+        if n_markers != len(self.markers_):
+            raise DataError(
+                f"the model was trained on {len(self.markers_)} markers ({', '.join(self.markers_)}), got {n_markers}"
+            )
+
+    # ------------------------------------------------------------------ files
+    def save(self, path) -> None:
+        from lfdkit.latent.modelio import save_model
+
+        a: dict[str, np.ndarray] = {}
+        for k, v in self.G_.state().items():
+            a[f"G/{k}"] = v
+        a["keys/means"], a["keys/prec_chol"], a["keys/log_weights"] = (
+            self.keys_.means,
+            self.keys_.prec_chol,
+            self.keys_.log_weights,
+        )
+        for k, v in self.hmm_.state().items():
+            a[f"hmm/{k}"] = v
+        a["euclid/Z"], a["euclid/labels"] = self.euclid_.Z_, self.euclid_.labels_
+        for i, d in enumerate(self.demos_):
+            a[f"demo{i}/observed"], a[f"demo{i}/controlled"] = d.observed, d.controlled
+            a[f"demo{i}/starts"], a[f"demo{i}/w"], a[f"demo{i}/corr"] = (
+                self.seg_starts_[i],
+                self.seg_w_[i],
+                self.seg_corr_[i],
+            )
+            for k, v in self.local_[i].state().items():
+                a[f"demo{i}/L/{k}"] = v
+        meta = {
+            "params": {
+                "g_dim": self.g_dim,
+                "l_dim": self.l_dim,
+                "k": self.k,
+                "window": self.window,
+                "topology": self.topology,
+                "weight_scale": self.weight_scale,
+                "min_segment": self.min_segment,
+                "features": list(self.features) if self.features else None,
+                "seed": self.seed,
+            },
+            "labels": self.labels_,
+            "markers": self.markers_,
+            "fps": [d.fps for d in self.demos_],
+            "facing_sign": self.facing_sign_,
+            "bic": {str(k): v for k, v in self.keys_.bic.items()},
+        }
+        save_model(path, MODEL_KIND, a, meta)
+
+    @classmethod
+    def load(cls, path) -> InteractionModel:
+        from lfdkit.latent.modelio import load_model
+
+        a, meta = load_model(path, MODEL_KIND)
+        try:
+            m = cls(**meta["params"])
+            m.labels_, m.markers_, m.facing_sign_ = meta["labels"], meta["markers"], float(meta["facing_sign"])
+            m.G_ = PostureSpace.from_state({k[2:]: v for k, v in a.items() if k.startswith("G/")})
+            m.keys_ = KeyPoses(
+                a["keys/means"], a["keys/prec_chol"], a["keys/log_weights"], {int(k): v for k, v in meta["bic"].items()}
+            )
+            m.hmm_ = HMMSelector.from_state({"emission": a["hmm/emission"], "transmat": a["hmm/transmat"]})
+            m.euclid_ = EuclideanSelector().fit(a["euclid/Z"], a["euclid/labels"])
+            m.demos_, m.local_, m.seg_starts_, m.seg_w_, m.seg_corr_, m.demo_L_ = [], [], [], [], [], []
+            for i, lab in enumerate(m.labels_):
+                d = Demo(lab, a[f"demo{i}/observed"], a[f"demo{i}/controlled"], float(meta["fps"][i]))
+                L = PostureSpace.from_state(
+                    {k.split("/", 2)[2]: v for k, v in a.items() if k.startswith(f"demo{i}/L/")}
+                )
+                m.demos_.append(d)
+                m.local_.append(L)
+                m.demo_L_.append(L.transform(posture_features(d.observed, m.markers_, m._use)))
+                m.seg_starts_.append(a[f"demo{i}/starts"])
+                m.seg_w_.append(a[f"demo{i}/w"])
+                m.seg_corr_.append(a[f"demo{i}/corr"])
+        except (KeyError, TypeError, ValueError) as e:
+            raise ModelFileError(f"{path}: inconsistent InteractionModel file ({e})") from None
+        return m
+
+
+class _RobotArm:
+    """The controlled agent's gesture hand -> robot end-effector target (shoulder-aligned, scaled) -> IK."""
+
+    def __init__(self, robot, model: InteractionModel, side: str = "right") -> None:
+        from lfdkit.robots.ik import IKSolver, IKTask
+        from lfdkit.robots.retarget import _straight_forearm, robot_axes
+
+        arm = robot.mapping.get("arms", {}).get(side)
+        if arm is None:
+            raise InvalidArgument(f"robot {robot.name!r} has no {side} arm in its mapping")
+        self.robot, self.arm = robot, arm
+        s = side[0]
+        mk = model.markers_
+        self.i_sh, self.i_el, self.i_ha = mk.index(f"{s}_shoulder"), mk.index(f"{s}_elbow"), mk.index(f"{s}_hand")
+        C = np.concatenate([d.controlled for d in model.demos_])
+        reach_h = float(
+            np.median(np.linalg.norm(C[:, self.i_el] - C[:, self.i_sh], axis=1))
+            + np.median(np.linalg.norm(C[:, self.i_ha] - C[:, self.i_el], axis=1))
+        )
+        robot.forward(robot.neutral)
+        self.Rr = robot_axes(robot)
+        sh_r = robot.frame_pos(arm["shoulder"])
+        reach_r = float(np.linalg.norm(robot.frame_pos(arm["elbow"]) - sh_r)) + _straight_forearm(robot, arm)
+        self.k = float(arm.get("scale", reach_r / max(reach_h, 1e-6)))
+        self.sh_v = sh_r + self.Rr @ np.asarray(arm.get("shoulder_offset", [0.0, 0.0, 0.0]), float)
+        self.ik = IKSolver(
+            robot, [IKTask(arm["end_effector"], 1.0, 0.0)], joints=arm["joints"], iterations=4, posture_cost=1e-3
+        )
+        self.ik.reset()
+
+    def target(self, controlled: np.ndarray) -> np.ndarray:
+        """Controlled markers (Nc, 3) in the pair frame -> robot-world end-effector target (3,).
+
+        The robot stands where the controlled agent stands, facing the observed agent (-x of the pair
+        frame): pair (x, y, z) -> robot (forward, left, up) = (-x, -y, z), scaled by the reach ratio."""
+        v = controlled[self.i_ha] - controlled[self.i_sh]
+        local = np.array([-v[0], -v[1], v[2]])
+        return self.sh_v + self.k * (self.Rr @ local)
+
+    def solve(self, target: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
+        qpos = self.ik.solve({self.arm["end_effector"]: target}, dt)
+        q = self.robot.joints_of(qpos)
+        return q, self.ik.max_error({self.arm["end_effector"]: target})
+
+
+class Responder:
+    """Online responses: ``step(observed_pose)`` with the observed markers (No, 3) in the pair frame.
+
+    Returns a dict: ``label`` (HMM), ``baseline_label`` (Euclidean), ``frame`` (matched demonstration
+    frame), ``controlled`` (adapted controlled markers (Nc, 3)), ``energy_before``/``energy_after``,
+    and with a robot ``q`` (robot joints (n,)), ``ee_target`` (3,), ``ik_error_m``.
+    """
+
+    def __init__(
+        self,
+        model: InteractionModel,
+        robot=None,
+        *,
+        side: str = "right",
+        topology: str | None = None,
+        fps: float = 30.0,
+        velocity_weight: float = 1.0,
+    ) -> None:
+        self.model = model
+        self.velocity_weight = velocity_weight
+        self.topology = topology or model.topology
+        if self.topology not in TOPOLOGIES:
+            raise InvalidArgument(f"topology must be one of {', '.join(TOPOLOGIES)}, got {self.topology!r}")
+        self.arm = _RobotArm(robot, model, side) if robot is not None else None
+        self.dt = 1.0 / fps
+        self.reset()
+
+    def reset(self) -> None:
+        H = self.model.window
+        self._poses: deque[np.ndarray] = deque(maxlen=H)
+        self._keys: deque[int] = deque(maxlen=H)
+        self._feats: deque[np.ndarray] = deque(maxlen=H)
+        self._last: tuple[int, int] | None = None
+        if self.arm is not None:
+            self.arm.ik.reset()
+
+    def _match_frame(self, i: int) -> int:
+        """The demonstration frame matching the recent window: segment matching (Euclidean) in L_i, then
+        subsequence DTW over that segment widened by the window; once locked on interaction i the search
+        stays near the last match (the demonstration runs forward)."""
+        from dtaidistance.subsequence.dtw import subsequence_alignment
+
+        m = self.model
+        WL = m.local_[i].transform(np.array(self._feats))
+        ZL = m.demo_L_[i]
+        H = len(WL)
+        if H < 3:
+            return int(np.argmin(np.sum((ZL - WL[-1]) ** 2, axis=1)))
+        if self._last is not None and self._last[0] == i:
+            t0 = self._last[1]
+            a, b = max(t0 - H - 5, 0), min(t0 + 2 * m.window, len(ZL))
+        else:
+            starts = m.seg_starts_[i]
+            tail = WL[-min(H, 10) :]
+            d = np.sqrt(np.sum((tail[:, None] - ZL[None]) ** 2, axis=2))  # (k, T_i)
+            s = int(np.argmin(np.minimum.reduceat(d, starts, axis=1).mean(0)))  # segment matching
+            a = max(int(starts[s]) - H, 0)
+            b = min((int(starts[s + 1]) if s + 1 < len(starts) else len(ZL)) + H, len(ZL))
+        if self.velocity_weight > 0:  # shape + motion: the hold at another height still reads as a hold
+            c = self.velocity_weight * m.vel_scale_[i]
+            WL = np.hstack([WL[1:], c * np.diff(WL, axis=0)])
+            ZLv = np.hstack([ZL[1:], c * np.diff(ZL, axis=0)])
+            a = max(a - 1, 0)
+            match = subsequence_alignment(WL, ZLv[a : b - 1], use_c=True).best_match()
+            return a + 1 + int(match.segment[1])
+        match = subsequence_alignment(WL, ZL[a:b], use_c=True).best_match()
+        return a + int(match.segment[1])
+
+    def step(self, observed_pose: np.ndarray) -> dict[str, Any]:
+        m = self.model
+        pose = np.asarray(observed_pose, float)
+        if pose.ndim != 2 or pose.shape[1] != 3:
+            raise DataError(f"an observed pose must be (n_markers, 3), got {pose.shape}")
+        m.check_markers(len(pose))
+        self._poses.append(pose)
+        feat = posture_features(pose, m.markers_, m._use)
+        self._feats.append(feat[0])
+        z = m.G_.transform(feat)
+        self._keys.append(int(m.keys_.assign(z)[0]))
+        post = m.hmm_.posterior(np.array(self._keys))
+        i = int(np.argmax(post))
+        t = self._match_frame(i)
+        self._last = (i, t)
+        demo = m.demos_[i]
+        starts = m.seg_starts_[i]
+        seg = int(np.searchsorted(starts, t, side="right") - 1)
+        edges = mesh_edges(demo.observed[t], demo.controlled[t], self.topology, m.seg_corr_[i][seg])
+        X, e0, e1 = deform(
+            demo.observed[t], demo.controlled[t], pose, edges, m.seg_w_[i][seg], weight_scale=m.weight_scale
+        )
+        out = {
+            "label": m.labels_[i],
+            "posterior": post,
+            "baseline_label": m.labels_[m.euclid_.select(z[0])],
+            "frame": t,
+            "controlled": X,
+            "energy_before": e0,
+            "energy_after": e1,
+        }
+        if self.arm is not None:
+            tgt = self.arm.target(X)
+            q, err = self.arm.solve(tgt, self.dt)
+            out.update(q=q, ee_target=tgt, ik_error_m=err)
+        return out
+
+
+def replay(
+    model: InteractionModel,
+    observed: np.ndarray,
+    *,
+    robot=None,
+    side: str = "right",
+    topology: str | None = None,
+    fps: float = 30.0,
+    velocity_weight: float = 1.0,
+) -> dict[str, Any]:
+    """Run a :class:`Responder` over an observed trajectory (T, No, 3) in the pair frame.
+
+    Returns per-frame arrays: ``labels`` (T,) interaction index (HMM), ``baseline`` (T,), ``frames`` (T,),
+    ``controlled`` (T, Nc, 3), ``energy_before``/``energy_after`` (T,), ``latency_ms`` (T,), and with a
+    robot ``q`` (T, n), ``ee`` (T, 3) end effector, ``ee_target`` (T, 3).
+    """
+    r = Responder(model, robot, side=side, topology=topology, fps=fps, velocity_weight=velocity_weight)
+    T = len(observed)
+    lab = {n: i for i, n in enumerate(model.labels_)}
+    out: dict[str, list] = {
+        k: []
+        for k in (
+            "labels",
+            "baseline",
+            "frames",
+            "controlled",
+            "energy_before",
+            "energy_after",
+            "latency_ms",
+            "q",
+            "ee_target",
+        )
+    }
+    for t in range(T):
+        t0 = time.perf_counter()
+        s = r.step(observed[t])
+        out["latency_ms"].append((time.perf_counter() - t0) * 1e3)
+        out["labels"].append(lab[s["label"]])
+        out["baseline"].append(lab[s["baseline_label"]])
+        for k in ("frames", "controlled", "energy_before", "energy_after"):
+            out[k].append(s["frame" if k == "frames" else k])
+        if robot is not None:
+            out["q"].append(s["q"])
+            out["ee_target"].append(s["ee_target"])
+    res = {k: np.array(v) for k, v in out.items() if v}
+    if robot is not None:
+        arm = robot.mapping["arms"][side]
+        res["ee"] = robot.fk(res["q"], [arm["end_effector"]])[:, 0]
+    return res
+
+
+def prepare_observed(
+    model: InteractionModel,
+    observed: Motion,
+    partner: Motion | None = None,
+    *,
+    offset: np.ndarray | None = None,
+    speed: float = 1.0,
+    fps: float = 30.0,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """A new recording as the responder sees it: markers (T, No, 3) in its pair frame at ``fps``, played
+    ``speed`` times faster and shifted by ``offset`` (3,) metres in the pair frame; the partner's markers
+    likewise (shifted too: the meeting point moves with the observed agent), or None."""
+    from lfdkit.motion.ops import resample
+
+    if not (np.isfinite(speed) and 0.1 <= speed <= 10):
+        raise InvalidArgument(f"speed must be within 0.1..10, got {speed}")
+    if partner is not None:
+        observed, partner = _align_rates(observed, partner, fps)
+    else:
+        observed = at_rate(observed, fps)
+    if abs(speed - 1.0) > 1e-9:
+        observed = resample(observed, observed.fps / speed).copy(fps=observed.fps)
+        partner = None if partner is None else resample(partner, partner.fps / speed).copy(fps=partner.fps)
+    frame = model.frame_for(observed, partner)
+    O = frame.apply(_marker_positions(observed, model.markers_, "observed"))
+    P = None if partner is None else frame.apply(_marker_positions(partner, model.markers_, "partner"))
+    if offset is not None:
+        O = O + np.asarray(offset, float)
+        P = None if P is None else P + np.asarray(offset, float)
+    return O, P
+
+
+def _segment(spec: str | None, T: int) -> slice:
+    if spec is None:
+        return slice(0, T)
+    try:
+        a, b = (int(x) for x in spec.split(":"))
+    except ValueError:
+        raise InvalidArgument(f"segment must be START:END frames, got {spec!r}") from None
+    if not 0 <= a < b <= T:
+        raise InvalidArgument(f"segment {a}:{b} is outside the recording's {T} frames")
+    return slice(a, b)
+
+
+def evaluate_run(
+    model: InteractionModel,
+    observed: Motion,
+    robot,
+    *,
+    partner: Motion | None = None,
+    truth_label: str | None = None,
+    segment: str | None = None,
+    offset: np.ndarray | None = None,
+    speed: float = 1.0,
+    side: str = "right",
+    topology: str | None = None,
+) -> dict[str, Any]:
+    """Respond to a recording with a robot and score it (the ``lfdkit interact run`` metrics).
+
+    Returns ``metrics``, ``trajectory`` (robot JointTrajectory), ``replay`` (per-frame arrays),
+    ``observed`` / ``partner`` (pair-frame markers).
+    """
+    from lfdkit.robots.trajectory import JointTrajectory
+
+    if truth_label is not None and truth_label not in model.labels_:
+        raise InvalidArgument(f"--truth-label {truth_label!r} is not one of the model's interactions {model.labels_}")
+    O, P = prepare_observed(model, observed, partner, offset=offset, speed=speed)
+    rep = replay(model, O, robot=robot, side=side, topology=topology)
+    sl = _segment(segment, len(O))
+    lat = rep["latency_ms"][5:] if len(O) > 10 else rep["latency_ms"]
+    hand = model.markers_.index(f"{side[0]}_hand")
+    metrics: dict[str, Any] = {"frames": int(len(O))}
+    if truth_label is not None:
+        k = model.labels_.index(truth_label)
+        metrics["selection_accuracy"] = float(np.mean(rep["labels"][sl] == k))
+        metrics["baseline_accuracy"] = float(np.mean(rep["baseline"][sl] == k))
+    if P is not None:
+        metrics["hand_error_m"] = float(np.mean(np.linalg.norm(rep["controlled"][sl, hand] - P[sl, hand], axis=1)))
+    metrics.update(
+        robot_hand_error_m=float(np.mean(np.linalg.norm(rep["ee"][sl] - rep["ee_target"][sl], axis=1))),
+        deformation_energy_before=float(np.mean(rep["energy_before"][sl])),
+        deformation_energy_after=float(np.mean(rep["energy_after"][sl])),
+        latency_ms_p50=float(np.percentile(lat, 50)),
+        latency_ms_p99=float(np.percentile(lat, 99)),
+        joint_limit_violations=int(robot.limit_violations(rep["q"])),
+        interactions_selected={
+            model.labels_[i]: int(n)
+            for i, n in enumerate(np.bincount(rep["labels"][sl], minlength=model.n_interactions))
+        },
+    )
+    traj = JointTrajectory(
+        rep["q"],
+        robot.joints,
+        30.0,
+        robot.name,
+        meta={"system": "interaction", "labels": [model.labels_[i] for i in rep["labels"]]},
+    )
+    return {
+        "metrics": metrics,
+        "trajectory": traj,
+        "replay": rep,
+        "observed": O,
+        "partner": P,
+        "hand": hand,
+        "model": model,
+    }

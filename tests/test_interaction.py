@@ -1,0 +1,216 @@
+"""Paper 003: pair frame, posture spaces, key poses, segmentation, HMM selection, interaction meshes,
+the online responder, the CLI and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from lfdkit.errors import DataError, InvalidArgument
+from lfdkit.interact import (
+    EuclideanSelector,
+    HMMSelector,
+    PostureSpace,
+    deform,
+    fit_key_poses,
+    mesh_edges,
+    pair_frame,
+    segment_trajectory,
+    segment_weights,
+)
+from lfdkit.interact.selection import collapse
+from lfdkit.motion.synth import synth
+from lfdkit.systems.interaction import InteractionModel, demo_from_pair, evaluate_run
+
+
+def test_pair_frame_removes_the_sensor_placement():
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(20, 8, 3)) * 0.1
+    B = A + np.array([0.9, 0.1, 0.0])
+    c, s = np.cos(2.5), np.sin(2.5)
+    Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    move = np.array([3.0, -1.0, 0.4])  # the same pair seen from elsewhere (the other side of a sensor)
+    f1, f2 = pair_frame(A, 0, B), pair_frame(A @ Rz.T + move, 0, B @ Rz.T + move)
+    np.testing.assert_allclose(f1.apply(B), f2.apply(B @ Rz.T + move), atol=1e-12)
+    np.testing.assert_allclose(f1.inverse(f1.apply(A)), A, atol=1e-12)
+    assert f1.apply(B[:10, 0]).mean(0)[0] > 0.8  # the partner is along +x
+    with pytest.raises(DataError, match="partner"):
+        pair_frame(A, 0)
+
+
+def test_posture_space_key_poses_and_segments():
+    rng = np.random.default_rng(1)
+    centres = np.array([[0, 0, 0, 0], [3, 0, 1, 0], [0, 3, 0, 1.0]])
+    Z = np.concatenate([c + 0.1 * rng.normal(size=(80, 4)) for c in centres])
+    kp = fit_key_poses(Z, k_range=(1, 6))
+    assert kp.k == 3  # BIC finds the three clusters
+    lab = kp.assign(Z)
+    assert all(len(set(lab[i * 80 : (i + 1) * 80])) == 1 for i in range(3))
+    Y = np.hstack([Z, Z @ rng.normal(size=(4, 6))])  # 10-D data of rank 4
+    ps = PostureSpace(0.999).fit(Y)
+    assert ps.dim == 4 and ps.explained_ > 0.999
+    np.testing.assert_allclose(ps.inverse(ps.transform(Y)), Y, atol=1e-6)
+    # a trajectory that dwells, moves, dwells: segment starts near the changes
+    t = np.concatenate([np.zeros(40), np.linspace(0, 1, 30), np.ones(40)])
+    traj = np.column_stack([t, 0.5 * t]) + 0.01 * rng.normal(size=(110, 2))
+    starts = segment_trajectory(traj, min_len=10)
+    assert starts[0] == 0 and any(35 <= s <= 50 for s in starts) and len(starts) <= 8
+
+
+def test_hmm_selection_uses_context_and_euclidean_baseline():
+    assert collapse(np.array([1, 1, 2, 2, 2, 1, 3])).tolist() == [1, 2, 1, 3]
+    seqs = [np.array([0, 1, 2, 0]), np.array([0, 3, 4, 0])]  # both start and end in key pose 0 (rest)
+    h = HMMSelector().fit(seqs, 5)
+    assert np.argmax(h.posterior(np.array([0, 0, 1, 1, 2]))) == 0
+    assert np.argmax(h.posterior(np.array([0, 3, 3, 4, 4, 0]))) == 1  # back at rest: context decides
+    p = h.posterior(np.array([0]))
+    assert p == pytest.approx([0.5, 0.5])  # rest alone is ambiguous
+    for seq in ([0, 1, 1, 3, 4, 2, 0], [4, 4, 3], [2]):  # our forward pass == hmmlearn's forward-backward
+        np.testing.assert_allclose(h.posterior(np.array(seq)), h.posterior_hmmlearn(np.array(seq)), atol=1e-10)
+    e = EuclideanSelector().fit(np.array([[0.0, 0], [1, 1]]), np.array([0, 1]))
+    assert e.select(np.array([0.9, 0.8])) == 1
+
+
+def test_mesh_deformation_follows_the_observed_agent():
+    rng = np.random.default_rng(2)
+    Po, Pc = rng.normal(size=(8, 3)), rng.normal(size=(8, 3)) + [1.0, 0, 0]
+    corr = np.abs(np.corrcoef(rng.normal(size=(8, 50))))
+    for topo in ("correlation", "delaunay", "full"):
+        E = mesh_edges(Po, Pc, topo, corr)
+        assert E.shape[1] == 2 and np.all(E[:, 0] < E[:, 1])
+        shift = np.array([0.0, 0.0, 0.3])
+        X, e0, e1 = deform(Po, Pc, Po + shift, E, np.zeros(8), reg=1e-9)
+        if topo != "correlation":  # connected meshes: a rigid shift of the observed agent moves everything
+            np.testing.assert_allclose(X, Pc + shift, atol=1e-5)
+            assert e1 < 1e-9 < e0
+    E = mesh_edges(Po, Pc, "full")
+    assert len(E) == 16 * 15 // 2
+    Ec = mesh_edges(Po, Pc, "correlation", corr, n_pairs=1)
+    d = np.linalg.norm(Po[:, None] - Pc[None], axis=2)
+    u, l = np.unravel_index(np.argmin(d), d.shape)
+    assert [u, 8 + l] in Ec.tolist() and len(Ec) == 6  # one tetrahedron on the closest pair
+    # held markers stay put; the soft weight follows Eq. 5
+    X, _, _ = deform(Po, Pc, Po + [0, 0, 0.3], mesh_edges(Po, Pc, "full"), np.full(8, 1e6))
+    np.testing.assert_allclose(X, Pc, atol=1e-4)
+    t = np.linspace(0, 1, 60)
+    still = np.zeros((60, 1, 3))
+    smooth = np.stack([np.sin(2 * np.pi * t), t, t * 0], axis=1)[:, None]
+    w = segment_weights(np.concatenate([still, smooth], axis=1))
+    assert w[0] == 1.0 and w[1] < 0.1
+
+
+@pytest.fixture(scope="module")
+def handover_model():
+    return InteractionModel().fit([demo_from_pair(*synth(k, 0), k) for k in ("handover", "handshake", "high_five")])
+
+
+def test_responder_adapts_to_a_higher_hand_over(handover_model):
+    from lfdkit.robots import load_robot
+
+    jaco = load_robot("jaco")
+    ho = InteractionModel().fit([handover_model.demos_[0]])
+    errs = {}
+    for topo in ("correlation", "delaunay"):
+        obs, par = synth("handover", 5, offset=[0, 0, 0.3])
+        tc = int(round(obs.source["synth"]["t_contact_s"] * 30))
+        r = evaluate_run(ho, obs, jaco, partner=par, topology=topo)
+        errs[topo] = abs(r["replay"]["controlled"][tc, 6, 2] - r["partner"][tc, 6, 2])
+        m = r["metrics"]
+        assert m["joint_limit_violations"] == 0 and m["deformation_energy_after"] < m["deformation_energy_before"]
+    demo_h = ho.demos_[0].controlled[:, 6, 2].max()
+    assert r["partner"][tc, 6, 2] > demo_h + 0.2  # the truth really is far from the demonstration
+    assert errs["correlation"] < 0.12 and errs["correlation"] < 0.5 * errs["delaunay"]
+
+
+def test_model_round_trip_and_bad_input(handover_model, tmp_path):
+    from lfdkit.robots import load_robot
+
+    handover_model.save(tmp_path / "m.npz")
+    m2 = InteractionModel.load(tmp_path / "m.npz")
+    obs, par = synth("high_five", 3)
+    jaco = load_robot("jaco")
+    r1 = evaluate_run(handover_model, obs, jaco, partner=par, truth_label="high_five")
+    r2 = evaluate_run(m2, obs, jaco, partner=par, truth_label="high_five")
+    np.testing.assert_allclose(r1["replay"]["controlled"], r2["replay"]["controlled"])
+    assert r1["metrics"]["selection_accuracy"] == r2["metrics"]["selection_accuracy"]
+    from lfdkit.motion.ops import trim
+
+    with pytest.raises(DataError, match="differ in length"):
+        demo_from_pair(obs, trim(par, 0, 50), "x")
+    with pytest.raises(InvalidArgument, match="not one of the model's interactions"):
+        evaluate_run(handover_model, obs, jaco, truth_label="juggling")
+    with pytest.raises(InvalidArgument, match="outside the recording"):
+        evaluate_run(handover_model, obs, jaco, segment="0:100000")
+    with pytest.raises(DataError, match="trained on 8 markers"):
+        from lfdkit.systems.interaction import Responder
+
+        Responder(handover_model).step(np.zeros((6, 3)))
+    with pytest.raises(DataError, match="one demonstration per interaction"):
+        InteractionModel().fit([handover_model.demos_[0], handover_model.demos_[0]])
+
+
+def test_real_pairs_cross_validate(interaction_dir):
+    """One pair of people teaches the four interactions; the other pair's hand-shake is recognised and answered."""
+    from lfdkit.motion.io import load_motion
+    from lfdkit.robots import load_robot
+
+    def pair(kind, p):
+        return (
+            load_motion(interaction_dir / kind / f"pair_{p}_rec_0_user_1.txt"),
+            load_motion(interaction_dir / kind / f"pair_{p}_rec_0_user_2.txt"),
+        )
+
+    kinds = ("waving", "shaking", "rocket", "parachute")
+    model = InteractionModel().fit([demo_from_pair(*pair(k, 1), k) for k in kinds])
+    assert model.facing_sign_ in (-1.0, 1.0)
+    obs, par = pair("shaking", 2)  # annotated 29-310
+    r = evaluate_run(model, obs, load_robot("jaco"), partner=par, truth_label="shaking", segment="29:310")
+    m = r["metrics"]
+    assert m["selection_accuracy"] > 0.8 and m["selection_accuracy"] > m["baseline_accuracy"]
+    assert m["hand_error_m"] < 0.15
+    assert m["deformation_energy_after"] < 0.2 * m["deformation_energy_before"]
+    # without the partner the frame comes from the observed agent's facing direction: same answer
+    r2 = evaluate_run(model, obs, load_robot("jaco"), truth_label="shaking", segment="29:310")
+    assert abs(r2["metrics"]["selection_accuracy"] - m["selection_accuracy"]) < 0.1
+
+
+def test_cli_fit_and_run(tmp_path):
+    from lfdkit.cli import main
+    from lfdkit.motion.io import save_motion
+
+    obs, par = synth("handshake", 4)
+    save_motion(obs, tmp_path / "o.npz")
+    save_motion(par, tmp_path / "p.npz")
+    assert (
+        main(
+            [
+                "interact",
+                "fit",
+                "--builtin",
+                "0",
+                "--out",
+                str(tmp_path / "m.npz"),
+                "--report",
+                str(tmp_path / "f.json"),
+            ]
+        )
+        == 0
+    )
+    f = json.loads((tmp_path / "f.json").read_text())["metrics"]
+    assert f["interactions"] == ["handover", "handshake", "high_five"] and f["key_poses"] >= 2
+    args = ["interact", "run", "--model", str(tmp_path / "m.npz"), "--observed", str(tmp_path / "o.npz"),
+            "--partner", str(tmp_path / "p.npz"), "--truth-label", "handshake", "--robot", "nao",
+            "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json"), "--plot", str(tmp_path / "h.png")]  # fmt: skip
+    assert main(args) == 0
+    m = json.loads((tmp_path / "r.json").read_text())["metrics"]
+    need = {"selection_accuracy", "baseline_accuracy", "hand_error_m", "robot_hand_error_m", "deformation_energy_before",
+            "deformation_energy_after", "latency_ms_p50", "latency_ms_p99", "joint_limit_violations"}  # fmt: skip
+    assert need <= set(m) and m["joint_limit_violations"] == 0 and m["hand_error_m"] < 0.2
+    assert (tmp_path / "h.png").read_bytes()[:4] == b"\x89PNG"
+    from lfdkit.robots import JointTrajectory
+
+    assert JointTrajectory.load(tmp_path / "t.npz").robot == "nao"
+    assert main(["interact", "fit", "--out", str(tmp_path / "x.npz")]) == 2
+    assert main(args[:-6] + ["--offset", "1,2", "--out", str(tmp_path / "y.npz")]) == 2
