@@ -28,3 +28,5 @@ def test_demo_runs_end_to_end(tmp_path, capsys):
     i = json.loads((out / "interaction/report.json").read_text())["metrics"]
     assert i["hand_error_m"] < 0.2 and i["joint_limit_violations"] == 0
     assert (out / "interaction/meshes.png").exists() and (out / "interaction/hand_heights.png").exists()
+    b = json.loads((out / "balance/report.json").read_text())["metrics"]
+    assert b["naive_fell"] and not b["fell"] and b["tracking_rmse_deg"] < 8

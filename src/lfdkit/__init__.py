@@ -7,7 +7,14 @@ Conventions used throughout: metres, radians, seconds; world frame z-up; arrays 
 
 from __future__ import annotations
 
+import os
+
 __version__ = "0.1.0"
+
+# headless machines: MuJoCo's offscreen rendering through EGL. Set here, before any module imports
+# mujoco, because MuJoCo reads the variable once, at import.
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
 
 from lfdkit.errors import LfdError  # noqa: E402
 

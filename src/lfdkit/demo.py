@@ -166,6 +166,39 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     }
 
 
+def _balance(out: Path, seed: int) -> dict[str, Any]:
+    """Paper 002, III: a procedural one-leg balance retargeted to HOAP-2 falls when replayed open loop;
+    PDB constrained exploration (5 + 20 physics trials) makes it stable."""
+    from lfdkit.balance import stabilize
+    from lfdkit.errors import LfdError
+    from lfdkit.motion.synth import synth
+    from lfdkit.robots import load_robot
+    from lfdkit.robots.retarget import retarget
+    from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+
+    d = out / "balance"
+    d.mkdir(parents=True, exist_ok=True)
+    robot = load_robot("hoap2")
+    traj = retarget(synth("one_leg_balance", seed + 1), robot, mode="full", fps=30.0).trajectory
+    traj.save(d / "input_hoap2.npz")
+    res = stabilize(robot, traj, seed=seed)
+    res.trajectory.save(d / "stable_hoap2.npz")
+    try:
+        frames = side_by_side(
+            render_trajectory(robot, qpos=res.naive_qpos), render_trajectory(robot, qpos=res.stable_qpos)
+        )
+        write_video(frames, d / "naive_vs_stable.mp4", traj.fps)
+    except LfdError:  # no offscreen rendering here
+        pass
+    m = res.metrics
+    write_report(d / "report.json", "balance", {"robot": "hoap2", "motion": "synth:one_leg_balance"}, m)
+    return {
+        "summary": f"HOAP-2 one-leg balance: naive replay {'fell' if m['naive_fell'] else 'stood'}, after "
+        f"{m['trials']} trials {'FELL' if m['fell'] else 'stable'} with tracking {m['tracking_rmse_deg']:.1f} deg",
+        "metrics": m,
+    }
+
+
 #: (name, function(out_dir, seed) -> dict with a "summary" line); later systems append themselves here.
 DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [
     ("motions", _motions),
@@ -173,6 +206,7 @@ DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [
     ("gpcca", _gpcca),
     ("hyperspace", _hyperspace),
     ("interaction", _interaction),
+    ("balance", _balance),
 ]
 
 

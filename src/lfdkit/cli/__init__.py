@@ -14,7 +14,17 @@ __all__ = ["main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from lfdkit.cli import data_cmd, demo_cmd, gpcca_cmd, hrc_cmd, hyperspace_cmd, interact_cmd, motion_cmd, robots_cmd
+    from lfdkit.cli import (
+        balance_cmd,
+        data_cmd,
+        demo_cmd,
+        gpcca_cmd,
+        hrc_cmd,
+        hyperspace_cmd,
+        interact_cmd,
+        motion_cmd,
+        robots_cmd,
+    )
 
     p = argparse.ArgumentParser(
         prog="lfdkit",
@@ -23,7 +33,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"lfdkit {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for mod in (motion_cmd, robots_cmd, gpcca_cmd, hyperspace_cmd, hrc_cmd, interact_cmd, data_cmd, demo_cmd):
+    for mod in (
+        motion_cmd,
+        robots_cmd,
+        gpcca_cmd,
+        hyperspace_cmd,
+        hrc_cmd,
+        interact_cmd,
+        balance_cmd,
+        data_cmd,
+        demo_cmd,
+    ):
         mod.register(sub)
     return p
 

@@ -1,0 +1,256 @@
+"""Probabilistic Dynamic Balance (paper 002, III): a GP sensorimotor model learned from physics trials and
+constrained exploration for a stable, imitative action sequence.
+
+The search is a sampling approximation of Eq. 2: candidate action sequences are drawn near the
+demonstration (the prior P(a | h) of Eq. 3, smooth perturbations with noise ``sigma_h`` per action
+coordinate), rolled out through the GP forward model P(s_t | s_{t-1}, a_t), scored by imitation
+likelihood plus the probability of the dynamics constraint (centre of pressure inside the support
+polygon by ``margin``, torso tilt below ``max_tilt``); the best is executed in MuJoCo physics with
+position servos, its transitions are added to the GP, and the loop repeats. The best executed sequence
+that kept the robot up is returned.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.stats import norm
+
+from lfdkit.balance.action_space import ActionSpace
+from lfdkit.balance.sensing import StateReader
+from lfdkit.errors import DataError, InvalidArgument
+from lfdkit.latent.gp import GPRegression
+from lfdkit.robots.robot import Robot
+from lfdkit.robots.sim import _ctrl_map
+from lfdkit.robots.trajectory import JointTrajectory
+
+__all__ = ["ForwardModel", "BalanceResult", "stabilize", "rollout"]
+
+
+class ForwardModel:
+    """GP of the state change: (s_{t-1}, a_t) -> s_t - s_{t-1}, on at most ``max_points`` transitions."""
+
+    def __init__(self, max_points: int = 400, seed: int = 0) -> None:
+        self.max_points, self.rng = max_points, np.random.default_rng(seed)
+        self.X: list[np.ndarray] = []
+        self.Y: list[np.ndarray] = []
+
+    def add(self, S: np.ndarray, A: np.ndarray) -> None:
+        """One trial: states (T, ds) and the actions (T, d) that produced them (s_t from a_t)."""
+        if len(S) < 2:
+            return
+        X, Y = np.hstack([S[:-1], A[1:]]), S[1:] - S[:-1]
+        ok = np.all(np.isfinite(X), 1) & np.all(np.isfinite(Y), 1) & (np.abs(X).max(1) < 50.0)  # drop blow-ups
+        if ok.sum() >= 2:
+            self.X.append(X[ok])
+            self.Y.append(Y[ok])
+
+    def fit(self) -> ForwardModel:
+        X, Y = np.concatenate(self.X), np.concatenate(self.Y)
+        if len(X) > self.max_points:  # keep the newest trials whole, subsample the rest
+            keep = self.rng.choice(len(X), self.max_points, replace=False)
+            X, Y = X[keep], Y[keep]
+        try:
+            self.gp_ = GPRegression(max_iter=40, noise_init=0.01).fit(X, Y)
+        except DataError:  # ill-conditioned hyperparameters: fall back to fixed, well-conditioned ones
+            self.gp_ = GPRegression(optimize=False, noise_init=0.1, lengthscale_init=1.0).fit(X, Y)
+        return self
+
+    def predict(self, S: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Next states (M, ds) and per-output standard deviations (M, ds) for states (M, ds), actions (M, d)."""
+        mean, var = self.gp_.predict(np.hstack([S, A]), return_var=True)
+        sd = np.sqrt(np.maximum(var, 1e-12))[:, None] * self.gp_.y_std_[None]
+        return S + mean, sd
+
+    def error(self, S: np.ndarray, A: np.ndarray) -> float:
+        """RMS one-step prediction error on a held-out trial, per state dimension averaged."""
+        pred, _ = self.predict(S[:-1], A[1:])
+        return float(np.sqrt(np.mean((pred - S[1:]) ** 2)))
+
+
+@dataclass
+class BalanceResult:
+    trajectory: JointTrajectory
+    metrics: dict[str, Any]
+    trials: list[dict[str, Any]] = field(default_factory=list)
+    naive_qpos: np.ndarray | None = None
+    stable_qpos: np.ndarray | None = None
+
+
+def rollout(robot: Robot, traj: JointTrajectory, reader: StateReader, settle_s: float = 0.3) -> dict[str, Any]:
+    """Execute a trajectory in physics with the position servos (as :func:`lfdkit.robots.sim.replay_physics`):
+    states (T, ds) at the trajectory rate, fell (torso tilt > 45 degrees or pelvis below 60 % of its
+    start height), the frame of the fall, qpos (T, nq)."""
+    import mujoco
+
+    m = robot.model
+    d = mujoco.MjData(m)
+    idx = robot.joint_index(traj.joints)
+    q0 = robot.qpos(robot.neutral)
+    q0[robot._qadr_arr[idx]] = traj.positions[0]
+    if traj.base_pos is not None:
+        q0[robot._free_qadr : robot._free_qadr + 3] = traj.base_pos[0]
+        q0[robot._free_qadr + 3 : robot._free_qadr + 7] = traj.base_quat[0]
+    d.qpos[:] = q0
+    mujoco.mj_forward(m, d)
+    acts, cols = _ctrl_map(robot, traj)
+    steps = max(1, int(round(1.0 / (traj.fps * m.opt.timestep))))
+    d.ctrl[acts] = traj.positions[0, cols]
+    mujoco.mj_step(m, d, nstep=int(settle_s / m.opt.timestep))
+    z0 = float(d.qpos[robot._free_qadr + 2])
+    S, Qp = np.empty((traj.n_frames, reader.dim)), np.empty((traj.n_frames, m.nq))
+    fall = None
+    for t in range(traj.n_frames):
+        d.ctrl[acts] = traj.positions[t, cols]
+        mujoco.mj_step(m, d, nstep=steps)
+        S[t] = reader.read(d)
+        Qp[t] = d.qpos
+        if fall is None and (S[t, -1] > np.deg2rad(45) or d.qpos[robot._free_qadr + 2] < 0.6 * z0):
+            fall = t
+    return {"S": S, "fell": fall is not None, "fall_frame": fall, "qpos": Qp}
+
+
+def _smooth_noise(rng: np.random.Generator, n: int, T: int, d: int, n_basis: int) -> np.ndarray:
+    """(n, T, d) temporally smooth perturbations, about unit scale: a sustained offset (ramped in and out
+    over the first and last 10 % of the motion) plus Gaussian bumps at ``n_basis`` centres."""
+    t = np.linspace(0, 1, T)
+    c = np.linspace(0, 1, n_basis)
+    w = 1.0 / n_basis
+    B = np.exp(-0.5 * ((t[:, None] - c[None]) / w) ** 2)  # (T, B)
+    ramp = np.clip(np.minimum(t, 1 - t) / 0.1, 0, 1)
+    bumps = np.einsum("tb,nbd->ntd", B, rng.normal(size=(n, n_basis, d)))
+    return ramp[None, :, None] * rng.normal(size=(n, 1, d)) + 0.5 * bumps
+
+
+def stabilize(
+    robot: Robot,
+    traj: JointTrajectory,
+    *,
+    d: int = 4,
+    bootstrap: int = 5,
+    trials: int = 20,
+    candidates: int = 32,
+    sigma_h: float = 0.1,
+    margin: float = 0.005,
+    max_tilt_deg: float = 20.0,
+    n_basis: int = 6,
+    seed: int = 0,
+    skip_if_stable: bool = True,
+    progress=None,
+) -> BalanceResult:
+    """Stabilise a humanoid joint trajectory (the PDB constrained exploration).
+
+    sigma_h : demonstration noise (Eq. 3), radians per action coordinate (the action axes are unit joint-space
+        directions; the paper: 0.1); larger lets the search move further from the input
+    margin : required CoP distance inside the support polygon (m); max_tilt_deg : torso tilt bound
+    skip_if_stable : when the naive replay already stays up, return the input without exploring
+        (``False``: run the trials anyway, as the paper's fixed schedule)
+    progress : optional callable(i, n) after each trial
+    """
+    t_start = time.perf_counter()
+    robot.check_trajectory(traj)
+    if traj.robot != robot.name:
+        raise DataError(f"the trajectory is for robot {traj.robot!r}, not {robot.name!r}")
+    if traj.n_frames < 10:
+        raise DataError(f"balance needs at least 10 frames, got {traj.n_frames}")
+    if bootstrap < 1 or trials < 0:
+        raise InvalidArgument(f"need bootstrap >= 1 and trials >= 0, got {bootstrap}, {trials}")
+    rng = np.random.default_rng(seed)
+    Q = traj.positions
+    space = ActionSpace(d).fit(Q)
+    reader = StateReader(robot, space)
+    A0 = space.encode(Q)  # the demonstration in the action space
+    resid = Q - space.decode(A0)  # what the d components do not hold: kept as is
+    T, dd = A0.shape
+    scale = np.ones(dd)
+
+    def to_traj(A: np.ndarray) -> JointTrajectory:
+        q = np.clip(
+            space.decode(A) + resid,
+            robot.lower[robot.joint_index(traj.joints)],
+            robot.upper[robot.joint_index(traj.joints)],
+        )
+        return JointTrajectory(q, traj.joints, traj.fps, traj.robot, traj.base_pos, traj.base_quat, dict(traj.meta))
+
+    def imitation(A: np.ndarray) -> np.ndarray:  # log P(h | a), Eq. 3 up to a constant, per candidate
+        z = (A - A0) / (sigma_h * scale)
+        return -0.5 * np.sum(z * z, axis=(-1, -2)) / T
+
+    naive = rollout(robot, traj, reader)
+    fm = ForwardModel(seed=seed)
+    log: list[dict[str, Any]] = []
+    best = None  # (score, A, run)
+
+    def execute(A: np.ndarray, kind: str) -> None:
+        nonlocal best
+        run = rollout(robot, to_traj(A), reader)
+        end = T if run["fall_frame"] is None else min(T, run["fall_frame"] + 5)
+        fm.add(run["S"][:end], A[:end])
+        score = float(imitation(A[None])[0])
+        mmin = float(run["S"][:, -2].min())
+        log.append({"kind": kind, "fell": run["fell"], "imitation": round(score, 4), "min_margin_m": round(mmin, 4)})
+        if not run["fell"] and (best is None or score > best[0]):
+            best = (score, A, run)
+        if progress is not None:
+            progress(len(log) - 1, bootstrap + trials)
+
+    # bootstrap: the demonstration itself and samples from the prior P(a | h)
+    n0 = T if naive["fall_frame"] is None else min(T, naive["fall_frame"] + 5)
+    fm.add(naive["S"][:n0], A0[:n0])
+    log.append(
+        {
+            "kind": "naive",
+            "fell": naive["fell"],
+            "imitation": 0.0,
+            "min_margin_m": round(float(naive["S"][:, -2].min()), 4),
+        }
+    )
+    if not naive["fell"]:
+        best = (0.0, A0, naive)
+        if skip_if_stable:
+            bootstrap = trials = 0
+    for _ in range(bootstrap):
+        execute(A0 + 3 * sigma_h * scale * _smooth_noise(rng, 1, T, dd, n_basis)[0], "bootstrap")
+    # constrained exploration
+    s0 = naive["S"][0]
+    for _ in range(trials):
+        fm.fit()
+        centre = best[1] if best is not None else A0
+        widen = (
+            1.0 if best is not None else min(1.25 ** (len(log) - 1 - bootstrap), 3.0)
+        )  # nothing stable yet: look further
+        spread = widen * np.where(rng.random((candidates, 1, 1)) < 0.5, 1.0, 3.0)
+        C = centre[None] + spread * sigma_h * scale * _smooth_noise(rng, candidates, T, dd, n_basis)
+        C[0] = centre
+        S = np.tile(s0, (candidates, 1))
+        logc = np.zeros(candidates)
+        for t in range(1, T):
+            S, sd = fm.predict(S, C[:, t])
+            logc += norm.logcdf((S[:, -2] - margin) / np.maximum(sd[:, -2], 1e-4))
+            logc += norm.logcdf((np.deg2rad(max_tilt_deg) - S[:, -1]) / np.maximum(sd[:, -1], 1e-4))
+        execute(C[int(np.argmax(imitation(C) + logc))], "constrained")
+    wall = time.perf_counter() - t_start
+    if best is None:
+        A, run = A0, naive
+    else:
+        _, A, run = best
+    out = to_traj(A)
+    out.meta.update(system="balance", stabilized=best is not None)
+    held = log[-1]
+    metrics = {
+        "fell": bool(run["fell"]),
+        "naive_fell": bool(naive["fell"]),
+        "tracking_rmse_deg": float(np.rad2deg(np.sqrt(np.mean((out.positions - Q) ** 2)))),
+        "min_support_margin_m": float(run["S"][:, -2].min()),
+        "trials": len(log) - 1,
+        "stable_trials": int(sum(not x["fell"] for x in log[1:])),
+        "wall_s": wall,
+        "wall_s_per_100_frames": wall * 100.0 / T,
+        "variance_explained": space.explained_,
+        "forward_model_points": int(sum(len(x) for x in fm.X)),
+    }
+    del held
+    return BalanceResult(out, metrics, log, naive["qpos"], run["qpos"])
