@@ -1,0 +1,121 @@
+"""The colour suit: one colour per body part, colour patches on the lower-body joints, and the per-part
+RGB Gaussians fitted from labelled pixels (the paper's labelling step)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lfdkit.errors import DataError, FormatError, InvalidArgument
+
+__all__ = ["PARTS", "JOINTS", "PATCHES", "SuitSpec", "SuitModel", "calibrate"]
+
+#: body part -> (start landmark, end landmark, capsule radius in metres)
+PARTS: dict[str, tuple[str, str, float]] = {
+    "head": ("neck", "head", 0.09),
+    "torso": ("pelvis", "neck", 0.13),
+    "l_upper_arm": ("l_shoulder", "l_elbow", 0.045),
+    "r_upper_arm": ("r_shoulder", "r_elbow", 0.045),
+    "l_forearm": ("l_elbow", "l_wrist", 0.04),
+    "r_forearm": ("r_elbow", "r_wrist", 0.04),
+    "l_hand": ("l_wrist", "l_hand", 0.04),
+    "r_hand": ("r_wrist", "r_hand", 0.04),
+    "l_thigh": ("l_hip", "l_knee", 0.07),
+    "r_thigh": ("r_hip", "r_knee", 0.07),
+    "l_shin": ("l_knee", "l_ankle", 0.055),
+    "r_shin": ("r_knee", "r_ankle", 0.055),
+    "l_foot": ("l_ankle", "l_toe", 0.04),
+    "r_foot": ("r_ankle", "r_toe", 0.04),
+}
+#: lower-body joints carry their own colour patch (detected directly, as the paper)
+PATCHES: dict[str, float] = {"l_knee": 0.075, "r_knee": 0.075, "l_ankle": 0.06, "r_ankle": 0.06}
+#: upper-body joint -> the two parts that meet there (its map is the product of theirs)
+JOINTS: dict[str, tuple[str, str]] = {
+    "neck": ("head", "torso"),
+    "l_shoulder": ("torso", "l_upper_arm"),
+    "r_shoulder": ("torso", "r_upper_arm"),
+    "l_elbow": ("l_upper_arm", "l_forearm"),
+    "r_elbow": ("r_upper_arm", "r_forearm"),
+    "l_wrist": ("l_forearm", "l_hand"),
+    "r_wrist": ("r_forearm", "r_hand"),
+    "l_hip": ("torso", "l_thigh"),
+    "r_hip": ("torso", "r_thigh"),
+}
+
+_DEFAULT_COLOURS = {
+    "head": (0.95, 0.85, 0.2), "torso": (0.15, 0.2, 0.8), "l_upper_arm": (0.9, 0.1, 0.1), "r_upper_arm": (0.1, 0.75, 0.2),
+    "l_forearm": (0.95, 0.5, 0.05), "r_forearm": (0.1, 0.8, 0.8), "l_hand": (0.9, 0.2, 0.8), "r_hand": (0.55, 0.25, 0.05),
+    "l_thigh": (0.5, 0.1, 0.6), "r_thigh": (0.85, 0.85, 0.85), "l_shin": (0.3, 0.5, 0.1), "r_shin": (0.95, 0.6, 0.6),
+    "l_foot": (0.2, 0.2, 0.2), "r_foot": (0.4, 0.4, 0.75),
+    "l_knee": (1.0, 1.0, 0.0), "r_knee": (0.0, 1.0, 1.0), "l_ankle": (1.0, 0.0, 1.0), "r_ankle": (0.0, 0.45, 0.0),
+}  # fmt: skip
+
+
+@dataclass
+class SuitSpec:
+    """Colours (RGB in 0..1) of the suit's parts and joint patches."""
+
+    colours: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(_DEFAULT_COLOURS))
+
+    @property
+    def labels(self) -> list[str]:
+        """Label order: parts, then patches (label image value = index + 1, 0 = background)."""
+        return list(PARTS) + list(PATCHES)
+
+
+@dataclass
+class SuitModel:
+    """Fitted RGB Gaussians per label (suit.json): ``means`` (L+1, 3), ``covs`` (L+1, 3, 3), index 0 = background."""
+
+    labels: list[str]
+    means: np.ndarray
+    covs: np.ndarray
+    size: tuple[int, int]  # (width, height) of the calibration frame
+
+    def save(self, path) -> None:
+        d = {"format": "lfdkit-suit", "version": 1, "labels": self.labels, "size": list(self.size),
+             "means": self.means.tolist(), "covs": self.covs.tolist()}  # fmt: skip
+        Path(path).write_text(json.dumps(d, indent=1) + "\n")
+
+    @classmethod
+    def load(cls, path) -> SuitModel:
+        try:
+            d = json.loads(Path(path).read_text())
+        except FileNotFoundError:
+            raise InvalidArgument(f"{path}: no such suit file") from None
+        except (ValueError, UnicodeDecodeError) as e:
+            raise FormatError(f"{path}: not a suit JSON file ({e})") from None
+        if not isinstance(d, dict) or d.get("format") != "lfdkit-suit":
+            raise FormatError(f"{path}: not an lfdkit suit file (run `lfdkit video calibrate`)")
+        missing = [p for p in list(PARTS) + list(PATCHES) if p not in d.get("labels", [])]
+        if missing:
+            raise DataError(f"{path}: the suit lacks part(s) {', '.join(missing)}")
+        m = cls(list(d["labels"]), np.array(d["means"], float), np.array(d["covs"], float), tuple(d["size"]))
+        if m.means.shape != (len(m.labels) + 1, 3) or m.covs.shape != (len(m.labels) + 1, 3, 3):
+            raise FormatError(f"{path}: means/covs do not match {len(m.labels)} labels + background")
+        return m
+
+
+def calibrate(frame: np.ndarray, labels: np.ndarray, names: list[str] | None = None, min_pixels: int = 3) -> SuitModel:
+    """Fit one RGB Gaussian per label from a frame (H, W, 3) and its label image (H, W) (0 = background,
+    k = names[k-1]). Every part must have at least ``min_pixels`` labelled pixels."""
+    names = names or SuitSpec().labels
+    frame = np.asarray(frame)
+    rgb = frame[..., :3].astype(float) / (255.0 if frame.dtype == np.uint8 else 1.0)
+    labels = np.asarray(labels)
+    if labels.shape != rgb.shape[:2]:
+        raise DataError(f"label image {labels.shape} does not match the frame {rgb.shape[:2]}")
+    means, covs = [], []
+    for k in range(len(names) + 1):
+        px = rgb[labels == k]
+        if len(px) < min_pixels:
+            what = "background" if k == 0 else f"part {names[k - 1]!r}"
+            raise DataError(
+                f"{what} has {len(px)} labelled pixels (need >= {min_pixels}): label every part in the frame"
+            )
+        means.append(px.mean(0))
+        covs.append(np.cov(px.T) + 1e-4 * np.eye(3))
+    return SuitModel(list(names), np.array(means), np.array(covs), (rgb.shape[1], rgb.shape[0]))
