@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from lfdkit.viz._figure import save_figure  # noqa: E402
+
 __all__ = ["plot_certainty_maps", "plot_wsse"]
 
 
@@ -42,12 +44,7 @@ def plot_certainty_maps(model, out: str | Path, test_latents: list[np.ndarray] |
         ax.set_yticks([])
     axes[0][0].legend(fontsize=7, loc="lower left")
     fig.suptitle("GPCCA latent spaces: log certainty 1/(sigma_Y^2 + sigma_Z^2), light = certain", fontsize=9)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def plot_wsse(series: dict[str, dict[str, np.ndarray]], out: str | Path) -> Path:
@@ -60,9 +57,4 @@ def plot_wsse(series: dict[str, dict[str, np.ndarray]], out: str | Path) -> Path
         ax.set_xlabel("frame")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)

@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from lfdkit.viz._figure import save_figure  # noqa: E402
+
 __all__ = ["plot_latent_spaces", "plot_ee_trajectories"]
 
 
@@ -39,12 +41,7 @@ def plot_latent_spaces(hs, out: str | Path, novel: dict[str, np.ndarray] | None 
         ax.set_yticks([])
     axes[0].legend(fontsize=7, loc="best")
     axes[1].legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def plot_ee_trajectories(panels: dict[str, dict[str, np.ndarray]], out: str | Path) -> Path:
@@ -62,9 +59,4 @@ def plot_ee_trajectories(panels: dict[str, dict[str, np.ndarray]], out: str | Pa
         ax.set_zlabel("z (m)")
         ax.legend(fontsize=7)
         ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)

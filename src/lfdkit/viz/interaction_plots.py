@@ -11,18 +11,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from lfdkit.viz._figure import save_figure  # noqa: E402
+
 __all__ = ["plot_posture_space", "plot_meshes", "plot_hand_heights", "render_pair_frames"]
 
 _BONES = [("torso", "head"), ("torso", "r_shoulder"), ("torso", "l_shoulder"), ("r_shoulder", "r_elbow"),
           ("r_elbow", "r_hand"), ("l_shoulder", "l_elbow"), ("l_elbow", "l_hand")]  # fmt: skip
-
-
-def _save(fig, out: str | Path) -> Path:
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
 
 
 def plot_posture_space(model, out: str | Path) -> Path:
@@ -41,8 +35,7 @@ def plot_posture_space(model, out: str | Path) -> Path:
         ax.plot(e[:, 0], e[:, 1], "k-", lw=0.6, alpha=0.6)
     ax.set_title(f"global posture space ({model.G_.dim}-D, first 2 shown), {model.keys_.k} key poses", fontsize=9)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_meshes(model, out: str | Path, demo: int = 0, frame: int | None = None) -> Path:
@@ -70,8 +63,7 @@ def plot_meshes(model, out: str | Path, demo: int = 0, frame: int | None = None)
         ax.set_zticks([])
     fig.axes[0].legend(fontsize=7)
     fig.suptitle(f"interaction meshes, {d.label} frame {frame}", fontsize=9)
-    fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_hand_heights(res: dict, out: str | Path) -> Path:
@@ -89,8 +81,7 @@ def plot_hand_heights(res: dict, out: str | Path) -> Path:
     ax.set_xlabel("frame")
     ax.set_ylabel("height in the pair frame (m)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def render_pair_frames(observed: np.ndarray, controlled: np.ndarray, markers: list[str], size=(320, 240)) -> np.ndarray:

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from lfdkit.motion.motion import Motion  # noqa: E402
+from lfdkit.viz._figure import save_figure  # noqa: E402
 
 __all__ = ["plot_motion"]
 
@@ -60,11 +61,7 @@ def plot_motion(motion: Motion, out: str | Path, *, n_keyframes: int = 5, title:
     ax2.grid(alpha=0.3)
     ax2.set_title("landmark heights")
     fig.suptitle(title or f"{motion.source.get('path', 'motion')} ({T} frames, {motion.fps:g} Hz)", fontsize=10)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def render_skeleton_frames(motion: Motion, size: tuple[int, int] = (320, 240), fps: float | None = None) -> np.ndarray:
