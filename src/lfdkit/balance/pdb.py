@@ -165,7 +165,6 @@ def stabilize(
     A0 = space.encode(Q)  # the demonstration in the action space
     resid = Q - space.decode(A0)  # what the d components do not hold: kept as is
     T, dd = A0.shape
-    scale = np.ones(dd)
 
     def to_traj(A: np.ndarray) -> JointTrajectory:
         q = np.clip(
@@ -176,7 +175,7 @@ def stabilize(
         return JointTrajectory(q, traj.joints, traj.fps, traj.robot, traj.base_pos, traj.base_quat, dict(traj.meta))
 
     def imitation(A: np.ndarray) -> np.ndarray:  # log P(h | a), Eq. 3 up to a constant, per candidate
-        z = (A - A0) / (sigma_h * scale)
+        z = (A - A0) / sigma_h
         return -0.5 * np.sum(z * z, axis=(-1, -2)) / T
 
     naive = rollout(robot, traj, reader)
@@ -213,7 +212,7 @@ def stabilize(
         if skip_if_stable:
             bootstrap = trials = 0
     for _ in range(bootstrap):
-        execute(A0 + 3 * sigma_h * scale * _smooth_noise(rng, 1, T, dd, n_basis)[0], "bootstrap")
+        execute(A0 + 3 * sigma_h * _smooth_noise(rng, 1, T, dd, n_basis)[0], "bootstrap")
     # constrained exploration
     s0 = naive["S"][0]
     for _ in range(trials):
@@ -223,7 +222,7 @@ def stabilize(
             1.0 if best is not None else min(1.25 ** (len(log) - 1 - bootstrap), 3.0)
         )  # nothing stable yet: look further
         spread = widen * np.where(rng.random((candidates, 1, 1)) < 0.5, 1.0, 3.0)
-        C = centre[None] + spread * sigma_h * scale * _smooth_noise(rng, candidates, T, dd, n_basis)
+        C = centre[None] + spread * sigma_h * _smooth_noise(rng, candidates, T, dd, n_basis)
         C[0] = centre
         S = np.tile(s0, (candidates, 1))
         logc = np.zeros(candidates)
@@ -239,7 +238,6 @@ def stabilize(
         _, A, run = best
     out = to_traj(A)
     out.meta.update(system="balance", stabilized=best is not None)
-    held = log[-1]
     metrics = {
         "fell": bool(run["fell"]),
         "naive_fell": bool(naive["fell"]),
@@ -252,5 +250,4 @@ def stabilize(
         "variance_explained": space.explained_,
         "forward_model_points": int(sum(len(x) for x in fm.X)),
     }
-    del held
     return BalanceResult(out, metrics, log, naive["qpos"], run["qpos"])

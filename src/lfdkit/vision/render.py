@@ -91,7 +91,6 @@ class SuitRenderer:
         spec.visual.headlight.ambient = [0.55, 0.55, 0.55]
         spec.visual.headlight.diffuse = [0.45, 0.45, 0.45]
         spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[10, 10, 0.1], rgba=[0.55, 0.55, 0.55, 1])
-        P0 = {n: self.landmark(n)[0] for n in self._idx}
         self.lengths = {}
         for name, (a, b, r) in PARTS.items():
             L = float(np.median(np.linalg.norm(self.landmark(b) - self.landmark(a), axis=1)))
@@ -103,7 +102,6 @@ class SuitRenderer:
             body = spec.worldbody.add_body(name=name, mocap=True)
             body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
                           rgba=[*self.spec.colours[name], 1.0], contype=0, conaffinity=0)  # fmt: skip
-        del P0
         self.model = spec.compile()
         self.label_of_geom = np.zeros(self.model.ngeom, dtype=np.int32)
         for k, name in enumerate(self.spec.labels):
