@@ -87,3 +87,62 @@ def test_bad_input(rendered, tmp_path):
 
         SuitRenderer(Motion(positions=np.zeros((3, 2, 3)), joints=["a", "b"], fps=30.0))
     assert len(PARTS) == 14
+
+
+def test_lifting_contains_the_true_pose(rendered):
+    from lfdkit.vision.lift import BodyProportions, lift
+
+    r, _, _, truth = rendered
+    cam = (truth["joints3d"] - truth["cam_pos"]) @ truth["cam_R"]
+    i = {n: k for k, n in enumerate(TRACKED)}
+    cam = np.concatenate([cam, 0.5 * (cam[:, i["l_hip"]] + cam[:, i["r_hip"]])[:, None]], axis=1)
+    body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])
+    focal = 0.5 * 120 / np.tan(np.deg2rad(float(truth["fovy"])) / 2)
+    t = 20
+    S = lift(truth["joints2d"][t], TRACKED, body, focal, (80, 60))
+    assert S.shape == (16, len(TRACKED) + 1, 3)
+    err = [np.linalg.norm((s - s[-1]) - (cam[t] - cam[t, -1]), axis=1).mean() for s in S]
+    assert min(err) < 0.05 < max(err)  # one sign choice is the pose; the others are its mirror images
+    assert np.isfinite(S).all() and abs(float(S[0, -1, 2]) - float(cam[t, -1, 2])) < 0.3  # the body's depth
+
+
+def test_smoothest_path_prefers_continuity():
+    from lfdkit.vision.lift import smoothest_path
+
+    rng = np.random.default_rng(0)
+    T, J = 30, 5
+    true = np.cumsum(rng.normal(0, 0.01, (T, J, 3)), axis=0)
+    cands = []
+    for t in range(T):
+        c = np.stack([true[t] + rng.normal(0, 0.5, (J, 3)) for _ in range(6)])  # distractors
+        k = rng.integers(6)
+        c[k] = true[t]
+        cands.append((c, k))
+    choice, commit = smoothest_path([c for c, _ in cands], m=10)
+    assert np.mean(choice == np.array([k for _, k in cands])) > 0.9
+    assert all(commit[t] >= t for t in range(T))
+
+
+def test_cli_render_calibrate_imitate(tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    from lfdkit.cli import main
+    from lfdkit.motion.io import save_motion
+    from lfdkit.motion.ops import trim
+
+    save_motion(trim(resample(synth("wave", 3), 30.0), 0, 40), tmp_path / "m.npz")
+    v, tr, cal = tmp_path / "v.mp4", tmp_path / "truth.npz", tmp_path / "calib"
+    assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(v), "--truth", str(tr),
+                 "--size", "160x120", "--calib-out", str(cal)]) == 0  # fmt: skip
+    assert main(["video", "calibrate", "--frame", str(cal / "frame.png"), "--labels", str(cal / "labels.png"),
+                 "--out", str(tmp_path / "suit.json")]) == 0  # fmt: skip
+    args = ["video", "imitate", str(v), "--suit", str(tmp_path / "suit.json"), "--robot", "nao", "--truth", str(tr),
+            "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json")]  # fmt: skip
+    assert main(args) == 0
+    m = json.loads((tmp_path / "r.json").read_text())["metrics"]
+    assert m["frames"] == 40 and m["lost_frames"] == 0 and m["joint_limit_violations"] == 0
+    assert m["pck_2d"] > 0.8 and m["mpjpe_m"] < 0.25 and m["fps"] > 0  # 160 x 120: 6-pixel PCK radius
+    # bad input: a video of another size than the calibration, a missing video
+    assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(tmp_path / "big.mp4"),
+                 "--truth", str(tmp_path / "t2.npz"), "--size", "200x160"]) == 0  # fmt: skip
+    assert main(args[:2] + [str(tmp_path / "big.mp4")] + args[3:]) == 2
+    assert main(args[:2] + [str(tmp_path / "none.mp4")] + args[3:]) == 2

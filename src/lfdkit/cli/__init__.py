@@ -24,6 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
         interact_cmd,
         motion_cmd,
         robots_cmd,
+        video_cmd,
     )
 
     p = argparse.ArgumentParser(
@@ -41,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
         hrc_cmd,
         interact_cmd,
         balance_cmd,
+        video_cmd,
         data_cmd,
         demo_cmd,
     ):

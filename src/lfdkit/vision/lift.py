@@ -1,0 +1,153 @@
+"""2-D pose candidates sampled from the joint maps, 3-D lifting by foreshortening with body proportions
+(paper 002, II-C), and the smoothest-path search over the candidates (II-D).
+
+Lifting is scaled-orthographic: the torso is taken parallel to the image plane, which fixes the depth
+of the body (from the torso's real length and its image length); every limb bone of real length L
+whose image length is d (metres at that depth) gets a depth offset of +-sqrt(L^2 - d^2). Each sign
+choice is one member of the front/back ambiguity set (Fig. 6).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lfdkit.errors import InvalidArgument
+
+__all__ = ["BodyProportions", "BONES", "sample_candidates", "lift", "smoothest_path"]
+
+#: (parent, child) bones of the tracked skeleton, in lifting order (the torso first)
+BONES = [
+    ("neck", "head"),
+    ("neck", "l_shoulder"), ("neck", "r_shoulder"),
+    ("l_shoulder", "l_elbow"), ("l_elbow", "l_wrist"),
+    ("r_shoulder", "r_elbow"), ("r_elbow", "r_wrist"),
+    ("pelvis", "l_hip"), ("pelvis", "r_hip"),
+    ("l_hip", "l_knee"), ("l_knee", "l_ankle"),
+    ("r_hip", "r_knee"), ("r_knee", "r_ankle"),
+]  # fmt: skip
+#: bones whose depth sign is ambiguous (the rest are taken in the image plane)
+AMBIGUOUS = [("l_shoulder", "l_elbow"), ("l_elbow", "l_wrist"), ("r_shoulder", "r_elbow"), ("r_elbow", "r_wrist")]
+
+
+@dataclass
+class BodyProportions:
+    """Bone lengths relative to the torso (pelvis to neck) and the torso's length in metres.
+
+    Defaults: the paper's shoulders 0.6 (full width, so 0.3 per side), upper arm 0.4, forearm 0.35; the
+    legs and head from average human proportions. ``from_motion`` measures a subject.
+    """
+
+    torso_m: float = 0.5
+    ratios: dict[str, float] = field(
+        default_factory=lambda: {
+            "neck-head": 0.35,
+            "neck-l_shoulder": 0.3,
+            "neck-r_shoulder": 0.3,
+            "l_shoulder-l_elbow": 0.4,
+            "r_shoulder-r_elbow": 0.4,
+            "l_elbow-l_wrist": 0.35,
+            "r_elbow-r_wrist": 0.35,
+            "pelvis-l_hip": 0.2,
+            "pelvis-r_hip": 0.2,
+            "l_hip-l_knee": 0.8,
+            "r_hip-r_knee": 0.8,
+            "l_knee-l_ankle": 0.8,
+            "r_knee-r_ankle": 0.8,
+        }  # fmt: skip
+    )
+
+    def length(self, a: str, b: str) -> float:
+        return self.ratios[f"{a}-{b}"] * self.torso_m
+
+    @classmethod
+    def from_points(cls, P: np.ndarray, names: list[str]) -> BodyProportions:
+        """Measured from 3-D joints (T, J, 3) named ``names`` (median bone lengths)."""
+        i = {n: k for k, n in enumerate(names)}
+        torso = float(np.median(np.linalg.norm(P[:, i["neck"]] - P[:, i["pelvis"]], axis=1)))
+        r = {f"{a}-{b}": float(np.median(np.linalg.norm(P[:, i[b]] - P[:, i[a]], axis=1))) / torso for a, b in BONES}
+        return cls(torso, r)
+
+
+def sample_candidates(maps: dict[str, np.ndarray], names: list[str], n: int, rng: np.random.Generator) -> np.ndarray:
+    """N 2-D poses (N, J, 2) pixels: candidate 0 is every map's peak, the rest sampled from the maps (with
+    replacement). Joints with empty maps are NaN."""
+    out = np.full((n, len(names), 2), np.nan)
+    for k, name in enumerate(names):
+        m = maps[name]
+        s = m.sum()
+        if s <= 0:
+            continue
+        h, w = m.shape
+        flat = (m / s).ravel()
+        idx = np.r_[np.argmax(flat), rng.choice(flat.size, n - 1, p=flat)] if n > 1 else np.array([np.argmax(flat)])
+        out[:, k, 0], out[:, k, 1] = idx % w, idx // w
+    return out
+
+
+def lift(
+    pose2d: np.ndarray,
+    names: list[str],
+    body: BodyProportions,
+    focal: float,
+    centre: tuple[float, float],
+) -> np.ndarray:
+    """One 2-D pose (J, 2) -> its front/back ambiguity set (S, J', 3) in camera coordinates (x right, y up,
+    z toward the camera, metres), J' = the names plus ``pelvis`` (mid-hips) last; S = 2^4 arm-sign choices."""
+    i = {n: k for k, n in enumerate(names)}
+    cx, cy = centre
+    uv = np.asarray(pose2d, float)
+    xy = np.stack([(uv[:, 0] - cx) / focal, -(uv[:, 1] - cy) / focal], axis=1)  # normalised image coordinates
+    pel2 = 0.5 * (xy[i["l_hip"]] + xy[i["r_hip"]])
+    torso_img = float(np.linalg.norm(xy[i["neck"]] - pel2))
+    if not np.isfinite(torso_img) or torso_img < 1e-6:
+        return np.full((1, len(names) + 1, 3), np.nan)
+    Z = body.torso_m / torso_img  # depth of the torso plane
+    P = np.zeros((len(names) + 1, 3))
+    P[:-1, :2] = xy * Z
+    P[:-1, 2] = -Z
+    P[-1] = [pel2[0] * Z, pel2[1] * Z, -Z]
+    allnames = names + ["pelvis"]
+    j = {n: k for k, n in enumerate(allnames)}
+    dz = {}
+    for a, b in BONES:
+        L = body.length(a, b)
+        d = float(np.linalg.norm(P[j[b], :2] - P[j[a], :2]))
+        dz[(a, b)] = np.sqrt(max(L * L - d * d, 0.0))
+    out = []
+    for signs in itertools.product((1.0, -1.0), repeat=len(AMBIGUOUS)):
+        Q = P.copy()
+        sg = dict(zip(AMBIGUOUS, signs, strict=True))
+        for a, b in BONES:  # parents come first: propagate depths down the chains
+            s = sg.get((a, b), 0.0)
+            Q[j[b], 2] = Q[j[a], 2] + s * dz[(a, b)] if (a, b) in sg else Q[j[b], 2] + (Q[j[a], 2] - P[j[a], 2])
+        out.append(Q)
+    return np.array(out)
+
+
+def smoothest_path(cands: list[np.ndarray], m: int = 10) -> tuple[np.ndarray, list[int]]:
+    """Forward search over per-frame candidates (list of (K_t, J, 3)): keep the ``m`` partial paths with the
+    smallest sum of Euclidean distances between consecutive poses; a frame is committed once all kept
+    paths agree on it. Returns the chosen index per frame (T,) and the commit frame of each frame."""
+    if m < 1:
+        raise InvalidArgument(f"need at least one path, got {m}")
+    T = len(cands)
+    paths = [(0.0, [k]) for k in range(len(cands[0]))][:m]
+    committed = 0
+    commit_at = [T - 1] * T
+
+    def flat(c: np.ndarray) -> np.ndarray:
+        return np.nan_to_num(c.reshape(len(c), -1))
+
+    for t in range(1, T):
+        prev, cur = flat(cands[t - 1]), flat(cands[t])
+        D = np.sqrt(((prev[:, None] - cur[None]) ** 2).sum(-1))  # (K_{t-1}, K_t)
+        ext = [(c + D[p[-1], k], p + [k]) for c, p in paths for k in range(len(cur))]
+        ext.sort(key=lambda x: x[0])
+        paths = ext[:m]
+        while committed < t and len({p[committed] for _, p in paths}) == 1:
+            commit_at[committed] = t
+            committed += 1
+    return np.array(paths[0][1]), commit_at
