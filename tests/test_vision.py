@@ -45,7 +45,7 @@ def test_calibration_and_detection(rendered, tmp_path):
     np.testing.assert_allclose(suit.means[1 + r.spec.labels.index("torso")], r.spec.colours["torso"], atol=0.12)
     suit.save(tmp_path / "suit.json")
     suit = SuitModel.load(tmp_path / "suit.json")
-    det = Detector(suit)
+    det = Detector(suit, downsample=1)  # full-resolution maps, comparable with the segmentation
     parts = det.part_maps(frames[1])
     np.testing.assert_allclose(parts.sum(0), 1.0, atol=1e-9)
     # the most probable label agrees with the segmentation on most body pixels
@@ -59,6 +59,9 @@ def test_calibration_and_detection(rendered, tmp_path):
     pt[60, 80] = 1.0
     b = det.blur(pt)
     assert b.sum() == pytest.approx(1.0) and b.max() < 0.1
+    # the default 2x2-downsampled maps find the same joints within a few pixels
+    J2 = joint_positions(Detector(suit).joint_maps(Detector(suit).part_maps(frames[1])), TRACKED)
+    assert np.nanmedian(np.linalg.norm(J2 - truth["joints2d"][20], axis=1)) < 4.0
 
 
 def test_bad_input(rendered, tmp_path):

@@ -72,18 +72,19 @@ class BodyProportions:
 
 
 def sample_candidates(maps: dict[str, np.ndarray], names: list[str], n: int, rng: np.random.Generator) -> np.ndarray:
-    """N 2-D poses (N, J, 2) pixels: candidate 0 is every map's peak, the rest sampled from the maps (with
-    replacement). Joints with empty maps are NaN."""
+    """N 2-D poses (N, J, 2) full-resolution pixels: candidate 0 is every map's peak, the rest sampled from
+    the maps (with replacement, by inverting the cumulative sum). Joints with empty maps are NaN."""
+    sc = maps.get("_scale", 1)
     out = np.full((n, len(names), 2), np.nan)
     for k, name in enumerate(names):
         m = maps[name]
-        s = m.sum()
-        if s <= 0:
+        c = np.cumsum(m.ravel())
+        if c[-1] <= 0:
             continue
         h, w = m.shape
-        flat = (m / s).ravel()
-        idx = np.r_[np.argmax(flat), rng.choice(flat.size, n - 1, p=flat)] if n > 1 else np.array([np.argmax(flat)])
-        out[:, k, 0], out[:, k, 1] = idx % w, idx // w
+        draws = np.minimum(np.searchsorted(c, rng.random(n - 1) * c[-1]), c.size - 1)
+        idx = np.r_[np.argmax(m), draws]
+        out[:, k, 0], out[:, k, 1] = (idx % w + 0.5) * sc - 0.5, (idx // w + 0.5) * sc - 0.5
     return out
 
 
