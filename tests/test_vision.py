@@ -140,7 +140,10 @@ def test_cli_render_calibrate_imitate(tmp_path):
                  "--out", str(tmp_path / "suit.json")]) == 0  # fmt: skip
     args = ["video", "imitate", str(v), "--suit", str(tmp_path / "suit.json"), "--robot", "nao", "--truth", str(tr),
             "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json")]  # fmt: skip
-    assert main(args) == 0
+    assert main(args + ["--overlay", str(tmp_path / "o.mp4")]) == 0
+    import imageio.v2 as imageio
+
+    assert imageio.get_reader(tmp_path / "o.mp4").get_data(0).shape == (120, 160, 3)
     m = json.loads((tmp_path / "r.json").read_text())["metrics"]
     assert m["frames"] == 40 and m["lost_frames"] == 0 and m["joint_limit_violations"] == 0
     assert m["pck_2d"] > 0.8 and m["mpjpe_m"] < 0.25 and m["fps"] > 0  # 160 x 120: 6-pixel PCK radius

@@ -39,6 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--candidates", type=int, default=8, help="2-D poses sampled per frame")
     q.add_argument("--paths", type=int, default=10, help="partial paths kept by the smoothest-path search")
     q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it (.mp4)")
     q.add_argument("--report")
     q.set_defaults(func=_imitate)
 
@@ -139,6 +140,11 @@ def _imitate(args: argparse.Namespace) -> int:
     rr = retarget(to_motion(res["poses3d"][ok], 30.0), robot, mode="full", fps=30.0)
     rr.trajectory.meta.update(system="monocular", lost_frames=res["lost"])
     rr.trajectory.save(args.out)
+    if args.overlay:
+        from lfdkit.robots.sim import write_video
+        from lfdkit.viz.vision_plots import overlay_frames
+
+        write_video(overlay_frames(np.array(frames), res["poses2d"], TRACKED), args.overlay, 30.0)
     q = rr.trajectory.positions
     metrics = {
         "frames": len(frames),
