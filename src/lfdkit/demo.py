@@ -11,6 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from tqdm import tqdm
 
 from lfdkit.report import write_report
@@ -199,6 +200,52 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
     }
 
 
+def _monocular(out: Path, seed: int) -> dict[str, Any]:
+    """Paper 002, II: film a procedural wave in the colour suit, calibrate on its first frame, track it and
+    retarget the tracked poses to HOAP-2."""
+    from lfdkit.errors import LfdError
+    from lfdkit.motion.ops import resample, trim
+    from lfdkit.motion.synth import synth
+    from lfdkit.robots import load_robot
+    from lfdkit.robots.retarget import retarget
+    from lfdkit.robots.sim import write_video
+    from lfdkit.systems.monocular import mpjpe, to_motion, track
+    from lfdkit.vision import SuitRenderer, calibrate
+    from lfdkit.vision.render import TRACKED
+    from lfdkit.viz.vision_plots import overlay_frames
+
+    d = out / "monocular"
+    d.mkdir(parents=True, exist_ok=True)
+    m = trim(resample(synth("wave", seed + 1), 30.0), 0, 90)
+    r = SuitRenderer(m, size=(320, 240), seed=seed)
+    try:
+        frames, _ = r.render()
+        f0, lab = r.render([0], labels=True)
+    except LfdError as e:  # no offscreen rendering on this machine
+        return {"summary": f"skipped: {e}"}
+    res = track(frames, calibrate(f0[0], lab[0]), fovy=r.camera.fovy, seed=seed)
+    truth = r.truth()
+    cam = (truth["joints3d"] - truth["cam_pos"]) @ truth["cam_R"]
+    i = {n: k for k, n in enumerate(TRACKED)}
+    cam = np.concatenate([cam, 0.5 * (cam[:, i["l_hip"]] + cam[:, i["r_hip"]])[:, None]], axis=1)
+    robot = load_robot("hoap2")
+    rr = retarget(to_motion(res["poses3d"], 30.0), robot, mode="full", fps=30.0)
+    rr.trajectory.save(d / "hoap2.npz")
+    write_video(overlay_frames(frames, res["poses2d"], TRACKED), d / "overlay.mp4", 30.0)
+    metrics = {
+        "frames": len(frames),
+        "fps": len(frames) / res["wall_s"],
+        "mpjpe_m": mpjpe(res["poses3d"], cam),
+        "joint_limit_violations": robot.limit_violations(rr.trajectory.positions),
+    }
+    write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2"}, metrics)
+    return {
+        "summary": f"suit video of a wave tracked at {metrics['fps']:.0f} fps, MPJPE {metrics['mpjpe_m']:.3f} m "
+        "(default body proportions), retargeted to HOAP-2",
+        "metrics": metrics,
+    }
+
+
 #: (name, function(out_dir, seed) -> dict with a "summary" line); later systems append themselves here.
 DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [
     ("motions", _motions),
@@ -207,6 +254,7 @@ DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [
     ("hyperspace", _hyperspace),
     ("interaction", _interaction),
     ("balance", _balance),
+    ("monocular", _monocular),
 ]
 
 
