@@ -354,7 +354,7 @@ class _RobotArm:
         self.k = float(arm.get("scale", reach_r / max(reach_h, 1e-6)))
         self.sh_v = sh_r + self.Rr @ np.asarray(arm.get("shoulder_offset", [0.0, 0.0, 0.0]), float)
         self.ik = IKSolver(
-            robot, [IKTask(arm["end_effector"], 1.0, 0.0)], joints=arm["joints"], iterations=4, posture_cost=1e-3
+            robot, [IKTask(arm["end_effector"], 1.0, 0.0)], joints=arm["joints"], iterations=2, posture_cost=1e-3
         )
         self.ik.reset()
 
