@@ -152,3 +152,15 @@ def test_cli_render_calibrate_imitate(tmp_path):
                  "--truth", str(tmp_path / "t2.npz"), "--size", "200x160"]) == 0  # fmt: skip
     assert main(args[:2] + [str(tmp_path / "big.mp4")] + args[3:]) == 2
     assert main(args[:2] + [str(tmp_path / "none.mp4")] + args[3:]) == 2
+
+
+def test_frames_without_the_person_are_reported_lost(rendered):
+    from lfdkit.systems.monocular import track
+
+    r, frames, labels, _ = rendered
+    suit = calibrate(frames[0], labels[0])
+    empty = np.broadcast_to(frames[0][:2, :2].mean((0, 1)).astype(np.uint8), frames[0].shape)  # background only
+    seq = [frames[0], frames[1], empty, empty, frames[2], frames[1]]
+    res = track(seq, suit, candidates=4)
+    assert res["lost"] == [2, 3]
+    assert np.isnan(res["poses3d"][[2, 3]]).all() and np.isfinite(res["poses3d"][[0, 1, 4, 5]]).all()
