@@ -24,7 +24,7 @@ from lfdkit.balance.sensing import StateReader
 from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.latent.gp import GPRegression
 from lfdkit.robots.robot import Robot
-from lfdkit.robots.sim import _ctrl_map
+from lfdkit.robots.sim import replay_physics
 from lfdkit.robots.trajectory import JointTrajectory
 
 __all__ = ["ForwardModel", "BalanceResult", "stabilize", "rollout"]
@@ -81,36 +81,15 @@ class BalanceResult:
 
 
 def rollout(robot: Robot, traj: JointTrajectory, reader: StateReader, settle_s: float = 0.3) -> dict[str, Any]:
-    """Execute a trajectory in physics with the position servos (as :func:`lfdkit.robots.sim.replay_physics`):
+    """Execute a trajectory in physics with the position servos (:func:`lfdkit.robots.sim.replay_physics`):
     states (T, ds) at the trajectory rate, fell (torso tilt > 45 degrees or pelvis below 60 % of its
-    start height), the frame of the fall, qpos (T, nq)."""
-    import mujoco
-
-    m = robot.model
-    d = mujoco.MjData(m)
-    idx = robot.joint_index(traj.joints)
-    q0 = robot.qpos(robot.neutral)
-    q0[robot._qadr_arr[idx]] = traj.positions[0]
-    if traj.base_pos is not None:
-        q0[robot._free_qadr : robot._free_qadr + 3] = traj.base_pos[0]
-        q0[robot._free_qadr + 3 : robot._free_qadr + 7] = traj.base_quat[0]
-    d.qpos[:] = q0
-    mujoco.mj_forward(m, d)
-    acts, cols = _ctrl_map(robot, traj)
-    steps = max(1, int(round(1.0 / (traj.fps * m.opt.timestep))))
-    d.ctrl[acts] = traj.positions[0, cols]
-    mujoco.mj_step(m, d, nstep=int(settle_s / m.opt.timestep))
-    z0 = float(d.qpos[robot._free_qadr + 2])
-    S, Qp = np.empty((traj.n_frames, reader.dim)), np.empty((traj.n_frames, m.nq))
-    fall = None
-    for t in range(traj.n_frames):
-        d.ctrl[acts] = traj.positions[t, cols]
-        mujoco.mj_step(m, d, nstep=steps)
-        S[t] = reader.read(d)
-        Qp[t] = d.qpos
-        if fall is None and (S[t, -1] > np.deg2rad(45) or d.qpos[robot._free_qadr + 2] < 0.6 * z0):
-            fall = t
-    return {"S": S, "fell": fall is not None, "fall_frame": fall, "qpos": Qp}
+    height after settling), the frame of the fall, qpos (T, nq)."""
+    ph = replay_physics(robot, traj, settle_s=settle_s, observe=reader.read)
+    S = ph["observed"]
+    z = ph["qpos"][:, robot._free_qadr + 2]
+    falls = np.flatnonzero((S[:, -1] > np.deg2rad(45)) | (z < 0.6 * ph["settled_base_z"]))
+    fall = int(falls[0]) if falls.size else None
+    return {"S": S, "fell": fall is not None, "fall_frame": fall, "qpos": ph["qpos"]}
 
 
 def _smooth_noise(rng: np.random.Generator, n: int, T: int, d: int, n_basis: int) -> np.ndarray:

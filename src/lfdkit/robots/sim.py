@@ -7,6 +7,7 @@ Rendering uses MuJoCo's offscreen renderer; on a machine without a display set `
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -35,14 +36,23 @@ def _ctrl_map(robot: Robot, traj: JointTrajectory) -> tuple[np.ndarray, np.ndarr
 
 
 def replay_physics(
-    robot: Robot, traj: JointTrajectory, *, settle_s: float = 0.0, record: bool = True
+    robot: Robot,
+    traj: JointTrajectory,
+    *,
+    settle_s: float = 0.0,
+    record: bool = True,
+    observe: Callable[[mujoco.MjData], np.ndarray] | None = None,
 ) -> dict[str, Any]:
     """Drive the position servos with the trajectory and simulate.
+
+    ``observe`` : optional function of the live MjData called after every frame; its results are
+    returned stacked as ``observed`` (T, ...).
 
     Returns
     -------
     dict with ``qpos`` (T, nq) sampled at the trajectory rate, ``fell`` (bool: torso dropped below
-    half its start height or tilted beyond 60 degrees), ``sensordata`` (T, nsensor), ``time`` (T,)
+    half its start height or tilted beyond 60 degrees), ``sensordata`` (T, nsensor), ``time`` (T,),
+    ``settled_base_z`` (floating-base height after ``settle_s``; 0 for fixed bases)
     """
     robot.check_trajectory(traj)
     m = robot.model
@@ -60,28 +70,35 @@ def replay_physics(
         raise LfdError(f"robot {robot.name!r} has no joint actuators for the trajectory's joints")
     steps = max(1, int(round(1.0 / (traj.fps * m.opt.timestep))))
     base_z0 = d.qpos[robot._free_qadr + 2] if robot.floating else 0.0
-    out_q, out_s = [], []
+    out_q, out_s, out_o = [], [], []
     fell = False
     d.ctrl[acts] = traj.positions[0, cols]
     for _ in range(int(settle_s / m.opt.timestep)):
         mujoco.mj_step(m, d)
+    settled_z = float(d.qpos[robot._free_qadr + 2]) if robot.floating else 0.0
     for t in range(traj.n_frames):
         d.ctrl[acts] = traj.positions[t, cols]
         mujoco.mj_step(m, d, nstep=steps)
         if record:
             out_q.append(d.qpos.copy())
             out_s.append(d.sensordata.copy())
+        if observe is not None:
+            out_o.append(observe(d))
         if robot.floating and not fell:
             z = d.qpos[robot._free_qadr + 2]
             w = d.qpos[robot._free_qadr + 3 : robot._free_qadr + 7]
             tilt = 2 * np.arccos(np.clip(np.sqrt(w[0] ** 2 + w[3] ** 2), -1, 1))
             fell = bool(z < 0.5 * base_z0 or tilt > np.deg2rad(60))
-    return {
+    out = {
         "qpos": np.array(out_q),
         "sensordata": np.array(out_s),
         "fell": fell,
         "time": np.arange(traj.n_frames) / traj.fps,
+        "settled_base_z": settled_z,
     }
+    if observe is not None:
+        out["observed"] = np.array(out_o)
+    return out
 
 
 def render_trajectory(
