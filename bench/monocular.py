@@ -29,7 +29,7 @@ def main() -> None:
     from lfdkit.motion.ops import resample, trim
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
-    from lfdkit.systems.monocular import mpjpe, to_motion, track
+    from lfdkit.systems.monocular import mpjpe, to_motion, track, truth_in_camera
     from lfdkit.vision import SuitRenderer, calibrate
     from lfdkit.vision.lift import BodyProportions
     from lfdkit.vision.render import TRACKED
@@ -45,9 +45,7 @@ def main() -> None:
         frames, _ = r.render()
         f0, lab = r.render([0], labels=True)
         truth = r.truth()
-        cam = (truth["joints3d"] - truth["cam_pos"]) @ truth["cam_R"]
-        i = {n: k for k, n in enumerate(TRACKED)}
-        cam = np.concatenate([cam, 0.5 * (cam[:, i["l_hip"]] + cam[:, i["r_hip"]])[:, None]], axis=1)
+        cam = truth_in_camera(truth)
         body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])
         t0 = time.perf_counter()
         res = track(frames, calibrate(f0[0], lab[0]), body=body, fovy=float(truth["fovy"]))

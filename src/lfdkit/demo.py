@@ -11,7 +11,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from tqdm import tqdm
 
 from lfdkit.report import write_report
@@ -209,7 +208,7 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
     from lfdkit.robots.sim import write_video
-    from lfdkit.systems.monocular import mpjpe, to_motion, track
+    from lfdkit.systems.monocular import mpjpe, to_motion, track, truth_in_camera
     from lfdkit.vision import SuitRenderer, calibrate
     from lfdkit.vision.render import TRACKED
     from lfdkit.viz.vision_plots import overlay_frames
@@ -225,9 +224,7 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
         return {"summary": f"skipped: {e}"}
     res = track(frames, calibrate(f0[0], lab[0]), fovy=r.camera.fovy, seed=seed)
     truth = r.truth()
-    cam = (truth["joints3d"] - truth["cam_pos"]) @ truth["cam_R"]
-    i = {n: k for k, n in enumerate(TRACKED)}
-    cam = np.concatenate([cam, 0.5 * (cam[:, i["l_hip"]] + cam[:, i["r_hip"]])[:, None]], axis=1)
+    cam = truth_in_camera(truth)
     robot = load_robot("hoap2")
     rr = retarget(to_motion(res["poses3d"], 30.0), robot, mode="full", fps=30.0)
     rr.trajectory.save(d / "hoap2.npz")

@@ -119,7 +119,7 @@ def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.report import write_report
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
-    from lfdkit.systems.monocular import mpjpe, to_motion, track
+    from lfdkit.systems.monocular import mpjpe, to_motion, track, truth_in_camera
     from lfdkit.vision import SuitModel
     from lfdkit.vision.lift import BodyProportions
     from lfdkit.vision.render import TRACKED
@@ -131,9 +131,7 @@ def _imitate(args: argparse.Namespace) -> int:
     body, fovy, cam = None, args.fovy, None
     if truth is not None:
         fovy = float(truth["fovy"])
-        cam = (truth["joints3d"] - truth["cam_pos"]) @ truth["cam_R"]
-        i = {n: k for k, n in enumerate(TRACKED)}
-        cam = np.concatenate([cam, 0.5 * (cam[:, i["l_hip"]] + cam[:, i["r_hip"]])[:, None]], axis=1)
+        cam = truth_in_camera(truth)
         body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])  # the subject, measured once
     res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths, seed=args.seed)
     ok = np.isfinite(res["poses3d"]).all(axis=(1, 2))

@@ -19,7 +19,7 @@ from lfdkit.vision.lift import BodyProportions, lift, sample_candidates, smoothe
 from lfdkit.vision.render import TRACKED
 from lfdkit.vision.suit import SuitModel
 
-__all__ = ["track", "to_motion", "mpjpe"]
+__all__ = ["track", "to_motion", "mpjpe", "truth_in_camera"]
 
 _NEED = ("neck", "l_hip", "r_hip")
 
@@ -88,6 +88,14 @@ def to_motion(poses3d: np.ndarray, fps: float) -> Motion:
     torso = 0.5 * (world[:, names.index("pelvis")] + world[:, names.index("neck")])
     return Motion(positions=np.concatenate([world, torso[:, None]], axis=1), joints=names + ["torso"], fps=fps,
                   source={"format": "monocular"})  # fmt: skip
+
+
+def truth_in_camera(truth: dict) -> np.ndarray:
+    """Renderer ground truth (``SuitRenderer.truth()`` or its .npz) -> camera-coordinate joints (T, J+1, 3)
+    of :data:`TRACKED` + pelvis (mid-hips), the layout :func:`track` returns."""
+    cam = (np.asarray(truth["joints3d"]) - truth["cam_pos"]) @ truth["cam_R"]
+    i = {n: k for k, n in enumerate(TRACKED)}
+    return np.concatenate([cam, 0.5 * (cam[:, i["l_hip"]] + cam[:, i["r_hip"]])[:, None]], axis=1)
 
 
 def mpjpe(poses3d: np.ndarray, truth3d_cam: np.ndarray) -> float:
