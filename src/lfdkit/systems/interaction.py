@@ -194,6 +194,7 @@ class InteractionModel:
         )
         self.demos_ = demos
         self.local_, self.seg_starts_, self.seg_w_, self.seg_corr_, self.demo_L_ = [], [], [], [], []
+        self._vel_scale = None
         for d, f in zip(demos, flat, strict=True):
             L = PostureSpace(self.l_dim).fit(f)
             ZL = L.transform(f)
@@ -226,8 +227,11 @@ class InteractionModel:
 
     @property
     def vel_scale_(self) -> list[float]:
-        """Per demonstration: ratio of the local trajectory's position to frame-step spread (velocity units)."""
-        return [float(np.std(z) / max(np.std(np.diff(z, axis=0)), 1e-9)) for z in self.demo_L_]
+        """Per demonstration: ratio of the local trajectory's position to frame-step spread (velocity units).
+        Computed once (it is read on every runtime step)."""
+        if getattr(self, "_vel_scale", None) is None:
+            self._vel_scale = [float(np.std(z) / max(np.std(np.diff(z, axis=0)), 1e-9)) for z in self.demo_L_]
+        return self._vel_scale
 
     @property
     def _use(self) -> list[str] | None:
