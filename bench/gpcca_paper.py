@@ -4,8 +4,12 @@ Train on one 37-frame cycle of 35_01 at 30 Hz (``--start``), test on 140 frames 
 (35_02 then 35_05: 102 + 38 frames at 30 Hz), robots NAO and HOAP-2. Joint RMSE against reference
 retargeting of the test frames, for the decomposed and comprehensive GPCCA models (raw inference and
 through the Fig. 5 control loop) and for two baselines trained on the same frames: ridge regression
-and 1-nearest neighbour (scikit-learn). Decomposed vs comprehensive weighted SSE per frame (Eq. 14)
-on the human and robot skeletons, and the per-frame latency of imitation.
+and 1-nearest neighbour (scikit-learn), and an ablation of our two changes to the paper's decomposed
+model (spine chain in the arm segments, Gauss-Newton refinement of the inverse GP's latent point).
+Decomposed vs comprehensive weighted SSE per frame (Eq. 14) on the human and robot skeletons, on
+the held-out frames and, as in the paper's Fig. 3, as training error on the walk cycle and on a
+procedural "exercise" set (every DOF moved in turn), after 10 iterations and converged; the
+per-frame latency of imitation.
 Usage: ``python bench/gpcca_paper.py [--start 30] [--out FILE]``.
 """
 
@@ -34,6 +38,7 @@ def main() -> None:
     from lfdkit.metrics import joint_rmse_deg, latency_ms
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import resample
+    from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
     from lfdkit.systems.gpcca import GPCCA, ImitationController, human_observation, paired_data
@@ -59,8 +64,8 @@ def main() -> None:
             g = GPCCA(kind).fit(tr, robot)
             models[kind] = g
             out = g.infer(H)
-            Q, _, _ = ImitationController(g).run(H)
-            lat = latency_ms(lambda h, g=g: g.step(h), H)
+            Q, _, _ = ImitationController(g).run(H)  # default gain 0.8, gating on
+            lat = latency_ms(lambda h, g=g: g.step(h), H, passes=10)  # 1400 calls: a stable p99
             row[kind] = {
                 "joint_rmse_deg_raw": joint_rmse_deg(out["robot"], ref),
                 "joint_rmse_deg_control_loop": joint_rmse_deg(Q, ref),
@@ -75,6 +80,14 @@ def main() -> None:
         row["nearest_neighbour"] = {
             "joint_rmse_deg": joint_rmse_deg(KNeighborsRegressor(1).fit(tr.human, tr.robot).predict(H), ref)
         }
+        # what each of our two changes to the paper's decomposed model contributes
+        ablation = {}
+        for label, kw in (
+            ("paper_inverse_gp_only", dict(chain=False, refine_iter=0)),
+            ("with_spine_chain", dict(chain=True, refine_iter=0)),
+            ("with_refinement", dict(chain=False, refine_iter=2)),
+        ):
+            ablation[label] = round(joint_rmse_deg(GPCCA("decomposed", **kw).fit(tr, robot).infer(H)["robot"], ref), 3)
         d, c = row["decomposed"], row["comprehensive"]
         img = ROOT / "docs" / "img"
         plot_certainty_maps(models["decomposed"], img / f"gpcca_latent_{name}.png", d["latent"])
@@ -93,27 +106,38 @@ def main() -> None:
             "nearest_neighbour_rmse_deg": round(row["nearest_neighbour"]["joint_rmse_deg"], 3),
             "decomposed_lower_human_wsse_fraction": float(np.mean(d["human_wsse"] < c["human_wsse"])),
             "decomposed_lower_robot_wsse_fraction": float(np.mean(d["robot_wsse"] < c["robot_wsse"])),
+            "latency_ms_p50_decomposed": round(d["latency_ms_p50"], 4),
             "latency_ms_p99_decomposed": round(d["latency_ms_p99"], 4),
             "latency_ms_p99_comprehensive": round(c["latency_ms_p99"], 4),
             "joint_limit_violations": d["joint_limit_violations"] + c["joint_limit_violations"],
         }
-        # Fig. 3 of the paper compares training-frame errors of models trained for 10 gradient iterations
-        for label, iters in (("converged", 1000), ("paper_10_iterations", 10)):
-            dm, cm = (
-                GPCCA("decomposed", max_iter=iters).fit(tr, robot),
-                GPCCA("comprehensive", max_iter=iters).fit(tr, robot),
-            )
-            od, oc = dm.infer(tr.human), cm.infer(tr.human)
-            summary[f"train_decomposed_lower_human_wsse_fraction_{label}"] = float(
-                np.mean(
-                    dm.weighted_sse(od["human"], tr.human, "human") < cm.weighted_sse(oc["human"], tr.human, "human")
-                )
-            )
-            summary[f"train_decomposed_lower_robot_wsse_fraction_{label}"] = float(
-                np.mean(
-                    dm.weighted_sse(od["robot"], tr.robot, "robot") < cm.weighted_sse(oc["robot"], tr.robot, "robot")
-                )
-            )
+        summary["decomposed_ablation_rmse_deg"] = ablation
+        # Fig. 3 of the paper compares the training error (poses reconstructed at the learned latent
+        # points) of models trained for 10 gradient iterations, on an "exercise" set in which every DOF
+        # is moved in turn: both here, on the walk cycle and on our procedural exercise set
+        exercise = paired_data(synth("exercise", seed=0), robot, fps=10.0)
+        for data_label, data in (("walk", tr), ("exercise", exercise)):
+            for label, kw in (
+                ("converged", dict(max_iter=1000)),
+                ("paper_10_iterations", dict(max_iter=10, schedule="direct")),
+            ):
+                dm, cm = GPCCA("decomposed", **kw).fit(data, robot), GPCCA("comprehensive", **kw).fit(data, robot)
+                (dh, dr), (ch, cr) = dm.training_fit(), cm.training_fit()
+                hw = dm.weighted_sse(dh, data.human, "human"), cm.weighted_sse(ch, data.human, "human")
+                rw = dm.weighted_sse(dr, data.robot, "robot"), cm.weighted_sse(cr, data.robot, "robot")
+                key = f"train_{data_label}_{label}"
+                summary[f"{key}_frames"] = int(len(data.human))
+                summary[f"{key}_decomposed_lower_human_wsse_fraction"] = float(np.mean(hw[0] < hw[1]))
+                summary[f"{key}_decomposed_lower_robot_wsse_fraction"] = float(np.mean(rw[0] < rw[1]))
+                summary[f"{key}_median_log_human_wsse"] = [round(float(np.median(np.log(w))), 2) for w in hw]
+                if data_label == "exercise" and label == "paper_10_iterations":
+                    plot_wsse(
+                        {
+                            "human": {"decomposed": hw[0], "comprehensive": hw[1]},
+                            "robot": {"decomposed": rw[0], "comprehensive": rw[1]},
+                        },
+                        img / f"gpcca_wsse_exercise_{name}.png",
+                    )
         summary["goal_rmse_le_4_deg"] = summary["decomposed_rmse_deg"] <= 4.0
         summary["beats_baselines"] = summary["decomposed_rmse_deg"] < min(
             summary["ridge_rmse_deg"], summary["nearest_neighbour_rmse_deg"]

@@ -62,6 +62,55 @@ def test_step_equals_batch_inference(setup):
         np.testing.assert_allclose(c, out["certainty"][t], rtol=1e-4)
 
 
+def test_refinement_reaches_the_maximum_likelihood_latent_point(setup):
+    """Many lightly damped steps land on the minimum of the weighted human reconstruction error,
+    found independently by scipy on the GPLVM's own predict_normalized."""
+    from scipy.optimize import minimize
+
+    from lfdkit.systems.gpcca import _refine_latent
+
+    _, _, train, models = setup
+    comp = models["decomposed"].components_[0]
+    m = comp.model
+    from lfdkit.motion.ops import resample
+
+    w7 = resample(synth("walk", seed=7, duration=3.0, height=1.7), 30.0)
+    h = human_observation(w7, train.human_names)[0][40:46, comp.hcols]  # unseen frames of another walker
+    x0, _ = comp.latent(h)
+    x = _refine_latent(x0, h, comp.lm, 200, 1e-6)
+    Yw = m._normalize(h, 0)
+
+    def sse(xx, i):
+        return float(np.sum((Yw[i] - m.predict_normalized(xx[None], 0)[0][0]) ** 2))
+
+    for i in range(len(h)):
+        ref = minimize(sse, x[i], args=(i,), method="Nelder-Mead", options={"xatol": 1e-9, "fatol": 1e-12})
+        assert sse(x[i], i) <= ref.fun + 1e-9  # no better point nearby: a minimum
+        assert sse(x[i], i) < sse(x0[i], i)  # and better than the inverse GP's estimate
+    # two damped steps (the default) already improve the reconstruction on every frame
+    x3, _ = comp.latent(h, 2, 1.0)
+    assert all(sse(x3[i], i) < sse(x0[i], i) for i in range(len(h)))
+
+
+def test_arm_segments_read_the_spine(setup):
+    _, _, train, models = setup
+    g = models["decomposed"]
+    names = train.human_names
+    arm = next(c for c in g.components_ if c.name == "right_arm")
+    torso = next(c for c in g.components_ if c.name == "torso")
+    read = {names[i].split(".")[0] for i in arm.hcols}
+    assert {"rhumerus", "thorax"} <= read and "lhumerus" not in read  # (the walk keeps lowerback still)
+    own = {names[i].split(".")[0] for i in arm.hcols[arm.own]}
+    assert "thorax" not in own and "rhumerus" in own
+    # a spine DOF is reconstructed (and scored) once, by the torso
+    spine_col = names.index("thorax.ry")  # the one spine DOF the procedural walk moves
+    assert spine_col in torso.hcols[torso.own]
+    cols = np.concatenate([c.hcols[c.own] for c in g.components_])
+    assert len(cols) == len(np.unique(cols))
+    flat = GPCCA("decomposed", max_iter=50, chain=False).fit(train, load_robot("nao"))
+    assert "thorax" not in {names[i].split(".")[0] for i in flat.components_[-1].hcols}
+
+
 def test_gating_holds_the_pose_on_an_out_of_distribution_frame(setup):
     _, _, train, models = setup
     g = models["decomposed"]
@@ -109,6 +158,10 @@ def test_bad_input(setup, tmp_path):
         GPCCA("comprehensive").fit(paired_data(walk, robot, frames=8), robot)
     with pytest.raises(InvalidArgument, match="outside the clip"):
         paired_data(walk, robot, start=100, frames=500)
+    with pytest.raises(InvalidArgument, match="refine_iter"):
+        GPCCA(refine_iter=-1)
+    with pytest.raises(InvalidArgument, match="damping"):
+        GPCCA(damping=0.0)
     with pytest.raises(DataError, match="lacks joints the model needs"):
         human_observation(synth("wave", 0).copy(channel_names=["x.rx"], channels=np.zeros((1, 1))), train.human_names)
 
@@ -207,3 +260,27 @@ def test_cli_fit_imitate(tmp_path):
         )
         == 2
     )
+
+
+def test_cmu_walk_beats_both_baselines(cmu_dir):
+    """Paper 000's experiment, shortened: one 37-frame cycle of 35_01 -> 60 frames of 35_02 (NAO)."""
+    from sklearn.linear_model import Ridge
+    from sklearn.neighbors import KNeighborsRegressor
+
+    from lfdkit.metrics import joint_rmse_deg
+    from lfdkit.motion.io import load_motion
+    from lfdkit.motion.ops import resample, trim
+    from lfdkit.robots.retarget import retarget
+
+    robot = load_robot("nao")
+    train = paired_data(load_motion(cmu_dir / "asfamc/35/35_01.amc"), robot, fps=30.0, start=30, frames=37)
+    test = trim(resample(load_motion(cmu_dir / "asfamc/35/35_02.amc"), 30.0), 0, 60)
+    H = human_observation(test, train.human_names)[0]
+    ref = retarget(test, robot).trajectory.positions
+    g = GPCCA("decomposed").fit(train, robot)
+    ours = joint_rmse_deg(g.infer(H)["robot"], ref)
+    nn = joint_rmse_deg(KNeighborsRegressor(1).fit(train.human, train.robot).predict(H), ref)
+    ridge = joint_rmse_deg(Ridge(alpha=1.0).fit(train.human, train.robot).predict(H), ref)
+    assert ours < 0.9 * min(nn, ridge) and ours < 3.0
+    paper = GPCCA("decomposed", chain=False, refine_iter=0).fit(train, robot)  # the paper's inverse GP alone
+    assert ours < joint_rmse_deg(paper.infer(H)["robot"], ref)

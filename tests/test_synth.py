@@ -78,6 +78,26 @@ def test_one_leg_balance_lifts_one_foot():
     _within_limits(m)
 
 
+def test_exercise_moves_one_dof_at_a_time():
+    """Paper 000's exercise set: each listed DOF in turn, every other channel at rest meanwhile."""
+    m = synth("exercise", seed=0)
+    dofs = m.source["synth"]["dofs"]
+    assert len(dofs) == 28 and "lfemur.rx" in dofs and "rwrist.ry" in dofs and "lowerneck.ry" in dofs
+    rest = m.channels[0]
+    moved = []
+    for name in dofs:
+        c = m.channel_names.index(name)
+        dev = np.abs(m.channels[:, c] - rest[c])
+        t = int(np.argmax(dev))
+        assert dev[t] > np.deg2rad(8), name
+        others = [i for i, n in enumerate(m.channel_names) if n.split(".")[1].startswith("r") and n != name]
+        others = [i for i in others if not m.channel_names[i].startswith("root")]
+        assert np.abs(m.channels[t, others] - rest[others]).max() < 1e-9, name
+        moved.append(t)
+    assert np.all(np.diff(moved) > 0)  # in the listed order
+    _within_limits(m)
+
+
 @pytest.mark.parametrize("kind", PAIR_KINDS)
 def test_pairs_meet(kind):
     a, b = synth(kind, seed=3)

@@ -21,14 +21,20 @@ def weighted_sse(est: np.ndarray, true: np.ndarray, var: np.ndarray) -> np.ndarr
     return np.sum((np.asarray(est) - np.asarray(true)) ** 2 / v, axis=1)
 
 
-def latency_ms(fn: Callable[[np.ndarray], object], frames: np.ndarray, warmup: int = 20) -> dict[str, float]:
-    """Per-call latency of ``fn(frame)`` over ``frames`` (after ``warmup`` calls): p50, p99, mean in ms."""
+def latency_ms(
+    fn: Callable[[np.ndarray], object], frames: np.ndarray, warmup: int = 20, passes: int = 1
+) -> dict[str, float]:
+    """Per-call latency of ``fn(frame)`` over ``passes`` runs through ``frames`` (after ``warmup`` calls):
+    p50, p99, mean in ms. With few frames, more passes give a p99 that is not just the slowest call."""
     for f in frames[: min(warmup, len(frames))]:
         fn(f)
-    ts = np.empty(len(frames))
-    for i, f in enumerate(frames):
-        t = time.perf_counter()
-        fn(f)
-        ts[i] = time.perf_counter() - t
+    ts = np.empty(len(frames) * passes)
+    i = 0
+    for _ in range(passes):
+        for f in frames:
+            t = time.perf_counter()
+            fn(f)
+            ts[i] = time.perf_counter() - t
+            i += 1
     ts *= 1e3
     return {"p50": float(np.percentile(ts, 50)), "p99": float(np.percentile(ts, 99)), "mean": float(ts.mean())}

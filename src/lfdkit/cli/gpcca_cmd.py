@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from lfdkit.cli.common import scale_arg
+from lfdkit.errors import InvalidArgument
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,6 +23,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--frames", type=int, default=37, help="training frames (37 at 30 Hz = one walking cycle)")
     q.add_argument("--fps", type=float, default=30.0)
     q.add_argument("--seed", type=int, default=0)
+    q.add_argument(
+        "--refine-iter",
+        type=int,
+        default=2,
+        help="damped Gauss-Newton steps after the inverse GP (0 = the paper's inverse GP alone)",
+    )
+    q.add_argument("--no-chain", action="store_true", help="arm segments read only their own DOFs, not the spine's")
     q.add_argument("--out", required=True, help="model file (.npz)")
     q.add_argument("--report")
     q.set_defaults(func=_fit)
@@ -35,6 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--out", required=True, help="trajectory (.npz, .csv, .json, .yaml)")
     q.add_argument("--video")
     q.add_argument("--plot", help="latent certainty maps (PNG)")
+    q.add_argument("--gain", type=float, default=0.8, help="control loop: fraction of the way to the target per frame")
+    q.add_argument("--gate", type=float, default=2.0, help="hold a segment below this x its prior certainty")
     q.add_argument("--report")
     q.set_defaults(func=_imitate)
 
@@ -51,7 +61,9 @@ def _fit(args: argparse.Namespace) -> int:
     motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
     data = paired_data(motion, robot, fps=args.fps, start=args.start, frames=args.frames)
     t = time.perf_counter()
-    model = GPCCA(args.model, seed=args.seed).fit(data, robot)
+    if args.refine_iter < 0:
+        raise InvalidArgument(f"--refine-iter must be >= 0, got {args.refine_iter}")
+    model = GPCCA(args.model, seed=args.seed, refine_iter=args.refine_iter, chain=not args.no_chain).fit(data, robot)
     wall = time.perf_counter() - t
     model.save(args.out)
     out = model.infer(data.human)
@@ -87,12 +99,15 @@ def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.motion.io import load_motion
     from lfdkit.report import write_report
     from lfdkit.robots import load_robot
-    from lfdkit.systems.gpcca import GPCCA, evaluate
+    from lfdkit.systems.gpcca import GPCCA, ImitationController, evaluate
 
     model = GPCCA.load(args.model)
     robot = load_robot(args.robot or model.robot_, args.mapping)
     motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
-    traj, metrics, extra = evaluate(model, motion, robot)
+    if args.gate < 0:
+        raise InvalidArgument(f"--gate must be >= 0, got {args.gate}")
+    ctl = ImitationController(model, gain=args.gain, gate=args.gate)
+    traj, metrics, extra = evaluate(model, motion, robot, controller=ctl)
     traj.save(args.out)
     if args.plot:
         from lfdkit.viz.gpcca_plots import plot_certainty_maps

@@ -286,8 +286,13 @@ def joint_angles(motion: Motion, *, drop_root: bool = True) -> tuple[np.ndarray,
     return motion.channels[:, keep], [motion.channel_names[i] for i in keep]
 
 
-def segment_channels(motion: Motion, segment: str, names: list[str] | None = None) -> list[int]:
-    """Column indices in ``joint_angles(motion)[1]`` (or ``names``) of one of paper 000's body segments."""
+def segment_channels(motion: Motion, segment: str, names: list[str] | None = None, *, chain: bool = False) -> list[int]:
+    """Column indices in ``joint_angles(motion)[1]`` (or ``names``) of one of paper 000's body segments.
+
+    With ``chain`` the segment also takes the channels of its joints' ancestors up to the root (the
+    spine for an arm): the pose of the limb relative to the pelvis, which is what the robot's limb
+    angles follow when retargeting aligns the robot's torso with the human pelvis.
+    """
     if segment not in SEGMENTS:
         raise InvalidArgument(f"unknown segment {segment!r}; valid: {', '.join(SEGMENTS)}")
     conv = motion.convention
@@ -295,5 +300,13 @@ def segment_channels(motion: Motion, segment: str, names: list[str] | None = Non
     if table is None:
         raise InvalidArgument(f"no body-segment table for skeleton convention {conv!r}")
     joints = set(table[segment])
+    sk = motion.skeleton
+    if chain and sk is not None:
+        for j in list(joints):
+            if j in sk.joints:
+                p = int(sk.parents[sk.index(j)])
+                while p > 0:  # stop before the root: its channels are not in joint_angles
+                    joints.add(sk.joints[p])
+                    p = int(sk.parents[p])
     names = joint_angles(motion)[1] if names is None else names
     return [i for i, n in enumerate(names) if n.split(".")[0] in joints]

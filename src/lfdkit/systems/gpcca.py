@@ -100,13 +100,74 @@ def _rbf_bias(kernel) -> tuple[float, np.ndarray, float]:
     raise InvalidArgument("GPCCA's fast path needs RBF + Bias kernels")
 
 
+def _refine_latent(x: np.ndarray, h: np.ndarray, p: dict[str, np.ndarray], iters: int, damping: float) -> np.ndarray:
+    """Levenberg-Marquardt steps towards ``argmin_x |W (h - mu_h(x))|^2`` (the human pose's ML latent point).
+
+    x (B, Q) start (the inverse GP's estimate), h (B, D) human rows; ``p`` holds the human space's
+    forward GP (:func:`_lm_layout`) with a leading axis of size B or 1. Each step solves
+    ``(J^T J + damping I) dx = J^T r`` for the weighted residual r; the damping keeps a pose unlike the
+    training poses near the inverse GP's answer instead of running off the data. This runs once per
+    frame in the control loop, so the steps are taken in the units ``v = x / (sqrt(2) ls)`` where the
+    RBF is ``exp(-|v - v_n|^2)`` (the same steps, fewer numpy calls).
+    """
+    B, Q = x.shape
+    lam = 0.5 * damping * p["ls"] ** 2  # damping in v units, absorbing the factor 2 of d exp(-d^2)
+    v = x / p["vs"]
+    r0 = h * p["wsd"] - p["c0"]  # weighted observation minus the constant part of the mean
+    G = np.empty((B, 1 + Q, p["VT"].shape[2]))
+    for _ in range(iters):
+        dz = v[:, :, None] - p["VT"]  # (B, Q, N)
+        np.exp(-np.einsum("bqn,bqn->bn", dz, dz), out=G[:, 0])  # kernel row / variance
+        np.multiply(G[:, :1], dz, out=G[:, 1:])
+        M = G @ p["alpha"]  # row 0: weighted mean; rows 1..Q: -1/2 its derivatives in v, (B, 1 + Q, D)
+        jt = M[:, 1:]
+        A = jt @ np.swapaxes(jt, 1, 2)
+        g = (jt @ (r0 - M[:, 0])[..., None])[..., 0]  # the step is -1/2 (A + diag(lam))^-1 g
+        if Q == 2:  # closed form: np.linalg.solve costs as much as the rest of the iteration
+            ad = A.diagonal(0, 1, 2) + lam
+            off = A[:, 0, 1:]
+            v = v - 0.5 * (ad[:, ::-1] * g - off * g[:, ::-1]) / (ad[:, :1] * ad[:, 1:] - off * off)
+        else:
+            v = v - 0.5 * np.linalg.solve(A + lam[:, :, None] * np.eye(Q), g[..., None])[..., 0]
+    return v * p["vs"]
+
+
+def _lm_layout(
+    X: np.ndarray,
+    ls: np.ndarray,
+    s2: np.ndarray,
+    bias: np.ndarray,
+    alpha: np.ndarray,
+    mean: np.ndarray,
+    wsd: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """The human space's forward GP as :func:`_refine_latent` takes it, leading axis B.
+
+    X (B, N, Q) latent points / lengthscales ls (B, Q); s2, bias (B,) RBF variance and bias; alpha
+    (B, N, D) and mean (B, D) in original units; wsd (B, D) = scale W / std (0 on padded dimensions).
+    """
+    vs = np.sqrt(2.0) * ls
+    return dict(
+        VT=np.ascontiguousarray(np.swapaxes(X * (ls / vs)[:, None, :], 1, 2)),  # (B, Q, N)
+        ls=ls,
+        vs=vs,
+        alpha=alpha * wsd[:, None, :] * s2[:, None, None],
+        c0=(bias[:, None] * alpha.sum(1) + mean) * wsd,
+        wsd=wsd,
+    )
+
+
 class _Component:
     """One shared GPLVM over a group of human and robot columns, with a numpy fast path for one frame."""
 
-    def __init__(self, name: str, hcols: np.ndarray, rcols: np.ndarray, model: SharedGPLVM) -> None:
+    def __init__(
+        self, name: str, hcols: np.ndarray, rcols: np.ndarray, model: SharedGPLVM, own: np.ndarray | None = None
+    ) -> None:
         from lfdkit.latent._linalg import chol_inverse
 
         self.name, self.hcols, self.rcols, self.model = name, hcols, rcols, model
+        # which of hcols are the segment's own DOFs (the rest are ancestors' DOFs it reads as input)
+        self.own = np.ones(len(hcols), dtype=bool) if own is None else np.asarray(own, dtype=bool)
         inv = model.inverse_[0]
         s2, ls, b = _rbf_bias(inv.kernel_)
         self.inv = dict(
@@ -140,15 +201,33 @@ class _Component:
             )
         self.prior_certainty = 1.0 / sum(f["prior"] for f in self.fwd)
         self.inv_prior = self.inv["s2"] + self.inv["b"] + self.inv["noise"]
+        h = model.spaces_[0]
+        f = self.fwd[0]
+        wsd = (1.0 if h.log_w is None else np.exp(h.log_w)) / h.std
+        self.lm = _lm_layout(
+            f["X"][None],
+            f["ls"][None],
+            np.array([f["s2"]]),
+            np.array([f["b"]]),
+            f["alpha"][None],
+            f["mean"][None],
+            wsd[None],
+        )
 
-    def latent(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Latent points (M, Q) of human rows h (M, Dg) and the inverse GP's variance (M,)."""
+    def latent(self, h: np.ndarray, refine_iter: int = 0, damping: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """Latent points (M, Q) of human rows h (M, Dg) and the inverse GP's variance (M,).
+
+        The inverse GP's estimate, then ``refine_iter`` damped Gauss-Newton steps on the human
+        reconstruction error (:func:`_refine_latent`).
+        """
         v = self.inv
         z = (h - v["mu"]) / v["sd"]
         d2 = np.sum(z * z, 1)[:, None] + np.sum(v["X"] ** 2, 1)[None] - 2 * z @ v["X"].T
         k = v["s2"] * np.exp(-0.5 * np.maximum(d2, 0)) + v["b"]
         x = (k @ v["alpha"]) * v["ysd"] + v["ymu"]
         var = v["s2"] + v["b"] + v["noise"] - np.sum((k @ v["Kinv"]) * k, 1)
+        if refine_iter:
+            x = _refine_latent(x, h, self.lm, refine_iter, damping)
         return x, var
 
     def forward(self, x: np.ndarray, space: int) -> tuple[np.ndarray, np.ndarray]:
@@ -204,18 +283,30 @@ class _Batched:
         self.inv_prior = np.array([c.inv_prior for c in comps])
         self.xx_i = np.sum(self.Xi**2, 2)
         self.xx_f = np.sum(self.Xf**2, 3)
+        alpha_h, mean_h, wsd_h = np.zeros((C, N, Dh)), np.zeros((C, Dh)), np.zeros((C, Dh))
+        for c, comp in enumerate(comps):  # padded human dimensions have wsd = 0: they add nothing
+            d = comp.inv["X"].shape[1]
+            alpha_h[c, :, :d], mean_h[c, :d] = comp.fwd[0]["alpha"], comp.fwd[0]["mean"]
+            wsd_h[c, :d] = comp.lm["wsd"][0]
+        self.lm = _lm_layout(self.Xf[0], self.lsf[0], self.s2f[0, :, 0], self.bf[0, :, 0], alpha_h, mean_h, wsd_h)
 
-    def step(self, h: np.ndarray, out: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        z = (h[self.hidx] - self.mu) / self.sd * self.hmask  # (C, Dh)
-        d2 = np.sum(z * z, 1)[:, None] + self.xx_i - 2 * np.einsum("cd,cnd->cn", z, self.Xi)
-        k = self.s2i * np.exp(-0.5 * np.maximum(d2, 0)) + self.bi  # (C, N)
-        x = np.einsum("cn,cnq->cq", k, self.ai) * self.ysd + self.ymu
-        iv = (self.s2i[:, 0] + self.bi[:, 0] - np.einsum("cn,cnm,cm->c", k, self.Ki, k)) / self.inv_prior
+    def step(self, h: np.ndarray, out: np.ndarray, refine_iter: int, damping: float) -> tuple[np.ndarray, np.ndarray]:
+        # batched matmuls rather than einsum: at these sizes numpy's per-call overhead is the cost
+        hc = h[self.hidx]
+        z = (hc - self.mu) / self.sd * self.hmask  # (C, Dh)
+        d2 = np.sum(z * z, 1)[:, None] + self.xx_i - 2 * (self.Xi @ z[:, :, None])[..., 0]
+        k = self.s2i * np.exp(-0.5 * d2) + self.bi  # (C, N); d2 may be -1e-15: harmless here
+        kr = k[:, None, :]
+        x = (kr @ self.ai)[:, 0] * self.ysd + self.ymu
+        iv = (self.s2i[:, 0] + self.bi[:, 0] - np.sum((kr @ self.Ki)[:, 0] * k, 1)) / self.inv_prior
+        if refine_iter:
+            x = _refine_latent(x, hc, self.lm, refine_iter, damping)
         zf = x[None] / self.lsf  # (2, C, Q)
-        d2 = np.sum(zf * zf, 2)[..., None] + self.xx_f - 2 * np.einsum("scq,scnq->scn", zf, self.Xf)
-        kf = self.s2f * np.exp(-0.5 * np.maximum(d2, 0)) + self.bf  # (2, C, N)
-        var = self.prior - np.einsum("scn,scnm,scm->sc", kf, self.Kf, kf)
-        out[self.rdst] = np.einsum("cn,cnr->cr", kf[1], self.ar) + self.rmean
+        d2 = np.sum(zf * zf, 2)[..., None] + self.xx_f - 2 * (self.Xf @ zf[..., None])[..., 0]
+        kf = self.s2f * np.exp(-0.5 * d2) + self.bf  # (2, C, N)
+        kfr = kf[..., None, :]
+        var = self.prior - np.sum((kfr @ self.Kf)[..., 0, :] * kf, 2)
+        out[self.rdst] = (kfr[1] @ self.ar)[:, 0] + self.rmean
         return 1.0 / np.maximum(var.sum(0), 1e-12), iv
 
 
@@ -226,31 +317,62 @@ class GPCCA:
     ----------
     kind : "decomposed" (five segments, 2-D latents) or "comprehensive" (one 10-D latent)
     latent_dim : override the latent dimension
-    max_iter, seed : passed to the shared GPLVMs
+    max_iter, seed, schedule : passed to the shared GPLVMs (``schedule="direct"`` with a small
+        ``max_iter`` is the paper's "10 iterations of gradient descent")
+    chain : a decomposed segment's human DOFs include those of its joints' ancestors up to the
+        pelvis (the spine for the arms). The robot's arm angles are measured from a torso that
+        retargeting aligns with the human *pelvis*, so they depend on the spine as much as on the
+        arm's own joints; without the spine the arm models must guess it (CMU walk, NAO, with the
+        refinement below: joint RMSE 2.45 -> 1.77 deg).
+    refine_iter, damping : after the inverse GP, this many damped Gauss-Newton steps move each
+        latent point towards the maximum-likelihood point of the observed human pose (0 = the
+        paper's inverse GP alone). On unseen walking frames the inverse GP averages towards the
+        training mean; two steps cut the NAO joint RMSE from 2.63 to 1.77 deg with the spine chain
+        (``bench/gpcca_paper.py``; 1, 3 and 4 steps: 1.77, 1.77, 1.78; HOAP-2 2.07, 2.02, 2.00 vs 1.98).
     """
 
     def __init__(
-        self, kind: str = "decomposed", *, latent_dim: int | None = None, max_iter: int = 1000, seed: int = 0
+        self,
+        kind: str = "decomposed",
+        *,
+        latent_dim: int | None = None,
+        max_iter: int = 1000,
+        seed: int = 0,
+        chain: bool = True,
+        refine_iter: int = 2,
+        damping: float = 1.0,
+        schedule: str = "multiscale",
     ) -> None:
         if kind not in ("decomposed", "comprehensive"):
             raise InvalidArgument(f"model must be 'decomposed' or 'comprehensive', got {kind!r}")
+        if not (isinstance(refine_iter, (int, np.integer)) and refine_iter >= 0):
+            raise InvalidArgument(f"refine_iter must be a non-negative integer, got {refine_iter!r}")
+        if not damping > 0:
+            raise InvalidArgument(f"damping must be positive, got {damping!r}")
         self.kind = kind
         self.latent_dim = latent_dim or (2 if kind == "decomposed" else 10)
         self.max_iter = max_iter
         self.seed = seed
+        self.chain = chain
+        self.refine_iter = int(refine_iter)
+        self.damping = float(damping)
+        self.schedule = schedule
 
     # ------------------------------------------------------------------ fit
-    def _groups(self, data: PairedData, robot: Robot) -> list[tuple[str, list[int], list[int]]]:
+    def _groups(self, data: PairedData, robot: Robot) -> list[tuple[str, list[int], list[int], list[int]]]:
+        """(segment, human input columns, the segment's own human columns, robot columns) per group."""
         if self.kind == "comprehensive":
-            return [("all", list(range(len(data.human_names))), list(range(len(data.robot_joints))))]
+            every = list(range(len(data.human_names)))
+            return [("all", every, every, list(range(len(data.robot_joints))))]
         segs = robot.mapping.get("segments")
         if not segs:
             raise InvalidArgument(f"robot {robot.name!r} mapping has no 'segments'; the decomposed model needs them")
         out = []
         for seg in SEGMENTS:
-            h = segment_channels(data.motion, seg, data.human_names)
+            h = segment_channels(data.motion, seg, data.human_names, chain=self.chain)
+            own = segment_channels(data.motion, seg, data.human_names)
             r = [data.robot_joints.index(j) for j in segs.get(seg, []) if j in data.robot_joints]
-            out.append((seg, h, r))
+            out.append((seg, h, own, r))
         return out
 
     def fit(self, data: PairedData, robot: Robot) -> GPCCA:
@@ -271,15 +393,15 @@ class GPCCA:
         self.human_var_ = data.human.var(0)
         self.robot_var_ = data.robot.var(0)
         self.components_: list[_Component] = []
-        for name, h, r in self._groups(data, robot):
+        for name, h, own, r in self._groups(data, robot):
             hv = [c for c in h if data.human[:, c].std() > 1e-8]
             rv = [c for c in r if data.robot[:, c].std() > 1e-8]
             if not hv or not rv:
                 continue  # nothing moves in this segment: it keeps its mean
-            m = SharedGPLVM(self.latent_dim, max_iter=self.max_iter, seed=self.seed)
+            m = SharedGPLVM(self.latent_dim, max_iter=self.max_iter, seed=self.seed, schedule=self.schedule)
             m.fit([data.human[:, hv], data.robot[:, rv]])
             m.fit_inverse(0)
-            self.components_.append(_Component(name, np.array(hv), np.array(rv), m))
+            self.components_.append(_Component(name, np.array(hv), np.array(rv), m, np.isin(hv, own)))
         if not self.components_:
             raise DataError("no DOF moves in the training frames")
         return self
@@ -309,11 +431,11 @@ class GPCCA:
         ivar = np.empty_like(cert)
         lat = []
         for c, comp in enumerate(self.components_):
-            x, iv = comp.latent(H[:, comp.hcols])
+            x, iv = comp.latent(H[:, comp.hcols], self.refine_iter, self.damping)
             hm, vh = comp.forward(x, 0)
             rm, vr = comp.forward(x, 1)
             R[:, comp.rcols] = rm
-            Hr[:, comp.hcols] = hm
+            Hr[:, comp.hcols[comp.own]] = hm[:, comp.own]
             cert[:, c] = 1.0 / (vh + vr)
             ivar[:, c] = iv / comp.inv_prior
             lat.append(x)
@@ -336,25 +458,40 @@ class GPCCA:
         if not hasattr(self, "_batched"):
             self._batched = _Batched(self.components_, len(self.robot_joints_))
         out = np.append(self.robot_fill_, 0.0)
-        cert, iv = self._batched.step(np.asarray(h, float).ravel(), out)
+        cert, iv = self._batched.step(np.asarray(h, float).ravel(), out, self.refine_iter, self.damping)
         r = out[:-1]
         self._couple(r[None])
         return r, cert, iv
 
     def _couple(self, R: np.ndarray) -> None:
-        for a, b in self.coupled_:
-            if a in self.robot_joints_ and b in self.robot_joints_:
-                R[:, self.robot_joints_.index(a)] = R[:, self.robot_joints_.index(b)]
+        if not hasattr(self, "_coupled_idx"):
+            j = self.robot_joints_
+            pairs = [(j.index(a), j.index(b)) for a, b in self.coupled_ if a in j and b in j]
+            self._coupled_idx = np.array(pairs, dtype=int).T if pairs else None  # (2, P): target, source
+        if self._coupled_idx is not None:
+            R[:, self._coupled_idx[0]] = R[:, self._coupled_idx[1]]
 
     def _human_mean(self) -> np.ndarray:
         mu = np.zeros(len(self.human_names_))
         for comp in self.components_:
-            mu[comp.hcols] = comp.model.spaces_[0].mean
+            mu[comp.hcols[comp.own]] = comp.model.spaces_[0].mean[comp.own]
         return mu
+
+    def training_fit(self) -> tuple[np.ndarray, np.ndarray]:
+        """Human (T, Dh) and robot (T, n) poses reconstructed at the learned latent points of the
+        training frames: the training error of paper 000's Fig. 3."""
+        T = self.components_[0].model.X_.shape[0]
+        Hr, R = np.tile(self._human_mean(), (T, 1)), np.tile(self.robot_fill_, (T, 1))
+        for comp in self.components_:
+            hm = comp.model.predict(comp.model.X_, 0, return_var=False)
+            Hr[:, comp.hcols[comp.own]] = hm[:, comp.own]
+            R[:, comp.rcols] = comp.model.predict(comp.model.X_, 1, return_var=False)
+        self._couple(R)
+        return Hr, R
 
     def weighted_sse(self, est: np.ndarray, true: np.ndarray, space: str) -> np.ndarray:
         """Eq. 14 per frame, over the DOFs the components model, weighted by the training variances."""
-        cols = np.concatenate([c.hcols if space == "human" else c.rcols for c in self.components_])
+        cols = np.concatenate([c.hcols[c.own] if space == "human" else c.rcols for c in self.components_])
         var = (self.human_var_ if space == "human" else self.robot_var_)[cols]
         return weighted_sse(est[:, cols], true[:, cols], var)
 
@@ -374,13 +511,17 @@ class GPCCA:
         for i, c in enumerate(self.components_):
             a, m = c.model._state()
             arrays.update({f"c{i}/{k}": v for k, v in a.items()})
-            arrays[f"c{i}/hcols"], arrays[f"c{i}/rcols"] = c.hcols, c.rcols
+            arrays[f"c{i}/hcols"], arrays[f"c{i}/rcols"], arrays[f"c{i}/own"] = c.hcols, c.rcols, c.own
             comps.append({"name": c.name, "model": m})
         meta = {
             "kind": self.kind,
             "latent_dim": self.latent_dim,
             "max_iter": self.max_iter,
             "seed": self.seed,
+            "chain": self.chain,
+            "refine_iter": self.refine_iter,
+            "damping": self.damping,
+            "schedule": self.schedule,
             "robot": self.robot_,
             "human_names": self.human_names_,
             "robot_joints": self.robot_joints_,
@@ -396,7 +537,16 @@ class GPCCA:
 
         a, meta = load_model(path, MODEL_KIND)
         try:
-            g = cls(meta["kind"], latent_dim=meta["latent_dim"], max_iter=meta["max_iter"], seed=meta["seed"])
+            g = cls(
+                meta["kind"],
+                latent_dim=meta["latent_dim"],
+                max_iter=meta["max_iter"],
+                seed=meta["seed"],
+                chain=meta.get("chain", False),  # files written before these options: the old behaviour
+                refine_iter=meta.get("refine_iter", 0),
+                damping=meta.get("damping", 1.0),
+                schedule=meta.get("schedule", "multiscale"),
+            )
             g.robot_, g.human_names_, g.robot_joints_ = meta["robot"], meta["human_names"], meta["robot_joints"]
             g.fps_, g.coupled_ = meta["fps"], [tuple(c) for c in meta["coupled"]]
             g.robot_fill_, g.human_var_, g.robot_var_ = a["robot_fill"], a["human_var"], a["robot_var"]
@@ -405,7 +555,7 @@ class GPCCA:
             for i, cm in enumerate(meta["components"]):
                 sub = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith(f"c{i}/")}
                 model = SharedGPLVM._from_state(sub, cm["model"])
-                g.components_.append(_Component(cm["name"], sub["hcols"], sub["rcols"], model))
+                g.components_.append(_Component(cm["name"], sub["hcols"], sub["rcols"], model, sub.get("own")))
         except (KeyError, TypeError, ValueError) as e:
             raise ModelFileError(f"{path}: inconsistent GPCCA file ({e})") from None
         return g
@@ -421,7 +571,7 @@ class ImitationController:
     position limits and to ``velocity_limit / fps`` per frame.
     """
 
-    def __init__(self, model: GPCCA, *, gain: float = 0.6, gate: float = 2.0, inverse_gate: float = 0.5) -> None:
+    def __init__(self, model: GPCCA, *, gain: float = 0.8, gate: float = 2.0, inverse_gate: float = 0.5) -> None:
         if not 0 < gain <= 1:
             raise InvalidArgument(f"gain must be in (0, 1], got {gain}")
         self.model, self.gain, self.gate, self.inverse_gate = model, gain, gate, inverse_gate
@@ -491,7 +641,7 @@ def evaluate(
     per_frame_err = np.sqrt(np.mean((out["robot"] - ref.positions) ** 2, axis=1))
     total_cert = 1.0 / np.sum(1.0 / out["certainty"], axis=1)
     rho = spearmanr(per_frame_err, 1.0 / total_cert).statistic if len(H) > 2 else float("nan")
-    lat = latency_ms(lambda h: model.step(h), H)
+    lat = latency_ms(lambda h: model.step(h), H, passes=3)
     metrics = {
         "frames": int(len(H)),
         "model": model.kind,

@@ -25,7 +25,8 @@ def plot_certainty_maps(model, out: str | Path, test_latents: list[np.ndarray] |
     fig, axes = plt.subplots(1, len(comps), figsize=(3.2 * len(comps), 3.2), squeeze=False)
     for c, (comp, ax) in enumerate(zip(comps, axes[0], strict=True)):
         X = comp.model.X_
-        lo, hi = X[:, :2].min(0), X[:, :2].max(0)
+        shown = X[:, :2] if test_latents is None else np.vstack([X[:, :2], test_latents[c][:, :2]])
+        lo, hi = shown.min(0), shown.max(0)  # the map covers the test path too
         pad = 0.25 * (hi - lo) + 1e-6
         gx = np.linspace(lo[0] - pad[0], hi[0] + pad[0], grid)
         gy = np.linspace(lo[1] - pad[1], hi[1] + pad[1], grid)

@@ -26,7 +26,7 @@ __all__ = ["synth", "SINGLE_KINDS", "PAIR_KINDS", "ARM_ACTIONS", "min_jerk"]
 
 FPS = 120.0
 ARM_ACTIONS = ("push_forward", "reach_side", "reach_top", "wave", "point_side")
-SINGLE_KINDS = ("walk",) + ARM_ACTIONS + ("one_leg_balance",)
+SINGLE_KINDS = ("walk",) + ARM_ACTIONS + ("one_leg_balance", "exercise")
 PAIR_KINDS = ("handover", "handshake", "high_five")
 
 
@@ -252,6 +252,58 @@ def _arms_rest(p: _Person, sides: tuple[str, ...] = ("left", "right"), extra: di
 
 
 # ---------------------------------------------------------------------------- single person
+# paper 000's "exercise" set: every DOF moved in turn; (channel, excursion in degrees), both sides
+_EXERCISE = (
+    ("femur.rx", -45),
+    ("femur.ry", 25),
+    ("femur.rz", 25),
+    ("tibia.rx", 70),
+    ("foot.rx", 25),
+    ("foot.rz", 15),
+    ("lowerback.rx", 20),
+    ("lowerback.ry", 20),
+    ("lowerback.rz", 15),
+    ("thorax.ry", 15),
+    ("lowerneck.rx", 20),
+    ("lowerneck.ry", 30),
+    ("humerus.rx", -60),
+    ("humerus.ry", 45),
+    ("humerus.rz", 50),
+    ("radius.rx", 80),
+    ("wrist.ry", 40),
+)
+
+
+def _exercise(rng: np.random.Generator, height: float | None, speed: float) -> Motion:
+    """Each DOF of each body segment in turn: out to its excursion and back (min-jerk), from rest."""
+    h, asf = _body(rng, height)
+    steps = []
+    for name, deg in _EXERCISE:
+        joint = name.split(".")[0]
+        if joint in ("femur", "tibia", "foot", "humerus", "radius", "wrist"):
+            for side in "lr":
+                mirror = -1 if side == "r" and name.endswith((".ry", ".rz")) else 1
+                steps.append((side + name, mirror * deg))
+        else:
+            steps.append((name, deg))
+    move = float(rng.uniform(0.9, 1.1)) / speed  # seconds per DOF (out and back)
+    T = int(round((len(steps) * move + 0.6) * FPS)) + 1
+    p = _Person(asf, h, T, float(rng.uniform(-0.4, 0.4)), rng.uniform(-0.3, 0.3, 2))
+    _arms_rest(p)
+    p.ch[:] = p.ch[0]  # a constant rest pose (the arm IK's swivel may drift over a long clip)
+    lo, hi = p.limits()
+    scale = rng.uniform(0.8, 1.0, len(steps))
+    for i, (name, deg) in enumerate(steps):
+        c = p.col[name]
+        amp = np.deg2rad(deg * scale[i])
+        if not lo[c] <= p.ch[0, c] + amp <= hi[c]:  # the excursion goes the way the joint can move
+            amp = -amp
+        s = np.clip((p.t - (0.3 + i * move)) / move, 0.0, 1.0)
+        p.add(name, amp * np.sin(np.pi * min_jerk(s)))
+    p.place_on_floor(anchor_feet=False)
+    return p.motion("exercise", {"height_m": h, "speed": speed, "dofs": [n for n, _ in steps]})
+
+
 def _walk(rng: np.random.Generator, height: float | None, speed: float, duration: float) -> Motion:
     h, asf = _body(rng, height)
     T = int(round(duration * FPS)) + 1
@@ -502,6 +554,7 @@ def synth(
     gens: dict[str, Callable[[], Motion | tuple[Motion, Motion]]] = {
         "walk": lambda: _walk(rng, height, speed, duration),
         "one_leg_balance": lambda: _one_leg_balance(rng, height, speed, side),
+        "exercise": lambda: _exercise(rng, height, speed),
         **{k: (lambda k=k: _arm_action(k, rng, height, speed, side)) for k in ARM_ACTIONS},
         **{k: (lambda k=k: _pair(k, rng, height, speed, offset)) for k in PAIR_KINDS},
     }
