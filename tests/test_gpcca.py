@@ -210,6 +210,10 @@ def test_cli_fit_imitate(tmp_path):
         )
         == 0
     )
+    f = json.loads((tmp_path / "f.json").read_text())["metrics"]
+    # the robot poses of the training frames are fitted closely at their own latent points (Eq. 14 sums
+    # variance-weighted squared errors over the robot's joints: 0.1 is a few percent of a std per joint)
+    assert f["frames"] == 37 and f["train_robot_wsse_mean"] < 0.1
     m = json.loads((tmp_path / "i.json").read_text())["metrics"]
     for k in (
         "frames",

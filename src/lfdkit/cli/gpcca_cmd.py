@@ -67,12 +67,16 @@ def _fit(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t
     model.save(args.out)
     out = model.infer(data.human)
+    fit_h, fit_r = model.training_fit()
     metrics = {
         "frames": data.human.shape[0],
         "components": [c.name for c in model.components_],
         "fit_s": round(wall, 3),
-        "train_human_wsse_mean": float(model.weighted_sse(out["human"], data.human, "human").mean()),
-        "train_robot_wsse_mean": float(model.weighted_sse(out["robot"], data.robot, "robot").mean()),
+        # at the learned latent points (the paper's Fig. 3 training error), and through imitation
+        "train_human_wsse_mean": float(model.weighted_sse(fit_h, data.human, "human").mean()),
+        "train_robot_wsse_mean": float(model.weighted_sse(fit_r, data.robot, "robot").mean()),
+        "train_imitation_human_wsse_mean": float(model.weighted_sse(out["human"], data.human, "human").mean()),
+        "train_imitation_robot_wsse_mean": float(model.weighted_sse(out["robot"], data.robot, "robot").mean()),
         "log_likelihood": [c.model.log_likelihood_ for c in model.components_],
     }
     write_report(
