@@ -289,21 +289,28 @@ class _Batched:
             alpha_h[c, :, :d], mean_h[c, :d] = comp.fwd[0]["alpha"], comp.fwd[0]["mean"]
             wsd_h[c, :d] = comp.lm["wsd"][0]
         self.lm = _lm_layout(self.Xf[0], self.lsf[0], self.s2f[0, :, 0], self.bf[0, :, 0], alpha_h, mean_h, wsd_h)
+        # constants folded for step(): k = exp(X.z - |z|^2 / 2 + log s2 - |X|^2 / 2) + bias
+        self.za, self.zb = self.hmask / self.sd, -self.mu * self.hmask / self.sd
+        self.ci = np.log(self.s2i) - 0.5 * self.xx_i
+        self.cf = np.log(self.s2f) - 0.5 * self.xx_f
+        self.ai_y = self.ai * self.ysd[:, None, :]
+        self.Ki_p = self.Ki / self.inv_prior[:, None, None]
+        self.iv0 = (self.s2i[:, 0] + self.bi[:, 0]) / self.inv_prior
 
     def step(self, h: np.ndarray, out: np.ndarray, refine_iter: int, damping: float) -> tuple[np.ndarray, np.ndarray]:
-        # batched matmuls rather than einsum: at these sizes numpy's per-call overhead is the cost
+        # batched matmuls and folded constants: at these sizes numpy's per-call overhead is the cost
         hc = h[self.hidx]
-        z = (hc - self.mu) / self.sd * self.hmask  # (C, Dh)
-        d2 = np.sum(z * z, 1)[:, None] + self.xx_i - 2 * (self.Xi @ z[:, :, None])[..., 0]
-        k = self.s2i * np.exp(-0.5 * d2) + self.bi  # (C, N); d2 may be -1e-15: harmless here
+        z = hc * self.za + self.zb  # (C, Dh) standardised, 0 on padded dimensions
+        e = (self.Xi @ z[:, :, None])[..., 0] - 0.5 * np.einsum("cd,cd->c", z, z)[:, None]
+        k = np.exp(e + self.ci) + self.bi  # (C, N) inverse-GP kernel row
         kr = k[:, None, :]
-        x = (kr @ self.ai)[:, 0] * self.ysd + self.ymu
-        iv = (self.s2i[:, 0] + self.bi[:, 0] - np.sum((kr @ self.Ki)[:, 0] * k, 1)) / self.inv_prior
+        x = (kr @ self.ai_y)[:, 0] + self.ymu
+        iv = self.iv0 - np.sum((kr @ self.Ki_p)[:, 0] * k, 1)
         if refine_iter:
             x = _refine_latent(x, hc, self.lm, refine_iter, damping)
         zf = x[None] / self.lsf  # (2, C, Q)
-        d2 = np.sum(zf * zf, 2)[..., None] + self.xx_f - 2 * (self.Xf @ zf[..., None])[..., 0]
-        kf = self.s2f * np.exp(-0.5 * d2) + self.bf  # (2, C, N)
+        e = (self.Xf @ zf[..., None])[..., 0] - 0.5 * np.einsum("scq,scq->sc", zf, zf)[..., None]
+        kf = np.exp(e + self.cf) + self.bf  # (2, C, N)
         kfr = kf[..., None, :]
         var = self.prior - np.sum((kfr @ self.Kf)[..., 0, :] * kf, 2)
         out[self.rdst] = (kfr[1] @ self.ar)[:, 0] + self.rmean
