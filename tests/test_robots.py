@@ -126,6 +126,27 @@ def test_arm_mode_follows_the_wrist(robot):
     assert np.ptp(path[:, 0]) > 0.1  # the pushing motion moves the end effector forward
 
 
+@pytest.mark.parametrize("kind", ["reach_top", "reach_side", "wave"])
+def test_arm_ik_start_picks_the_elbow_branch(kind):
+    """From JACO's folded neutral pose the warm-started IK stays on an elbow branch that cannot reach
+    from the top (0.14-0.21 m short); an ``ik_start`` in the arm mapping puts it on one that tracks
+    every kind."""
+    r = load_robot("jaco")
+    if kind == "reach_top":  # the reason for ik_start, measured
+        assert retarget(synth(kind, 999), r, mode="arm").metrics["key_position_error_m"] > 0.05
+    r.mapping["arms"]["right"]["ik_start"] = [0.0, 2.9, 1.5, 0.0, 1.0, 0.0]
+    assert retarget(synth(kind, 999), r, mode="arm").metrics["key_position_error_m"] < 0.01
+
+
+def test_bad_ik_start_is_a_model_file_error():
+    from lfdkit.errors import ModelFileError
+
+    r = load_robot("jaco")
+    r.mapping["arms"]["right"]["ik_start"] = [0.0, 2.0]
+    with pytest.raises(ModelFileError, match="ik_start"):
+        retarget(synth("wave", 0), r, mode="arm")
+
+
 def test_trajectory_round_trips(walk_nao, tmp_path):
     t = walk_nao.trajectory
     for ext in (".npz", ".json", ".csv"):

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from lfdkit.errors import InvalidArgument
+from lfdkit.errors import InvalidArgument, ModelFileError
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.ops import resample
 from lfdkit.robots.ik import IKSolver, IKTask
@@ -313,7 +313,16 @@ def _arm(
         el_t[:, 2] = np.maximum(el_t[:, 2], zmin)
     tasks = [IKTask(arm["end_effector"], 1.0, 0.0), IKTask(arm["elbow"], float(arm.get("elbow_cost", 0.1)), 0.0)]
     ik = IKSolver(robot, tasks, joints=arm["joints"], iterations=iterations, posture_cost=1e-3, velocity_limits=vlim)
-    ik.reset()
+    # warm-started IK stays on the elbow branch it starts on: an "ik_start" in the arm mapping (its joint
+    # angles) picks the branch for the whole motion (JACO from its folded neutral pose cannot reach from
+    # the top, 0.14-0.21 m short; from [0, 2.9, 1.5, 0, 1, 0] every procedural kind tracks within 1 cm)
+    q0 = robot.neutral.copy()
+    if "ik_start" in arm:
+        start = np.asarray(arm["ik_start"], float)
+        if start.shape != (len(arm["joints"]),):
+            raise ModelFileError(f"robot {robot.name!r}: arm 'ik_start' needs {len(arm['joints'])} joint angles")
+        q0[[robot.joints.index(j) for j in arm["joints"]]] = start
+    ik.reset(robot.qpos(q0))
     T = m.n_frames
     Q = np.empty((T, robot.n_joints))
     dt = 1.0 / m.fps
