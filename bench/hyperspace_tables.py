@@ -7,12 +7,14 @@ Protocols (the paper's two kinds of novel action, section IV-A):
 * ``held_out_kind``: each kind reproduced by a model trained on the four other kinds.
 Hyperparameters: ``paper`` (alpha = 1, gamma = 2, the default) and ``learned`` (ML-II), new-demonstrator only.
 Also the CMU 141_16 wave, and the three HRC scenarios over ``--hrc-seeds`` seeds with the paper model.
-Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--hrc-seeds 20] [--robots jaco nao] [--out FILE]``.
+Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--hrc-seeds 20] [--robots jaco nao] [--ik-start JSON] [--out FILE]``
+(``--robots jaco --ik-start "[0, 2.9, 1.5, 0, 1.0, 0]"`` measures the elbow-branch choice, docs/hyperspace.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -32,6 +34,7 @@ def main() -> None:
     ap.add_argument("--hrc-seeds", type=int, default=20)
     ap.add_argument("--robots", nargs="+", default=["jaco", "nao"])
     ap.add_argument("--skip-held-out", action="store_true")
+    ap.add_argument("--ik-start", help="JSON joint angles: the arm mapping's ik_start for every robot run")
     ap.add_argument("--out")
     a = ap.parse_args()
     import numpy as np
@@ -52,6 +55,8 @@ def main() -> None:
     }
     for name in a.robots:
         robot = load_robot(name)
+        if a.ik_start:
+            robot.mapping["arms"]["right"]["ik_start"] = json.loads(a.ik_start)
         acts = {k: paired_actions([synth(k, s) for s in range(1, a.seeds + 1)], robot) for k in ARM_ACTIONS}
         novel = {k: paired_actions([synth(k, 999)], robot)[0] for k in ARM_ACTIONS}
         every = [x for k in ARM_ACTIONS for x in acts[k]]
