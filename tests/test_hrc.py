@@ -74,10 +74,28 @@ def test_wrong_action_does_not_close(jaco_model):
     assert res.detected == "cabinet" and not res.success and res.close_error > np.deg2rad(15)
 
 
+def test_press_holds_the_push_point(jaco_model):
+    """The servos lag at a push's turnaround; holding the command there (press_s) gets the pusher to the
+    point the furniture was placed for."""
+    robot, hs, _ = jaco_model
+    paths = {n: hs.action_joints(n, robot) for n in hs.repertoire_}
+    ee_site = robot.mapping["arms"]["right"]["end_effector"]
+    f = hrc.contact_frame(robot.fk(paths["reach_side"], [ee_site])[:, 0], np.array([0, 0, 1.0]), np.array([0, 0, 1.0]))
+    reach = {}
+    for press in (0.0, 0.4):
+        scene, _ = hrc.build_scene(robot, paths, rng=np.random.default_rng(2))
+        res = hrc.run_task(scene, "closet", paths, rng=np.random.default_rng(2), press_s=press)
+        reach[press] = float(np.max((res.timeline["ee"] - f["e"]) @ f["u"]))  # m past the push point
+    # the closed face stands 1.5 cm short of the push point: pressing gets the pusher onto it
+    assert reach[0.4] > reach[0.0] + 0.003 and reach[0.4] > -0.016, reach
+
+
 def test_bad_inputs(jaco_model):
     robot, hs, _ = jaco_model
     with pytest.raises(InvalidArgument, match="unknown scenario"):
         hrc.run_scenario(hs, robot, "fridge")
+    with pytest.raises(InvalidArgument, match="press_s"):
+        hrc.run_scenario(hs, robot, "drawer", press_s=-1.0)
     with pytest.raises(DataError, match="trained for robot 'jaco'"):
         hrc.run_scenario(hs, load_robot("nao"), "drawer")
     paths = {"wave": hs.action_joints("wave", robot)}

@@ -132,10 +132,11 @@ def test_arm_ik_start_picks_the_elbow_branch(kind):
     from the top (0.14-0.21 m short); an ``ik_start`` in the arm mapping puts it on one that tracks
     every kind."""
     r = load_robot("jaco")
-    if kind == "reach_top":  # the reason for ik_start, measured
-        assert retarget(synth(kind, 999), r, mode="arm").metrics["key_position_error_m"] > 0.05
-    r.mapping["arms"]["right"]["ik_start"] = [0.0, 2.9, 1.5, 0.0, 1.0, 0.0]
+    assert r.mapping["arms"]["right"]["ik_start"] == [0.0, 2.9, 1.5, 0.0, 1.0, 0.0]  # JACO ships one
     assert retarget(synth(kind, 999), r, mode="arm").metrics["key_position_error_m"] < 0.01
+    if kind == "reach_top":  # the reason for ik_start, measured: from the neutral pose
+        del r.mapping["arms"]["right"]["ik_start"]
+        assert retarget(synth(kind, 999), r, mode="arm").metrics["key_position_error_m"] > 0.05
 
 
 def test_bad_ik_start_is_a_model_file_error():

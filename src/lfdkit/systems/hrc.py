@@ -276,6 +276,7 @@ def build_scene(
             "tol": float(_TOL[kind] * lin),
             "catch": catch,
             "obj_pos": obj_pos,
+            "press_index": int(f["index"]),  # the path frame that reaches farthest: where it pushes
         }
     # the object the human takes out (put in the scenario's compartment at run time)
     ob = spec.worldbody.add_body(name="object", pos=[0, 0, -1.0])
@@ -312,14 +313,19 @@ def run_task(
     detection_delay_s: float | None = None,
     detection_noise: float = 0.01,
     time_limit_s: float = 12.0,
+    press_s: float = 0.4,
     frames_cb=None,
 ) -> TaskResult:
     """Simulate: the human opens ``scenario``'s compartment and takes the object; detection picks the
     open compartment; the robot executes the repertoire action for it.
 
     joint_paths : action name -> (T, n) full robot joint trajectories at ``fps``
+    press_s : the command holds this long at the path's farthest point (it presses the compartment
+        shut, as a person does): the position servos lag at that turnaround, by 1-2.3 cm on JACO
     frames_cb : optional callable(model, data) called at ``fps`` (video recording)
     """
+    if not (np.isfinite(press_s) and press_s >= 0):
+        raise InvalidArgument(f"press_s must be >= 0 seconds, got {press_s}")
     if scenario not in scene.compartments:
         raise InvalidArgument(f"unknown scenario {scenario!r}; choose from {', '.join(scene.compartments)}")
     m, robot = scene.model, scene.robot
@@ -361,6 +367,10 @@ def run_task(
             if detected != "none":
                 action = comps[detected]["action"]
                 path = joint_paths[action]
+                k = comps[detected].get("press_index")
+                if k is not None and press_s > 0:
+                    hold = np.repeat(path[k : k + 1], int(round(press_s * fps)), axis=0)
+                    path = np.concatenate([path[: k + 1], hold, path[k + 1 :]])
                 t_start = t
         for c in comps.values():  # the catches
             c_q = float(d.qpos[c["qadr"]])
@@ -400,6 +410,7 @@ def run_scenario(
     detection_noise: float = 0.01,
     detection_delay_s: float | None = None,
     time_limit_s: float = 12.0,
+    press_s: float = 0.4,
     video_size: tuple[int, int] | None = None,
 ) -> tuple[TaskResult, np.ndarray | None]:
     """One HRC trial with a fitted :class:`~lfdkit.systems.hyperspace.Hyperspace` (its repertoire).
@@ -447,6 +458,7 @@ def run_scenario(
             detection_noise=detection_noise,
             detection_delay_s=detection_delay_s,
             time_limit_s=time_limit_s,
+            press_s=press_s,
             frames_cb=cb,
         )
     finally:
