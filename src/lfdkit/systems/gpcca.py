@@ -249,53 +249,40 @@ class _Batched:
         Dh = max(c.inv["X"].shape[1] for c in comps)
         Q = comps[0].fwd[0]["X"].shape[1]
         Rm = max(len(c.rcols) for c in comps)
+        # the kernels as step() evaluates them: k = exp(X.z - |z|^2 / 2 + log s2 - |X|^2 / 2) + bias;
+        # padded human dimensions have za = zb = 0 and wsd = 0, so they add nothing
         self.hidx = np.zeros((C, Dh), dtype=int)
-        self.hmask = np.zeros((C, Dh))
-        self.mu = np.zeros((C, Dh))
-        self.sd = np.ones((C, Dh))
-        self.Xi = np.zeros((C, N, Dh))
-        self.ai = np.zeros((C, N, Q))
-        self.Ki = np.zeros((C, N, N))
-        self.ymu, self.ysd = np.zeros((C, Q)), np.ones((C, Q))
-        self.s2i, self.bi = np.zeros((C, 1)), np.zeros((C, 1))
-        self.Xf = np.zeros((2, C, N, Q))
-        self.lsf = np.ones((2, C, Q))
-        self.s2f, self.bf, self.prior = np.zeros((2, C, 1)), np.zeros((2, C, 1)), np.zeros((2, C))
-        self.Kf = np.zeros((2, C, N, N))
-        self.ar = np.zeros((C, N, Rm))
-        self.rmean = np.zeros((C, Rm))
+        self.za, self.zb = np.zeros((C, Dh)), np.zeros((C, Dh))  # z = h * za + zb, standardised
+        self.Xi, self.ci, self.bi = np.zeros((C, N, Dh)), np.zeros((C, N)), np.zeros((C, 1))
+        self.ai_y, self.ymu = np.zeros((C, N, Q)), np.zeros((C, Q))  # inverse GP -> latent
+        self.Ki_p, self.iv0 = np.zeros((C, N, N)), np.zeros(C)  # its variance / prior variance
+        self.Xf, self.lsf, self.cf = np.zeros((2, C, N, Q)), np.ones((2, C, Q)), np.zeros((2, C, N))
+        self.bf, self.prior, self.Kf = np.zeros((2, C, 1)), np.zeros((2, C)), np.zeros((2, C, N, N))
+        self.ar, self.rmean = np.zeros((C, N, Rm)), np.zeros((C, Rm))
         self.rdst = np.full((C, Rm), n_robot, dtype=int)  # padded outputs land in a scratch slot
+        s2h = np.zeros(C)
+        alpha_h, mean_h, wsd_h = np.zeros((C, N, Dh)), np.zeros((C, Dh)), np.zeros((C, Dh))
         for c, comp in enumerate(comps):
-            d = comp.inv["X"].shape[1]
+            v, d = comp.inv, comp.inv["X"].shape[1]
             self.hidx[c, :d] = comp.hcols
-            self.hmask[c, :d] = 1.0
-            self.mu[c, :d], self.sd[c, :d] = comp.inv["mu"], comp.inv["sd"]
-            self.Xi[c, :, :d], self.ai[c], self.Ki[c] = comp.inv["X"], comp.inv["alpha"], comp.inv["Kinv"]
-            self.ymu[c], self.ysd[c] = comp.inv["ymu"], comp.inv["ysd"]
-            self.s2i[c], self.bi[c] = comp.inv["s2"], comp.inv["b"]
-            for s in (0, 1):
-                f = comp.fwd[s]
-                self.Xf[s, c], self.lsf[s, c], self.Kf[s, c] = f["X"], f["ls"], f["Kinv"]
-                self.s2f[s, c], self.bf[s, c], self.prior[s, c] = f["s2"], f["b"], f["prior"]
+            self.za[c, :d], self.zb[c, :d] = 1.0 / v["sd"], -v["mu"] / v["sd"]
+            self.Xi[c, :, :d] = v["X"]
+            self.ci[c] = np.log(v["s2"]) - 0.5 * np.sum(v["X"] ** 2, 1)
+            self.bi[c] = v["b"]
+            self.ai_y[c], self.ymu[c] = v["alpha"] * v["ysd"], v["ymu"]
+            self.Ki_p[c], self.iv0[c] = v["Kinv"] / comp.inv_prior, (v["s2"] + v["b"]) / comp.inv_prior
+            for sp in (0, 1):
+                f = comp.fwd[sp]
+                self.Xf[sp, c], self.lsf[sp, c], self.Kf[sp, c] = f["X"], f["ls"], f["Kinv"]
+                self.cf[sp, c] = np.log(f["s2"]) - 0.5 * np.sum(f["X"] ** 2, 1)
+                self.bf[sp, c], self.prior[sp, c] = f["b"], f["prior"]
             r = len(comp.rcols)
             self.ar[c, :, :r], self.rmean[c, :r] = comp.fwd[1]["alpha"], comp.fwd[1]["mean"]
             self.rdst[c, :r] = comp.rcols
-        self.inv_prior = np.array([c.inv_prior for c in comps])
-        self.xx_i = np.sum(self.Xi**2, 2)
-        self.xx_f = np.sum(self.Xf**2, 3)
-        alpha_h, mean_h, wsd_h = np.zeros((C, N, Dh)), np.zeros((C, Dh)), np.zeros((C, Dh))
-        for c, comp in enumerate(comps):  # padded human dimensions have wsd = 0: they add nothing
-            d = comp.inv["X"].shape[1]
+            s2h[c] = comp.fwd[0]["s2"]
             alpha_h[c, :, :d], mean_h[c, :d] = comp.fwd[0]["alpha"], comp.fwd[0]["mean"]
             wsd_h[c, :d] = comp.lm["wsd"][0]
-        self.lm = _lm_layout(self.Xf[0], self.lsf[0], self.s2f[0, :, 0], self.bf[0, :, 0], alpha_h, mean_h, wsd_h)
-        # constants folded for step(): k = exp(X.z - |z|^2 / 2 + log s2 - |X|^2 / 2) + bias
-        self.za, self.zb = self.hmask / self.sd, -self.mu * self.hmask / self.sd
-        self.ci = np.log(self.s2i) - 0.5 * self.xx_i
-        self.cf = np.log(self.s2f) - 0.5 * self.xx_f
-        self.ai_y = self.ai * self.ysd[:, None, :]
-        self.Ki_p = self.Ki / self.inv_prior[:, None, None]
-        self.iv0 = (self.s2i[:, 0] + self.bi[:, 0]) / self.inv_prior
+        self.lm = _lm_layout(self.Xf[0], self.lsf[0], s2h, self.bf[0, :, 0], alpha_h, mean_h, wsd_h)
 
     def step(self, h: np.ndarray, out: np.ndarray, refine_iter: int, damping: float) -> tuple[np.ndarray, np.ndarray]:
         # batched matmuls and folded constants: at these sizes numpy's per-call overhead is the cost
