@@ -235,6 +235,10 @@ def test_malformed_and_wrong_mappings(tmp_path):
     mp["arms"]["right"]["joints"] = ["joint_9"]
     with pytest.raises(InvalidArgument, match="names joint 'joint_9'"):
         load_robot("jaco", mp)
+    mp = _builtin_mapping("jaco")
+    mp["arms"]["right"]["ik_start"] = [0.0, 2.9]
+    with pytest.raises(InvalidArgument, match=r"field 'arms.right.ik_start' must list one angle"):
+        load_robot("jaco", mp)
 
 
 URDF = """<robot name="tiny">

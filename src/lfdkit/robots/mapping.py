@@ -11,7 +11,7 @@ or body name of the model; see ``docs/robots.md``)::
       "frames": {"pelvis": "torso_site", "head": "head_site", "l_shoulder": "l_shoulder", ...},
       "feet": {"left": "l_sole", "right": "r_sole"},       # humanoids: sole frames at the floor
       "arms": {"right": {"joints": [...], "shoulder": "...", "elbow": "...", "wrist": "...",
-                         "end_effector": "..."}},
+                         "end_effector": "...", "ik_start": [rad, ...]}},   # ik_start: optional
       "segments": {"left_leg": [joints], ...},             # paper 000's body segments (optional)
       "posture": {"joint": radians, ...},                 # neutral pose for IK regularisation
       "posture_cost": {"joint": weight, ...},             # stronger pull for redundant joints
@@ -134,6 +134,15 @@ def validate_mapping(d: dict[str, Any], frames: set[str], joints: set[str]) -> d
                 raise InvalidArgument(f"{src}: field 'arms.{side}.{k}' is missing")
             frame(f"arms.{side}.{k}", arm[k])
         joint_list(f"arms.{side}.joints", arm.get("joints"))
+        start = arm.get("ik_start")
+        if start is not None and not (
+            isinstance(start, list)
+            and len(start) == len(arm["joints"])
+            and all(isinstance(x, (int, float)) for x in start)
+        ):
+            raise InvalidArgument(
+                f"{src}: field 'arms.{side}.ik_start' must list one angle (rad) per joint of 'arms.{side}.joints'"
+            )
     for seg, js in d.get("segments", {}).items():
         joint_list(f"segments.{seg}", js)
     for j, v in d.get("posture", {}).items():
