@@ -2,7 +2,8 @@
 deformation energy and latency.
 
 * Real two-person recordings (``../shared/data/interaction``): a model of the four interactions from one
-  pair of people, run on the other pair (both ways); confusion matrices HMM vs Euclidean over the
+  pair of people, run on the other pair (both ways); confusion matrices of our phase HMM (``hmm``), the
+  paper's one-state HMM (``paper_hmm``) and the Euclidean baseline over the
   annotated interaction segments; hand error against the real partner; JACO and NAO in the loop.
 * Procedural: a model of hand-over, hand-shake and high-five (seed 0) run on other people (seeds 1-5).
 * Spatial: the procedural hand-over with its meeting point shifted -40..+40 cm in height (model of the
@@ -84,7 +85,7 @@ def main() -> None:
         real = {}
         for train, val in ((1, 2), (2, 1)):
             model = InteractionModel().fit([demo_from_pair(*pair(k, train), k) for k in REAL])
-            hmm, euc, runs = np.zeros((4, 4)), np.zeros((4, 4)), {}
+            hmm, paper_hmm, euc, runs = np.zeros((4, 4)), np.zeros((4, 4)), np.zeros((4, 4)), {}
             for i, k in enumerate(REAL):
                 s, e = ann[(k[0], val)]
                 obs, par = pair(k, val)
@@ -92,18 +93,21 @@ def main() -> None:
                     r = evaluate_run(model, obs, robot, partner=par, truth_label=k, segment=f"{s}:{e}")
                     m = r["metrics"]
                     if rname == "jaco":
-                        lab, bl = r["replay"]["labels"][s:e], r["replay"]["baseline"][s:e]
-                        hmm[:, i] = np.bincount(lab, minlength=4) / len(lab)  # column = actual class
-                        euc[:, i] = np.bincount(bl, minlength=4) / len(bl)
-                    runs[f"{k}/{rname}"] = {x: round(m[x], 4) for x in ("selection_accuracy", "baseline_accuracy", "hand_error_m",
+                        for mat, key in ((hmm, "phase"), (paper_hmm, "paper"), (euc, "baseline")):
+                            lab = r["replay"][key][s:e]
+                            mat[:, i] = np.bincount(lab, minlength=4) / len(lab)  # column = actual class
+                    runs[f"{k}/{rname}"] = {x: round(m[x], 4) for x in ("selection_accuracy", "paper_hmm_accuracy",
+                                            "baseline_accuracy", "hand_error_m",
                                             "robot_hand_error_m", "deformation_energy_before", "deformation_energy_after",
                                             "latency_ms_p50", "latency_ms_p99", "joint_limit_violations")}  # fmt: skip
                 print(train, val, k, runs[f"{k}/jaco"], file=sys.stderr, flush=True)
             real[f"train_pair{train}_validate_pair{val}"] = {
                 "rows_predicted_cols_actual": list(REAL),
                 "hmm": hmm.round(3).tolist(),
+                "paper_hmm": paper_hmm.round(3).tolist(),
                 "euclidean": euc.round(3).tolist(),
                 "hmm_diagonal_mean": round(float(np.diag(hmm).mean()), 3),
+                "paper_hmm_diagonal_mean": round(float(np.diag(paper_hmm).mean()), 3),
                 "euclidean_diagonal_mean": round(float(np.diag(euc).mean()), 3),
                 "runs": runs,
             }
@@ -113,17 +117,19 @@ def main() -> None:
 
     # ------------------------------------------------------------ procedural selection
     model = InteractionModel().fit([demo_from_pair(*synth(k, 0), k) for k in PROC])
-    hmm, euc = np.zeros((3, 3)), np.zeros((3, 3))
+    hmm, paper_hmm, euc = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3))
     for i, k in enumerate(PROC):
         for seed in range(1, 6):
             obs, par = synth(k, seed)
             r = evaluate_run(model, obs, robots["jaco"], partner=par)
             O = r["observed"]
             active = np.linalg.norm(O[:, 6] - O[0, 6], axis=1) > 0.05  # the gesture, not the rest poses
-            hmm[:, i] += np.bincount(r["replay"]["labels"][active], minlength=3) / active.sum() / 5
-            euc[:, i] += np.bincount(r["replay"]["baseline"][active], minlength=3) / active.sum() / 5
-    out["procedural_selection"] = {"classes": list(PROC), "hmm": hmm.round(3).tolist(), "euclidean": euc.round(3).tolist(),
+            for mat, key in ((hmm, "phase"), (paper_hmm, "paper"), (euc, "baseline")):
+                mat[:, i] += np.bincount(r["replay"][key][active], minlength=3) / active.sum() / 5
+    out["procedural_selection"] = {"classes": list(PROC), "hmm": hmm.round(3).tolist(),
+                                   "paper_hmm": paper_hmm.round(3).tolist(), "euclidean": euc.round(3).tolist(),
                                    "hmm_diagonal_mean": round(float(np.diag(hmm).mean()), 3),
+                                   "paper_hmm_diagonal_mean": round(float(np.diag(paper_hmm).mean()), 3),
                                    "euclidean_diagonal_mean": round(float(np.diag(euc).mean()), 3)}  # fmt: skip
     print("procedural", out["procedural_selection"], file=sys.stderr, flush=True)
 

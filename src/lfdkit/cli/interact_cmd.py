@@ -24,6 +24,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--g-dim", type=float, default=0.95, help="global posture space: dims (int) or variance fraction")
     q.add_argument("--l-dim", type=int, default=4)
     q.add_argument("--k", type=int, help="key poses (default: chosen by BIC)")
+    q.add_argument("--selector", choices=("phase", "paper"), default="phase",
+                   help="HMM that picks the interaction: ordered phases (ours) or one state per interaction (paper)")
+    q.add_argument("--phase-len", type=int, default=15, help="phase HMM: frames per phase")
     q.add_argument("--fps", type=float, default=30.0)
     q.add_argument("--asf")
     q.add_argument("--out", required=True)
@@ -68,7 +71,8 @@ def _fit(args: argparse.Namespace) -> int:
 
         demos += [demo_from_pair(*synth(k, args.builtin), k, fps=args.fps) for k in PROCEDURAL]
     g = int(args.g_dim) if args.g_dim >= 1 else args.g_dim
-    model = InteractionModel(g_dim=g, l_dim=args.l_dim, k=args.k, window=args.window, topology=args.topology)
+    model = InteractionModel(g_dim=g, l_dim=args.l_dim, k=args.k, window=args.window, topology=args.topology,
+                             selector=args.selector, phase_len=args.phase_len)  # fmt: skip
     model.fit(demos)
     model.save(args.out)
     metrics = {
@@ -77,6 +81,8 @@ def _fit(args: argparse.Namespace) -> int:
         "global_dim": model.G_.dim,
         "global_variance_explained": model.G_.explained_,
         "key_poses": model.keys_.k,
+        "selector": model.selector,
+        "phase_states": int(len(model.phase_hmm_.means_)),
         "segments": [len(s) for s in model.seg_starts_],
     }
     write_report(args.report, "interaction", {"pairs": args.pair, "builtin": args.builtin}, metrics)
@@ -142,7 +148,8 @@ def _run(args: argparse.Namespace) -> int:
               "offset": args.offset, "speed": args.speed}  # fmt: skip
     write_report(args.report, "interaction", inputs, m)
     acc = (
-        f", selection {m['selection_accuracy']:.2f} (Euclidean {m['baseline_accuracy']:.2f})"
+        f", selection {m['selection_accuracy']:.2f} (phase HMM {m['phase_hmm_accuracy']:.2f}, paper's HMM "
+        f"{m['paper_hmm_accuracy']:.2f}, Euclidean {m['baseline_accuracy']:.2f})"
         if "selection_accuracy" in m
         else ""
     )

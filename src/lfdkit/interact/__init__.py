@@ -1,15 +1,15 @@
 """Building blocks of paper 003 (learning interactions from human-human demonstrations).
 
 :mod:`~lfdkit.interact.frames` the people's own frame, :mod:`~lfdkit.interact.posture` posture spaces,
-key poses and segmentation, :mod:`~lfdkit.interact.selection` HMM interaction selection and the
-Euclidean baseline, :mod:`~lfdkit.interact.mesh` interaction meshes and their Laplacian deformation.
+key poses and segmentation, :mod:`~lfdkit.interact.selection` HMM interaction selection (the paper's
+and our phase HMM) and the Euclidean baseline, :mod:`~lfdkit.interact.mesh` interaction meshes and their Laplacian deformation.
 The system that combines them is :mod:`lfdkit.systems.interaction`.
 """
 
 from lfdkit.interact.frames import PairFrame, pair_frame
 from lfdkit.interact.mesh import TOPOLOGIES, deform, mesh_edges, segment_weights
 from lfdkit.interact.posture import PostureSpace, fit_key_poses, segment_trajectory
-from lfdkit.interact.selection import EuclideanSelector, HMMSelector
+from lfdkit.interact.selection import EuclideanSelector, HMMSelector, PhaseHMMSelector, causal_velocity
 
 __all__ = [
     "PairFrame",
@@ -18,6 +18,8 @@ __all__ = [
     "fit_key_poses",
     "segment_trajectory",
     "HMMSelector",
+    "PhaseHMMSelector",
+    "causal_velocity",
     "EuclideanSelector",
     "TOPOLOGIES",
     "mesh_edges",

@@ -1,13 +1,14 @@
 """Interaction selection (paper 003, IV-B and V): an HMM over key-pose sequences, and the Euclidean
-nearest-pose baseline (the paper's DSTC)."""
+nearest-pose baseline (the paper's DSTC), and our phase HMM (ordered phases per interaction, Gaussian
+emissions on posture and velocity, filtered over the whole history)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from lfdkit.errors import DataError
+from lfdkit.errors import DataError, InvalidArgument
 
-__all__ = ["collapse", "HMMSelector", "EuclideanSelector"]
+__all__ = ["collapse", "causal_velocity", "HMMSelector", "PhaseHMMSelector", "EuclideanSelector"]
 
 
 def collapse(seq: np.ndarray) -> np.ndarray:
@@ -95,3 +96,154 @@ class EuclideanSelector:
 
     def select(self, z: np.ndarray) -> int:
         return int(self.labels_[self._tree.query(np.asarray(z, float))[1]])
+
+
+def causal_velocity(Z: np.ndarray, lag: int = 3) -> np.ndarray:
+    """Per-frame velocity from the past only, (T, d) -> (T, d): ``(Z[t] - Z[t - lag]) / lag`` (the first
+    frames difference against frame 0). The runtime computes the same row from its last ``lag + 1`` poses."""
+    Z = np.asarray(Z, float)
+    idx = np.maximum(np.arange(len(Z)) - lag, 0)
+    return (Z - Z[idx]) / lag
+
+
+class PhaseHMMSelector:
+    """Interaction selection by an HMM whose states are the ordered phases of each demonstration.
+
+    The paper's HMM has one state per interaction and counts key poses, so it sees which poses occur but
+    not in which order: the rocket fist-bump (bump low, rise together) and the parachute (bump high, sink
+    together) visit the same poses in reverse order. Here each demonstration's feature trajectory
+    (T_i, d) (posture-space coordinates plus their causal velocity) is cut into phases of
+    ``phase_len`` frames; each phase is a state with a diagonal Gaussian (the phase's variance plus
+    ``floor`` x the variance over all demonstrations, so another person's poses stay plausible); a phase
+    stays with probability ``1 - 1/length`` (its demonstrated duration on average), moves on to the next
+    phase, or with probability ``skip`` of moving on skips one (a faster person); a demonstration's last
+    phase moves on to the first phase of any interaction (the next interaction). The posterior is
+    filtered online over the whole history (forward algorithm), so the choice keeps the context of the
+    whole interaction, not only the last H poses. P(interaction) = the sum over its phases.
+
+    The model is an ordinary Gaussian HMM: :meth:`to_hmmlearn` builds the same one in hmmlearn, whose
+    ``predict_proba`` on a prefix gives the same filtered posterior (tested); :meth:`step` is our numpy
+    forward step because it runs once per pose in a 3 ms budget.
+    """
+
+    def __init__(self, phase_len: int = 15, floor: float = 0.05, skip: float = 0.1) -> None:
+        if phase_len < 2:
+            raise InvalidArgument(f"phase_len must be >= 2 frames, got {phase_len}")
+        if not (floor > 0 and 0 <= skip < 1):
+            raise InvalidArgument(f"need floor > 0 and 0 <= skip < 1, got floor={floor}, skip={skip}")
+        self.phase_len, self.floor, self.skip = phase_len, floor, skip
+
+    def fit(self, sequences: list[np.ndarray]) -> PhaseHMMSelector:
+        """``sequences``: per interaction its feature trajectory (T_i, d)."""
+        if not sequences:
+            raise DataError("the phase HMM needs at least one interaction")
+        seqs = [np.asarray(x, float) for x in sequences]
+        if any(x.ndim != 2 or len(x) < 2 for x in seqs) or len({x.shape[1] for x in seqs}) != 1:
+            raise DataError(f"feature trajectories must be (T >= 2, d) with one d, got {[x.shape for x in seqs]}")
+        g = np.concatenate(seqs).var(0) + 1e-12
+        means, var, owner, length, bounds = [], [], [], [], []
+        for i, x in enumerate(seqs):
+            start = 0
+            for chunk in np.array_split(x, max(len(x) // self.phase_len, 1)):
+                means.append(chunk.mean(0))
+                var.append(chunk.var(0) + self.floor * g)
+                owner.append(i)
+                length.append(len(chunk))
+                bounds.append((start, start + len(chunk)))
+                start += len(chunk)
+        self.means_, self.var_, self.owner_ = np.array(means), np.array(var), np.array(owner)
+        self.bounds_ = np.array(bounds, dtype=int)
+        self.transmat_ = self._transitions(np.array(length), len(seqs))
+        first = self.first_phases
+        self.startprob_ = np.zeros(len(means))
+        self.startprob_[first] = 1.0 / len(first)
+        self._prep()
+        return self
+
+    @property
+    def n_interactions(self) -> int:
+        return int(self.owner_.max()) + 1
+
+    @property
+    def first_phases(self) -> np.ndarray:
+        return np.flatnonzero(np.concatenate([[True], self.owner_[1:] != self.owner_[:-1]]))
+
+    def _transitions(self, length: np.ndarray, S: int) -> np.ndarray:
+        N, o = len(length), self.owner_
+        first = np.flatnonzero(np.concatenate([[True], o[1:] != o[:-1]]))
+        A = np.zeros((N, N))
+        for j in range(N):
+            stay = 1.0 - 1.0 / max(length[j], 2)
+            A[j, j] = stay
+            if j + 1 < N and o[j + 1] == o[j]:
+                if j + 2 < N and o[j + 2] == o[j]:
+                    A[j, j + 1], A[j, j + 2] = (1 - stay) * (1 - self.skip), (1 - stay) * self.skip
+                else:
+                    A[j, j + 1] = 1 - stay
+            else:
+                A[j, first] = (1 - stay) / S
+        return A
+
+    def _prep(self) -> None:
+        self._inv = 1.0 / self.var_
+        self._c = -0.5 * np.log(self.var_).sum(1)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the history (a new interaction session)."""
+        self._alpha: np.ndarray | None = None
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        """One feature vector (d,) -> P(interaction | all features since :meth:`reset`), shape (S,)."""
+        d = np.asarray(x, float) - self.means_
+        ll = self._c - 0.5 * np.einsum("nd,nd->n", d * d, self._inv)
+        a = self.startprob_ if self._alpha is None else self._alpha @ self.transmat_
+        a = a * np.exp(ll - ll.max())
+        s = a.sum()
+        self._alpha = a / s if s > 0 and np.isfinite(s) else self.startprob_.copy()
+        return np.bincount(self.owner_, self._alpha, minlength=self.n_interactions)
+
+    def phase_frames(self, i: int) -> tuple[int, int]:
+        """Frames [start, end) of interaction ``i``'s demonstration in its most probable phase now: where
+        the demonstration is, in time (the phases run forward, so the rest before an interaction is not
+        mistaken for the rest after it)."""
+        if self._alpha is None:
+            j = int(np.flatnonzero(self.owner_ == i)[0])
+        else:
+            j = int(np.argmax(np.where(self.owner_ == i, self._alpha, -1.0)))
+        return int(self.bounds_[j, 0]), int(self.bounds_[j, 1])
+
+    def filter(self, X: np.ndarray) -> np.ndarray:
+        """Features (T, d) -> filtered P(interaction) per frame (T, S), from a fresh history."""
+        self.reset()
+        out = np.array([self.step(x) for x in np.asarray(X, float)])
+        self.reset()
+        return out
+
+    def to_hmmlearn(self):
+        """The same model as an hmmlearn ``GaussianHMM`` (diagonal covariances, fixed parameters)."""
+        from hmmlearn.hmm import GaussianHMM
+
+        h = GaussianHMM(len(self.means_), covariance_type="diag", init_params="", params="")
+        h.startprob_, h.transmat_, h.means_, h.covars_ = self.startprob_, self.transmat_, self.means_, self.var_
+        return h
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {
+            "means": self.means_,
+            "var": self.var_,
+            "owner": self.owner_,
+            "transmat": self.transmat_,
+            "startprob": self.startprob_,
+            "bounds": self.bounds_,
+            "params": np.array([self.phase_len, self.floor, self.skip], float),
+        }
+
+    @classmethod
+    def from_state(cls, s: dict[str, np.ndarray]) -> PhaseHMMSelector:
+        p = s["params"]
+        h = cls(int(p[0]), float(p[1]), float(p[2]))
+        h.means_, h.var_, h.owner_ = s["means"], s["var"], s["owner"].astype(int)
+        h.transmat_, h.startprob_, h.bounds_ = s["transmat"], s["startprob"], s["bounds"].astype(int)
+        h._prep()
+        return h

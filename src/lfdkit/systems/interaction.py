@@ -2,12 +2,13 @@
 
 Model learning (:class:`InteractionModel`): the observed agent's markers in the pair frame
 (:mod:`lfdkit.interact.frames`) -> global posture space G (PCA over all demonstrations) -> GMM key
-poses (K by BIC) -> an HMM with one state per interaction; per interaction a local posture space L_i
+poses (K by BIC) -> an HMM with one state per interaction (the paper's) and our phase HMM (ordered
+phases of each demonstration, Gaussian emissions on G and its velocity); per interaction a local posture space L_i
 (PCA, 4-D) segmented by Hotelling's T^2, per-segment weights (Eq. 5) and marker correlations for the
 interaction-mesh topology (Eq. 4).
 
-Runtime (:class:`Responder`, one ``step`` per observed pose): a window of H poses in G -> key poses ->
-HMM posterior -> interaction i; the window in L_i matched to a segment, then subsequence DTW
+Runtime (:class:`Responder`, one ``step`` per observed pose): the pose in G -> the phase HMM's filtered
+posterior (or, with ``selector="paper"``, the window of H key poses -> the paper's HMM) -> interaction i; the window in L_i matched to a segment, then subsequence DTW
 (dtaidistance) -> the demonstration frame t; the interaction mesh of frame t deformed to the live
 observed pose (Eq. 6, observed markers hard constraints) -> the controlled agent's markers -> robot IK
 (mink) on the gesture hand, shoulder-aligned and scaled to the robot's reach -> joint command.
@@ -15,6 +16,7 @@ observed pose (Eq. 6, observed markers hard constraints) -> the controlled agent
 
 from __future__ import annotations
 
+import copy
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -26,7 +28,7 @@ from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 from lfdkit.interact.frames import PairFrame, facing, pair_frame
 from lfdkit.interact.mesh import TOPOLOGIES, deform, marker_correlation, mesh_edges, segment_weights
 from lfdkit.interact.posture import KeyPoses, PostureSpace, fit_key_poses, segment_trajectory
-from lfdkit.interact.selection import EuclideanSelector, HMMSelector
+from lfdkit.interact.selection import EuclideanSelector, HMMSelector, PhaseHMMSelector, causal_velocity
 from lfdkit.motion.motion import Motion
 
 __all__ = [
@@ -41,6 +43,9 @@ __all__ = [
 ]
 
 MODEL_KIND = "InteractionModel"
+SELECTORS = ("phase", "paper")
+#: frames over which the phase HMM's velocity feature is taken (0.1 s at 30 Hz)
+VELOCITY_LAG = 3
 #: the eight upper-body markers of each person (paper: six to eight per person)
 MARKERS = ["torso", "head", "r_shoulder", "l_shoulder", "r_elbow", "l_elbow", "r_hand", "l_hand"]
 _SYNONYMS = {
@@ -132,6 +137,11 @@ def posture_features(P: np.ndarray, markers: list[str], use: list[str] | None = 
     return rel.reshape(len(P), -1)
 
 
+def phase_features(Z: np.ndarray) -> np.ndarray:
+    """Global-posture-space points (T, g) -> the phase HMM's features (T, 2g): position and causal velocity."""
+    return np.hstack([Z, causal_velocity(Z, VELOCITY_LAG)])
+
+
 class InteractionModel:
     """The interaction model of paper 003 (section IV).
 
@@ -146,6 +156,10 @@ class InteractionModel:
     features : the observed markers the posture spaces use (torso-relative, arm-length units); the default,
         the gesture arm's elbow and hand, selected interactions across people twice as well as all eight
         markers on the real recordings (``None``: all markers)
+    selector : which HMM picks the interaction at run time: ``phase`` (ours, default: ordered phases per
+        interaction, see :class:`~lfdkit.interact.selection.PhaseHMMSelector`) or ``paper`` (one state per
+        interaction over the window's key poses); both are fitted and reported
+    phase_len, phase_floor : the phase HMM's phase length (frames) and variance floor (x global variance)
     """
 
     def __init__(
@@ -159,8 +173,13 @@ class InteractionModel:
         weight_scale: float = 1.0,
         min_segment: int = 10,
         features: tuple[str, ...] = ("r_elbow", "r_hand"),
+        selector: str = "phase",
+        phase_len: int = 15,
+        phase_floor: float = 0.05,
         seed: int = 0,
     ) -> None:
+        if selector not in SELECTORS:
+            raise InvalidArgument(f"selector must be one of {', '.join(SELECTORS)}, got {selector!r}")
         if topology not in TOPOLOGIES:
             raise InvalidArgument(f"topology must be one of {', '.join(TOPOLOGIES)}, got {topology!r}")
         if window < 2:
@@ -168,6 +187,7 @@ class InteractionModel:
         self.g_dim, self.l_dim, self.k, self.window = g_dim, l_dim, k, window
         self.topology, self.weight_scale, self.min_segment, self.seed = topology, weight_scale, min_segment, seed
         self.features = tuple(features) if features else None
+        self.selector, self.phase_len, self.phase_floor = selector, phase_len, phase_floor
 
     # ------------------------------------------------------------------ fitting
     def fit(self, demos: list[Demo], markers: list[str] | None = None) -> InteractionModel:
@@ -189,6 +209,7 @@ class InteractionModel:
         Zs = [self.G_.transform(f) for f in flat]
         self.keys_ = fit_key_poses(np.concatenate(Zs), self.k, seed=self.seed)
         self.hmm_ = HMMSelector().fit([self.keys_.assign(z) for z in Zs], self.keys_.k)
+        self.phase_hmm_ = PhaseHMMSelector(self.phase_len, self.phase_floor).fit([phase_features(z) for z in Zs])
         self.euclid_ = EuclideanSelector().fit(
             np.concatenate(Zs), np.concatenate([np.full(len(z), i) for i, z in enumerate(Zs)])
         )
@@ -271,6 +292,8 @@ class InteractionModel:
         )
         for k, v in self.hmm_.state().items():
             a[f"hmm/{k}"] = v
+        for k, v in self.phase_hmm_.state().items():
+            a[f"phase_hmm/{k}"] = v
         a["euclid/Z"], a["euclid/labels"] = self.euclid_.Z_, self.euclid_.labels_
         for i, d in enumerate(self.demos_):
             a[f"demo{i}/observed"], a[f"demo{i}/controlled"] = d.observed, d.controlled
@@ -291,6 +314,9 @@ class InteractionModel:
                 "weight_scale": self.weight_scale,
                 "min_segment": self.min_segment,
                 "features": list(self.features) if self.features else None,
+                "selector": self.selector,
+                "phase_len": self.phase_len,
+                "phase_floor": self.phase_floor,
                 "seed": self.seed,
             },
             "labels": self.labels_,
@@ -314,6 +340,9 @@ class InteractionModel:
                 a["keys/means"], a["keys/prec_chol"], a["keys/log_weights"], {int(k): v for k, v in meta["bic"].items()}
             )
             m.hmm_ = HMMSelector.from_state({"emission": a["hmm/emission"], "transmat": a["hmm/transmat"]})
+            m.phase_hmm_ = PhaseHMMSelector.from_state(
+                {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith("phase_hmm/")}
+            )
             m.euclid_ = EuclideanSelector().fit(a["euclid/Z"], a["euclid/labels"])
             m.demos_, m.local_, m.seg_starts_, m.seg_w_, m.seg_corr_, m.demo_L_ = [], [], [], [], [], []
             for i, lab in enumerate(m.labels_):
@@ -380,7 +409,8 @@ class _RobotArm:
 class Responder:
     """Online responses: ``step(observed_pose)`` with the observed markers (No, 3) in the pair frame.
 
-    Returns a dict: ``label`` (HMM), ``baseline_label`` (Euclidean), ``frame`` (matched demonstration
+    Returns a dict: ``label`` (the model's selector), ``phase_label`` / ``paper_label`` (each HMM),
+    ``baseline_label`` (Euclidean), ``posterior`` (P(interaction), the selector's), ``frame`` (matched demonstration
     frame), ``controlled`` (adapted controlled markers (Nc, 3)), ``energy_before``/``energy_after``,
     and with a robot ``q`` (robot joints (n,)), ``ee_target`` (3,), ``ik_error_m``.
     """
@@ -410,13 +440,17 @@ class Responder:
         self._keys: deque[int] = deque(maxlen=H)
         self._feats: deque[np.ndarray] = deque(maxlen=H)
         self._last: tuple[int, int] | None = None
+        self._z: deque[np.ndarray] = deque(maxlen=VELOCITY_LAG + 1)
+        self._phase = copy.copy(self.model.phase_hmm_)
+        self._phase.reset()
         if self.arm is not None:
             self.arm.ik.reset()
 
     def _match_frame(self, i: int) -> int:
-        """The demonstration frame matching the recent window: segment matching (Euclidean) in L_i, then
-        subsequence DTW over that segment widened by the window; once locked on interaction i the search
-        stays near the last match (the demonstration runs forward)."""
+        """The demonstration frame matching the recent window: subsequence DTW in L_i over the frames of
+        the phase HMM's most probable phase widened by the window; with the paper's selector, segment
+        matching (Euclidean) first and, once locked on interaction i, the search stays near the last
+        match (the demonstration runs forward)."""
         from dtaidistance.subsequence.dtw import subsequence_alignment
 
         m = self.model
@@ -425,7 +459,10 @@ class Responder:
         H = len(WL)
         if H < 3:
             return int(np.argmin(np.sum((ZL - WL[-1]) ** 2, axis=1)))
-        if self._last is not None and self._last[0] == i:
+        if m.selector == "phase":  # the phase HMM knows where in the demonstration we are
+            p0, p1 = self._phase.phase_frames(i)
+            a, b = max(p0 - H, 0), min(p1 + H, len(ZL))
+        elif self._last is not None and self._last[0] == i:
             t0 = self._last[1]
             a, b = max(t0 - H - 5, 0), min(t0 + 2 * m.window, len(ZL))
         else:
@@ -455,8 +492,11 @@ class Responder:
         feat = posture_features(pose, m.markers_, m._use)
         self._feats.append(feat[0])
         z = m.G_.transform(feat)
+        self._z.append(z[0])
+        post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
         self._keys.append(int(m.keys_.assign(z)[0]))
-        post = m.hmm_.posterior(np.array(self._keys))
+        post_paper = m.hmm_.posterior(np.array(self._keys))
+        post = post_phase if m.selector == "phase" else post_paper
         i = int(np.argmax(post))
         t = self._match_frame(i)
         self._last = (i, t)
@@ -470,6 +510,8 @@ class Responder:
         out = {
             "label": m.labels_[i],
             "posterior": post,
+            "phase_label": m.labels_[int(np.argmax(post_phase))],
+            "paper_label": m.labels_[int(np.argmax(post_paper))],
             "baseline_label": m.labels_[m.euclid_.select(z[0])],
             "frame": t,
             "controlled": X,
@@ -495,7 +537,8 @@ def replay(
 ) -> dict[str, Any]:
     """Run a :class:`Responder` over an observed trajectory (T, No, 3) in the pair frame.
 
-    Returns per-frame arrays: ``labels`` (T,) interaction index (HMM), ``baseline`` (T,), ``frames`` (T,),
+    Returns per-frame arrays: ``labels`` (T,) interaction index (the model's selector), ``phase`` /
+    ``paper`` (T,) each HMM's, ``baseline`` (T,) Euclidean, ``frames`` (T,),
     ``controlled`` (T, Nc, 3), ``energy_before``/``energy_after`` (T,), ``latency_ms`` (T,), and with a
     robot ``q`` (T, n), ``ee`` (T, 3) end effector, ``ee_target`` (T, 3).
     """
@@ -506,6 +549,8 @@ def replay(
         k: []
         for k in (
             "labels",
+            "phase",
+            "paper",
             "baseline",
             "frames",
             "controlled",
@@ -522,6 +567,8 @@ def replay(
         out["latency_ms"].append((time.perf_counter() - t0) * 1e3)
         out["labels"].append(lab[s["label"]])
         out["baseline"].append(lab[s["baseline_label"]])
+        out["phase"].append(lab[s["phase_label"]])
+        out["paper"].append(lab[s["paper_label"]])
         for k in ("frames", "controlled", "energy_before", "energy_after"):
             out[k].append(s["frame" if k == "frames" else k])
         if robot is not None:
@@ -610,6 +657,8 @@ def evaluate_run(
         k = model.labels_.index(truth_label)
         metrics["selection_accuracy"] = float(np.mean(rep["labels"][sl] == k))
         metrics["baseline_accuracy"] = float(np.mean(rep["baseline"][sl] == k))
+        metrics["phase_hmm_accuracy"] = float(np.mean(rep["phase"][sl] == k))
+        metrics["paper_hmm_accuracy"] = float(np.mean(rep["paper"][sl] == k))
     if P is not None:
         metrics["hand_error_m"] = float(np.mean(np.linalg.norm(rep["controlled"][sl, hand] - P[sl, hand], axis=1)))
     metrics.update(
