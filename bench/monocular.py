@@ -1,9 +1,12 @@
 """Paper 002, II: suit videos rendered from real CMU clips at 320x240 -> tracked 3-D poses -> robot.
 
-Clips: the 141_16 wave (BVH) and the subject-35 walk 35_01 (ASF/AMC), 30 Hz. Reports end-to-end fps
-(video frames to robot commands), MPJPE after pelvis alignment (path search and each frame's best
-candidate alone), PCK 2-D (within 5 % of the image height), joint-limit violations and smoothness.
-Usage: ``python bench/monocular.py [--out FILE]``.
+Clips: the 141_16 wave (BVH) and the subject-35 walk 35_01 (ASF/AMC), 30 Hz. The suit is calibrated
+once, as a user would before filming: colours and joint offsets from 12 labelled frames of another
+recording (the procedural ``exercise``, every joint moved in turn, same camera). Reports end-to-end fps
+(video frames to HOAP-2 commands), MPJPE after pelvis alignment (path search and each frame's best
+candidate alone) and its ablation (no joint offsets, no smoothing, no leg depth, no forearm prior,
+8 sampled 2-D candidates), PCK 2-D (within 5 % of the image height), joint-limit violations and
+smoothness. Usage: ``python bench/monocular.py [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ def main() -> None:
     need(CMU)
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import resample, trim
+    from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
     from lfdkit.systems.monocular import mpjpe, to_motion, track, truth_in_camera
@@ -38,31 +42,53 @@ def main() -> None:
            "goal": {"fps": 60, "mpjpe_m": 0.05, "joint_limit_violations": 0}, "paper_fps": 17, "clips": {}}  # fmt: skip
     clips = {"141_16_wave": CMU / "bvh/141_16.bvh", "35_01_walk": CMU / "asfamc/35/35_01.amc"}
     robots = {n: load_robot(n) for n in ("hoap2", "nao")}
+    ex = resample(synth("exercise", 0), 30.0)
+    rc = SuitRenderer(ex, size=(320, 240), seed=1)
+    ci = [int(i) for i in np.linspace(0, ex.n_frames - 1, 12)]
+    cf, cl = rc.render(ci, labels=True)
+    suit = calibrate(cf, cl, joints2d=rc.truth()["joints2d"][ci])
+    no_offsets = calibrate(cf, cl)
+    out["calibration"] = {"recording": "synth exercise seed 0", "frames": ci,
+                          "joint_offsets": {k: [round(x, 4) for x in v] for k, v in suit.offsets.items()}}  # fmt: skip
     for label, path in clips.items():
         m = resample(load_motion(path), 30.0)
         m = trim(m, 0, min(a.frames, m.n_frames))
         r = SuitRenderer(m, size=(320, 240), seed=0)
         frames, _ = r.render()
-        f0, lab = r.render([0], labels=True)
         truth = r.truth()
         cam = truth_in_camera(truth)
         body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])
+        fovy = float(truth["fovy"])
+        track(frames[:3], suit, body=body, fovy=fovy)  # warm-up (FFT plans, imports)
         t0 = time.perf_counter()
-        res = track(frames, calibrate(f0[0], lab[0]), body=body, fovy=float(truth["fovy"]))
+        res = track(frames, suit, body=body, fovy=fovy)
+        rr = retarget(to_motion(res["poses3d"], 30.0), robots["hoap2"], mode="full", fps=30.0)
+        wall = time.perf_counter() - t0
         row = {"frames": len(frames), "lost_frames": len(res["lost"]), "candidates_per_frame": res["candidates_per_frame"],
                "mpjpe_m": round(mpjpe(res["poses3d"], cam), 4), "mpjpe_best_candidate_m": round(mpjpe(res["best3d"], cam), 4),
                "pck_2d": round(float(np.nanmean(np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2) < 12.0)), 4),
                "pose_step_m_path": round(float(np.nanmean(np.linalg.norm(np.diff(res["poses3d"], axis=0), axis=2))), 5),
-               "pose_step_m_best": round(float(np.nanmean(np.linalg.norm(np.diff(res["best3d"], axis=0), axis=2))), 5)}  # fmt: skip
+               "pose_step_m_best": round(float(np.nanmean(np.linalg.norm(np.diff(res["best3d"], axis=0), axis=2))), 5),
+               "fps_end_to_end": round(len(frames) / wall, 1), "fps_tracking_only": round(len(frames) / res["wall_s"], 1)}  # fmt: skip
         for name, robot in robots.items():
-            rr = retarget(to_motion(res["poses3d"], 30.0), robot, mode="full", fps=30.0)
-            q = rr.trajectory.positions
+            q = (rr if name == "hoap2" else retarget(to_motion(res["poses3d"], 30.0), robot, mode="full", fps=30.0)).trajectory.positions
             row[name] = {
                 "joint_limit_violations": robot.limit_violations(q),
                 "smoothness_rad": round(float(np.abs(np.diff(q, axis=0)).mean()), 5),
             }
-        row["fps_end_to_end"] = round(len(frames) / (time.perf_counter() - t0), 1)
-        row["fps_tracking_only"] = round(len(frames) / res["wall_s"], 1)
+        qb = retarget(to_motion(res["best3d"], 30.0), robots["hoap2"], mode="full", fps=30.0).trajectory.positions
+        row["hoap2"]["smoothness_rad_best_candidate"] = round(float(np.abs(np.diff(qb, axis=0)).mean()), 5)
+        ablation = {"no_joint_offsets": dict(suit=no_offsets), "no_smoothing": dict(smooth=0.0),
+                    "no_leg_depth": dict(leg_depth=False), "no_forearm_prior": dict(forearm_prior=0.0),
+                    "sampled_candidates_8": dict(candidates=8)}  # fmt: skip
+        row["ablation_mpjpe_m"] = {}
+        for k, kw in ablation.items():
+            kw = {"suit": suit, "body": body, "fovy": fovy, **kw}
+            rk = track(frames, kw.pop("suit"), **kw)
+            row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
+        f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
+        row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
+            mpjpe(track(frames, calibrate(f0[0], lab[0]), body=body, fovy=fovy)["poses3d"], cam), 4)
         out["clips"][label] = row
         print(label, row, file=sys.stderr, flush=True)
     emit(out, a.out)

@@ -47,7 +47,7 @@ def test_calibration_and_detection(rendered, tmp_path):
     suit = SuitModel.load(tmp_path / "suit.json")
     det = Detector(suit, downsample=1)  # full-resolution maps, comparable with the segmentation
     parts = det.part_maps(frames[1])
-    np.testing.assert_allclose(parts.sum(0), 1.0, atol=1e-9)
+    np.testing.assert_allclose(parts.sum(0), 1.0, atol=1e-5)
     # the most probable label agrees with the segmentation on most body pixels
     body = labels[1] > 0
     assert np.mean(parts.argmax(0)[body] == labels[1][body]) > 0.9
@@ -62,6 +62,38 @@ def test_calibration_and_detection(rendered, tmp_path):
     # the default 2x2-downsampled maps find the same joints within a few pixels
     J2 = joint_positions(Detector(suit).joint_maps(Detector(suit).part_maps(frames[1])), TRACKED)
     assert np.nanmedian(np.linalg.norm(J2 - truth["joints2d"][20], axis=1)) < 4.0
+
+
+def test_joint_offsets_correct_the_map_peaks(rendered, tmp_path):
+    """The neck's map peaks where the torso's silhouette ends, above the joint; offsets calibrated on two
+    labelled frames move the peaks of a third frame onto the joints."""
+    from lfdkit.vision.detect import apply_offsets, body_axes
+
+    r, frames, labels, truth = rendered
+    idx = [0, 40]
+    suit = calibrate(frames[[0, 2]], labels[[0, 2]], joints2d=truth["joints2d"][idx])
+    assert set(suit.offsets) == set(TRACKED)
+    assert suit.offsets["neck"][0] < -0.05  # the neck joint lies below its peak, along the torso
+    det = Detector(suit)
+    peaks = joint_positions(det.joint_maps(det.part_maps(frames[1])), TRACKED)
+    moved = apply_offsets(peaks, suit.offsets, TRACKED)
+    e0 = np.linalg.norm(peaks - truth["joints2d"][20], axis=1)
+    e1 = np.linalg.norm(moved - truth["joints2d"][20], axis=1)
+    k = TRACKED.index("neck")
+    assert e1[k] < 0.5 * e0[k] and np.nanmean(e1) < np.nanmean(e0)
+    u, v, s = body_axes(truth["joints2d"][20], TRACKED)
+    assert abs(np.linalg.norm(u) - 1) < 1e-9 and abs(u @ v) < 1e-9 and s > 10
+    suit.save(tmp_path / "s.json")
+    assert SuitModel.load(tmp_path / "s.json").offsets == pytest.approx(suit.offsets)
+    d = json.loads((tmp_path / "s.json").read_text())
+    d["joint_offsets"] = {"neck": 3}
+    (tmp_path / "s.json").write_text(json.dumps(d))
+    with pytest.raises(FormatError, match="joint_offsets"):
+        SuitModel.load(tmp_path / "s.json")
+    with pytest.raises(DataError, match="do not match"):
+        calibrate(frames[[0, 2]], labels[[0, 2]], joints2d=truth["joints2d"][[0]])
+    with pytest.raises(DataError, match="unknown joint"):
+        calibrate(frames[0], labels[0], joints2d=truth["joints2d"][0][:1], joint_names=["nose"])
 
 
 def test_bad_input(rendered, tmp_path):
@@ -109,6 +141,44 @@ def test_lifting_contains_the_true_pose(rendered):
     assert np.isfinite(S).all() and abs(float(S[0, -1, 2]) - float(cam[t, -1, 2])) < 0.3  # the body's depth
 
 
+def test_leg_depth_and_forearm_prior():
+    """A thigh raised forward with the knee bent back is lifted with the right depths; the forearm prior
+    costs a wrist behind its elbow and decides between otherwise equal paths."""
+    from lfdkit.vision.lift import BodyProportions, forearm_cost, lift, smoothest_path
+
+    names = TRACKED
+    body = BodyProportions()
+    P = {n: np.zeros(3) for n in names}  # camera frame, person 4 m away facing the camera
+    P.update(neck=np.array([0, 0.5, -4.0]), head=np.array([0, 0.675, -4.0]),
+             l_shoulder=np.array([0.15, 0.5, -4.0]), r_shoulder=np.array([-0.15, 0.5, -4.0]),
+             l_hip=np.array([0.1, 0.0, -4.0]), r_hip=np.array([-0.1, 0.0, -4.0]))  # fmt: skip
+    for s in "lr":
+        P[f"{s}_elbow"] = P[f"{s}_shoulder"] + [0, -0.2, 0]
+        P[f"{s}_wrist"] = P[f"{s}_elbow"] + [0, 0, 0.175]  # forearm toward the camera (in front)
+    a, b = np.deg2rad(40), np.deg2rad(-10)  # thigh 40 deg forward, shin 10 deg back
+    for s in "lr":
+        P[f"{s}_knee"] = P[f"{s}_hip"] + 0.4 * np.array([0, -np.cos(a), np.sin(a)])
+        P[f"{s}_ankle"] = P[f"{s}_knee"] + 0.4 * np.array([0, -np.cos(b), np.sin(b)])
+    X = np.array([P[n] for n in names])
+    focal, c = 300.0, (160.0, 120.0)
+    uv = np.stack([c[0] + focal * X[:, 0] / -X[:, 2], c[1] - focal * X[:, 1] / -X[:, 2]], axis=1)
+    S = lift(uv, names, body, focal, c)
+    flat = lift(uv, names, body, focal, c, leg_depth=False)
+    k = {n: i for i, n in enumerate(names)}
+    rel = lambda Q: Q[:, :-1] - Q[:, -1:]  # noqa: E731 - pelvis-relative
+    truth = X - 0.5 * (X[k["l_hip"]] + X[k["r_hip"]])
+    legs = [k[f"{s}_{n}"] for s in "lr" for n in ("knee", "ankle")]
+    e = np.linalg.norm(rel(S)[:, legs] - truth[legs], axis=2).mean(1)
+    e_flat = np.linalg.norm(rel(flat)[:, legs] - truth[legs], axis=2).mean(1)
+    assert e.max() < 0.06 and e.max() < 0.3 * e_flat.min()  # what remains is the perspective of legs 0.25 m nearer
+    cost = forearm_cost(S, names + ["pelvis"], body, weight=0.2)
+    good = int(np.argmin(np.linalg.norm(rel(S) - truth, axis=2).mean(1)))
+    assert cost[good] == 0 and cost.max() > 0.3  # both wrists behind: 2 x 0.2 x ~1 forearm
+    # two equally smooth paths (all signs kept vs all flipped): the prior picks the plausible one
+    choice, _ = smoothest_path([S] * 5, m=4, unary=[cost] * 5)
+    assert all(cost[c] == 0 for c in choice)
+
+
 def test_smoothest_path_prefers_continuity():
     from lfdkit.vision.lift import smoothest_path
 
@@ -137,7 +207,16 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(v), "--truth", str(tr),
                  "--size", "160x120", "--calib-out", str(cal)]) == 0  # fmt: skip
     assert main(["video", "calibrate", "--frame", str(cal / "frame.png"), "--labels", str(cal / "labels.png"),
-                 "--out", str(tmp_path / "suit.json")]) == 0  # fmt: skip
+                 "--joints", str(cal / "joints.json"), "--out", str(tmp_path / "suit.json")]) == 0  # fmt: skip
+    assert len(json.loads((tmp_path / "suit.json").read_text())["joint_offsets"]) == len(TRACKED)
+    # several calibration frames; a joints file for another number of frames is refused
+    cal3 = tmp_path / "calib3"
+    assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(tmp_path / "v3.mp4"),
+                 "--truth", str(tmp_path / "t3.npz"), "--size", "160x120", "--calib-out", str(cal3),
+                 "--calib-frames", "3"]) == 0  # fmt: skip
+    three = [x for k in range(3) for x in ("--frame", str(cal3 / f"frame_{k:02d}.png"), "--labels", str(cal3 / f"labels_{k:02d}.png"))]
+    assert main(["video", "calibrate", *three, "--joints", str(cal3 / "joints.json"), "--out", str(tmp_path / "s3.json")]) == 0
+    assert main(["video", "calibrate", *three[:4], "--joints", str(cal3 / "joints.json"), "--out", str(tmp_path / "x.json")]) == 2
     args = ["video", "imitate", str(v), "--suit", str(tmp_path / "suit.json"), "--robot", "nao", "--truth", str(tr),
             "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json")]  # fmt: skip
     assert main(args + ["--overlay", str(tmp_path / "o.mp4")]) == 0

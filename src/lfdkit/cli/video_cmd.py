@@ -21,11 +21,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--noise", type=float, default=0.01)
     q.add_argument("--blur", type=float, default=0.0)
     q.add_argument("--seed", type=int, default=0)
-    q.add_argument("--calib-out", help="also write frame.png and labels.png (the input of `video calibrate`)")
+    q.add_argument("--calib-out", help="also write frame.png, labels.png and joints.json (the input of `video calibrate`)")
+    q.add_argument("--calib-frames", type=int, default=1,
+                   help="frames spread over the clip for --calib-out (N > 1: frame_00.png, labels_00.png, ...)")
     q.set_defaults(func=_render)
-    q = s.add_parser("calibrate", help="fit the suit's colours from a labelled frame")
-    q.add_argument("--frame", required=True, help="image (.png)")
-    q.add_argument("--labels", required=True, help="label image (.png, value k = part k, 0 = background)")
+    q = s.add_parser("calibrate", help="fit the suit's colours (and joint offsets) from labelled frames")
+    q.add_argument("--frame", required=True, action="append", help="image (.png); repeat for several frames")
+    q.add_argument("--labels", required=True, action="append",
+                   help="label image (.png, value k = part k, 0 = background), one per --frame")
+    q.add_argument("--joints", help="joints.json: the joints clicked in those frames (calibrates the joint offsets)")
     q.add_argument("--out", required=True, help="suit.json")
     q.set_defaults(func=_calibrate)
     q = s.add_parser("imitate", help="track a suit video and retarget it to a humanoid")
@@ -36,7 +40,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--out", required=True)
     q.add_argument("--truth", help="ground truth .npz from `video render` (for mpjpe_m, pck_2d; sets the camera)")
     q.add_argument("--fovy", type=float, default=45.0, help="camera vertical field of view (deg) without --truth")
-    q.add_argument("--candidates", type=int, default=8, help="2-D poses sampled per frame")
+    q.add_argument("--candidates", type=int, default=1,
+                   help="2-D poses per frame: the map peaks + N-1 samples (measured: samples were never chosen)")
+    q.add_argument("--smooth", type=float, default=1.0, help="temporal smoothing of the 2-D joints (frames, 0 = off)")
     q.add_argument("--paths", type=int, default=10, help="partial paths kept by the smoothest-path search")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it (.mp4)")
@@ -61,13 +67,27 @@ def _render(args: argparse.Namespace) -> int:
     write_video(frames, args.out, m.fps)
     np.savez_compressed(args.truth, **r.truth())
     if args.calib_out:
+        import json
+
         import imageio.v2 as imageio
 
-        f0, lab = r.render([0], labels=True)
+        from lfdkit.errors import InvalidArgument
+        from lfdkit.vision.render import TRACKED
+
+        n = args.calib_frames
+        if not 1 <= n <= m.n_frames:
+            raise InvalidArgument(f"--calib-frames must be within 1..{m.n_frames}, got {n}")
+        idx = [int(i) for i in np.linspace(0, m.n_frames - 1, n).round()] if n > 1 else [0]
+        f0, lab = r.render(idx, labels=True)
         d = Path(args.calib_out)
         d.mkdir(parents=True, exist_ok=True)
-        imageio.imwrite(d / "frame.png", f0[0])
-        imageio.imwrite(d / "labels.png", lab[0].astype(np.uint8))
+        for k in range(n):
+            tag = "" if n == 1 else f"_{k:02d}"
+            imageio.imwrite(d / f"frame{tag}.png", f0[k])
+            imageio.imwrite(d / f"labels{tag}.png", lab[k].astype(np.uint8))
+        j2 = r.truth()["joints2d"][idx]
+        (d / "joints.json").write_text(json.dumps({"format": "lfdkit-joints2d", "joints": TRACKED,
+                                                   "frames": np.round(j2, 2).tolist()}) + "\n")  # fmt: skip
     print(f"rendered {len(frames)} frames at {args.size}; wrote {args.out} and {args.truth}")
     return 0
 
@@ -85,15 +105,48 @@ def _read_image(path: str):
         raise FormatError(f"{path}: unreadable image ({e})") from None
 
 
+def _read_joints(path: str, n_frames: int):
+    import json
+
+    import numpy as np
+
+    from lfdkit.errors import FormatError, InvalidArgument
+
+    if not Path(path).exists():
+        raise InvalidArgument(f"{path}: no such joints file")
+    try:
+        d = json.loads(Path(path).read_text())
+        names, J = list(d["joints"]), np.array(d["frames"], float)
+    except (ValueError, KeyError, TypeError) as e:
+        raise FormatError(f"{path}: not a joints file ({{'joints': [...], 'frames': [[[x, y], ...], ...]}}; {e})") from None
+    if J.shape != (n_frames, len(names), 2):
+        raise FormatError(f"{path}: {J.shape} joints for {n_frames} frame(s) x {len(names)} joints x 2")
+    return names, J
+
+
 def _calibrate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from lfdkit.errors import InvalidArgument
     from lfdkit.vision import calibrate
 
-    frame, labels = _read_image(args.frame), _read_image(args.labels)
-    if labels.ndim == 3:
-        labels = labels[..., 0]
-    suit = calibrate(frame, labels)
+    if len(args.frame) != len(args.labels):
+        raise InvalidArgument(f"{len(args.frame)} --frame for {len(args.labels)} --labels: give one label image per frame")
+    frames, labels = [], []
+    for f, lab in zip(args.frame, args.labels, strict=True):
+        img, lab_img = _read_image(f)[..., :3], _read_image(lab)
+        labels.append(lab_img[..., 0] if lab_img.ndim == 3 else lab_img)
+        frames.append(img)
+    if len({x.shape for x in frames}) != 1:
+        raise InvalidArgument(f"the frames differ in size: {sorted({x.shape[:2] for x in frames})}")
+    kw = {}
+    if args.joints:
+        names, J = _read_joints(args.joints, len(frames))
+        kw = {"joints2d": J, "joint_names": names}
+    suit = calibrate(np.array(frames), np.array(labels), **kw)
     suit.save(args.out)
-    print(f"calibrated {len(suit.labels)} suit colours from {args.frame}; wrote {args.out}")
+    extra = f" and {len(suit.offsets)} joint offsets" if suit.offsets else ""
+    print(f"calibrated {len(suit.labels)} suit colours{extra} from {len(frames)} frame(s); wrote {args.out}")
     return 0
 
 
@@ -133,7 +186,8 @@ def _imitate(args: argparse.Namespace) -> int:
         fovy = float(truth["fovy"])
         cam = truth_in_camera(truth)
         body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])  # the subject, measured once
-    res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths, seed=args.seed)
+    res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths,
+                smooth=args.smooth, seed=args.seed)  # fmt: skip
     ok = np.isfinite(res["poses3d"]).all(axis=(1, 2))
     rr = retarget(to_motion(res["poses3d"][ok], 30.0), robot, mode="full", fps=30.0)
     rr.trajectory.meta.update(system="monocular", lost_frames=res["lost"])

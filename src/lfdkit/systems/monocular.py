@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from lfdkit.motion.motion import Motion
-from lfdkit.vision.detect import Detector
-from lfdkit.vision.lift import BodyProportions, lift, sample_candidates, smoothest_path
+from lfdkit.vision.detect import Detector, apply_offsets
+from lfdkit.vision.lift import BodyProportions, forearm_cost, lift, sample_candidates, smoothest_path
 from lfdkit.vision.render import TRACKED
 from lfdkit.vision.suit import SuitModel
 
@@ -30,22 +30,40 @@ def track(
     *,
     body: BodyProportions | None = None,
     fovy: float = 45.0,
-    candidates: int = 8,
+    candidates: int = 1,
     paths: int = 10,
+    smooth: float = 1.0,
+    leg_depth: bool = True,
+    forearm_prior: float = 0.2,
     seed: int = 0,
 ) -> dict[str, Any]:
     """Track a suit video: ``frames`` iterable of (H, W, 3) images.
+
+    Per frame: part and joint maps -> ``candidates`` 2-D poses (the peaks + samples), moved by the suit's
+    calibrated joint offsets -> their 3-D ambiguity sets; the peaks are smoothed over time first (Gaussian,
+    ``smooth`` frames, 0 = off; centred, so a frame waits ~3 frames, as the path search's commit does);
+    the smoothest path over all candidates (``paths`` kept) with the ``forearm_prior`` weight.
 
     Returns ``poses3d`` (T, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis along the smoothest path,
     ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice), ``poses2d``
     (T, J, 2) the peaks, ``lost`` (frame indices without a body), ``candidates_per_frame``, ``wall_s``.
     """
+    from scipy.ndimage import gaussian_filter1d
+
+    from lfdkit.errors import InvalidArgument
+
+    if candidates < 1 or paths < 1 or smooth < 0 or forearm_prior < 0:
+        raise InvalidArgument(
+            f"need candidates >= 1, paths >= 1, smooth >= 0, forearm_prior >= 0; got {candidates}, {paths}, "
+            f"{smooth}, {forearm_prior}"
+        )
     body = body or BodyProportions()
     det = Detector(suit)
     w, h = suit.size
     focal = 0.5 * h / np.tan(np.deg2rad(fovy) / 2)
     rng = np.random.default_rng(seed)
-    cands, peaks, lost = [], [], []
+    samples: list[np.ndarray | None] = []
+    lost: list[int] = []
     t0 = time.perf_counter()
     idx = [TRACKED.index(n) for n in _NEED]
     for t, frame in enumerate(frames):
@@ -53,27 +71,37 @@ def track(
         c2 = sample_candidates(maps, TRACKED, candidates, rng)
         if np.isnan(c2[0, idx]).any():
             lost.append(t)
-            cands.append(None)
-            peaks.append(np.full((len(TRACKED), 2), np.nan))
+            samples.append(None)
             continue
-        c2 = np.where(np.isnan(c2), c2[0:1], c2)  # a joint with no mass keeps the peak's NaN for all
-        sets = [lift(p, TRACKED, body, focal, (w / 2, h / 2)) for p in c2]
-        cands.append(np.concatenate(sets))
-        peaks.append(c2[0])
-    ok = [t for t, c in enumerate(cands) if c is not None]
+        samples.append(apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED))
+    ok = [t for t, c in enumerate(samples) if c is not None]
+    peaks = np.full((len(samples), len(TRACKED), 2), np.nan)
+    if ok:
+        peaks[ok] = np.array([samples[t][0] for t in ok])
+        if smooth > 0 and len(ok) > 1:
+            run = np.split(np.array(ok), np.flatnonzero(np.diff(ok) > 1) + 1)  # smooth within unbroken runs
+            for r in run:
+                filled = np.where(np.isnan(peaks[r]), np.nanmean(peaks[r], axis=0), peaks[r])
+                peaks[r] = np.where(np.isnan(peaks[r]), np.nan, gaussian_filter1d(filled, smooth, axis=0, mode="nearest"))
+        for t in ok:
+            samples[t][0] = peaks[t]
+    cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, (w / 2, h / 2), leg_depth=leg_depth)
+                                                   for p in c]) for c in samples]  # fmt: skip
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)
     if ok:
-        choice, _ = smoothest_path([cands[t] for t in ok], paths)
+        names = TRACKED + ["pelvis"]
+        unary = [forearm_cost(cands[t], names, body, forearm_prior) for t in ok] if forearm_prior > 0 else None
+        choice, _ = smoothest_path([cands[t] for t in ok], paths, unary)
         for k, t in enumerate(ok):
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
     return {
         "poses3d": poses,
         "best3d": best,
-        "poses2d": np.array(peaks),
+        "poses2d": peaks,
         "lost": lost,
-        "candidates_per_frame": float(np.mean([len(c) for c in cands if c is not None])) if ok else 0.0,
+        "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
         "wall_s": time.perf_counter() - t0,
     }
 

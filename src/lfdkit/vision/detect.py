@@ -9,7 +9,15 @@ import numpy as np
 from lfdkit.errors import DataError
 from lfdkit.vision.suit import JOINTS, PATCHES, SuitModel
 
-__all__ = ["Detector", "joint_positions"]
+#: the limbs a joint patch sits between (its map is gated by theirs)
+PATCH_NEIGHBOURS = {
+    "l_knee": ("l_thigh", "l_shin"),
+    "r_knee": ("r_thigh", "r_shin"),
+    "l_ankle": ("l_shin", "l_foot"),
+    "r_ankle": ("r_shin", "r_foot"),
+}
+
+__all__ = ["Detector", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets"]
 
 
 class Detector:
@@ -21,8 +29,16 @@ class Detector:
     posteriors and the FFTs; :func:`joint_positions` maps peaks back to full-resolution pixels).
     """
 
-    def __init__(self, suit: SuitModel, *, sigma: float = 3.0, prior: float = 0.05, downsample: int = 2) -> None:
-        self.suit, self.sigma, self.k = suit, sigma, max(1, int(downsample))
+    def __init__(
+        self,
+        suit: SuitModel,
+        *,
+        sigma: float = 3.0,
+        prior: float = 0.05,
+        downsample: int = 2,
+        gate_patches: bool = True,
+    ) -> None:
+        self.suit, self.sigma, self.k, self.gate_patches = suit, sigma, max(1, int(downsample)), gate_patches
         self.index = {n: i + 1 for i, n in enumerate(suit.labels)}
         inv = np.linalg.inv(suit.covs)
         logc = -0.5 * np.log(np.linalg.det(suit.covs))
@@ -40,42 +56,53 @@ class Detector:
         fy, fx = np.fft.fftfreq(hs)[:, None], np.fft.rfftfreq(ws)[None]
         sd = sigma / self.k
         self._kernel = np.exp(-2 * (np.pi * sd) ** 2 * (fx**2 + fy**2))  # Gaussian in the frequency domain
+        self._kernel32 = self._kernel.astype(np.float32)
+        self._W32 = W.astype(np.float32)
 
     def _check(self, frame: np.ndarray) -> np.ndarray:
+        """The frame as float32 RGB in 0..1, averaged over k x k blocks (sums of the k^2 strided views:
+        3x faster than a reshape-mean in float64, the largest cost of a frame before)."""
         frame = np.asarray(frame)
         w, h = self.suit.size
         if frame.shape[:2] != (h, w):
             raise DataError(f"frame size {frame.shape[1]}x{frame.shape[0]} does not match the calibration {w}x{h}")
-        x = frame[..., :3].astype(float) / (255.0 if frame.dtype == np.uint8 else 1.0)
+        scale = np.float32(1.0 / (255.0 if frame.dtype == np.uint8 else 1.0))
         k = self.k
-        if k > 1:
-            hs, ws = h // k, w // k
-            x = x[: hs * k, : ws * k].reshape(hs, k, ws, k, 3).mean((1, 3))
-        return x
+        if k == 1:
+            return frame[..., :3].astype(np.float32) * scale
+        hs, ws = h // k, w // k
+        x = np.zeros((hs, ws, 3), np.float32)
+        for dy in range(k):
+            for dx in range(k):
+                x += frame[dy : hs * k : k, dx : ws * k : k, :3]
+        return x * (scale / (k * k))
 
     def part_maps(self, frame: np.ndarray) -> np.ndarray:
-        """Posterior probability of each label per (downsampled) pixel, (L+1, H/k, W/k); index 0 = background."""
+        """Posterior probability of each label per (downsampled) pixel, (L+1, H/k, W/k) float32; index 0 =
+        background."""
         x = self._check(frame)
         h, w = x.shape[:2]
         r, g, b = x[..., 0].ravel(), x[..., 1].ravel(), x[..., 2].ravel()
         F = np.stack([r * r, g * g, b * b, r * g, r * b, g * b, r, g, b, np.ones_like(r)], axis=1)
-        ll = F @ self._W  # (HW, L+1)
+        ll = F @ self._W32  # (HW, L+1)
         ll -= ll.max(1, keepdims=True)
         p = np.exp(ll)
         p /= p.sum(1, keepdims=True)
         return p.T.reshape(-1, h, w)
 
     def blur(self, maps: np.ndarray) -> np.ndarray:
-        """Gaussian blur of (..., H, W) maps by multiplication in the frequency domain."""
+        """Gaussian blur of (..., H, W) maps by multiplication in the frequency domain (float32 FFTs)."""
         from scipy import fft
 
         h, w = maps.shape[-2:]
-        return fft.irfft2(fft.rfft2(maps, workers=-1) * self._kernel, s=(h, w), workers=-1)
+        spec = fft.rfft2(np.asarray(maps, np.float32), workers=-1)
+        return fft.irfft2(spec * self._kernel32, s=(h, w), workers=-1)
 
     def joint_maps(self, parts: np.ndarray) -> dict[str, np.ndarray]:
         """Joint name -> probability map (H/k, W/k), summing to 1 (all zeros when the joint is not visible);
         ``"_scale"`` -> the downsampling factor k."""
-        B = self.blur(parts)
+        B = np.empty_like(parts)
+        B[1:] = self.blur(parts[1:])  # the background map is not needed: one FFT pair fewer
         out = {}
         for j, (a, b) in JOINTS.items():
             m = np.maximum(B[self.index[a]], 0) * np.maximum(B[self.index[b]], 0)
@@ -83,6 +110,8 @@ class Detector:
             out[j] = m / s if s > 1e-9 else np.zeros_like(m)
         for j in PATCHES:
             m = np.maximum(B[self.index[j]], 0)
+            if self.gate_patches:  # only where the limbs it joins are: a look-alike colour elsewhere is not it
+                m = m * (np.maximum.reduce([B[self.index[n]] for n in PATCH_NEIGHBOURS[j]]) > 0.05)
             s = m.sum()
             out[j] = m / s if s > 1e-9 else np.zeros_like(m)
         head = np.maximum(B[self.index["head"]], 0)
@@ -101,3 +130,48 @@ def joint_positions(maps: dict[str, np.ndarray], names: list[str], min_mass: flo
             y, x = np.unravel_index(int(np.argmax(m)), m.shape)
             out[k] = ((x + 0.5) * s - 0.5, (y + 0.5) * s - 0.5)
     return out
+
+
+def body_axes(P: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The body's image axes of 2-D poses (..., J, 2): ``u`` (..., 2) along the torso (mid-hips to neck),
+    ``v`` (..., 2) across it toward the left hip, and the torso's image length ``s`` (...,) pixels."""
+    i = {n: k for k, n in enumerate(names)}
+    P = np.asarray(P, float)
+    lh, rh = P[..., i["l_hip"], :], P[..., i["r_hip"], :]
+    u = P[..., i["neck"], :] - 0.5 * (lh + rh)
+    s = np.linalg.norm(u, axis=-1)
+    u = u / np.maximum(s, 1e-9)[..., None]
+    v = np.stack([u[..., 1], -u[..., 0]], axis=-1)
+    side = np.sign(np.sum((lh - rh) * v, axis=-1))
+    return u, v * np.where(side == 0, 1.0, side)[..., None], s
+
+
+def apply_offsets(P: np.ndarray, offsets: dict[str, tuple[float, float]], names: list[str]) -> np.ndarray:
+    """Move detected joints (..., J, 2) by their calibrated offsets ``(a, b)`` in torso lengths along
+    :func:`body_axes` ``u`` and ``v``: ``p + s (a u + b v)``. Joints without an offset stay."""
+    if not offsets:
+        return np.asarray(P, float)
+    u, v, s = body_axes(P, names)
+    ab = np.array([offsets.get(n, (0.0, 0.0)) for n in names], float)  # (J, 2)
+    d = ab[:, 0, None] * u[..., None, :] + ab[:, 1, None] * v[..., None, :]  # (..., J, 2)
+    return np.asarray(P, float) + s[..., None, None] * d
+
+
+def fit_joint_offsets(
+    det: Detector, frames: np.ndarray, joints2d: np.ndarray, names: list[str]
+) -> dict[str, tuple[float, float]]:
+    """Per joint the mean offset from its map peak to the labelled joint (frames (N, H, W, 3), joints2d
+    (N, J, 2) pixels, NaN = not labelled), in torso lengths along the body axes.
+
+    A joint map peaks where its two parts meet *in the image*, which is not the joint: the torso's
+    silhouette ends above the neck and inside the shoulders (measured 8 px and 4-8 px at 320x240). The
+    offsets are a property of the suit and the detector, so they are fitted once at calibration."""
+    peaks = np.array([joint_positions(det.joint_maps(det.part_maps(f)), names) for f in frames])
+    J = np.asarray(joints2d, float)
+    if J.shape != peaks.shape:
+        raise DataError(f"labelled joints {J.shape} do not match {len(frames)} frames x {len(names)} joints")
+    u, v, s = body_axes(peaks, names)
+    d = (J - peaks) / s[:, None, None]
+    a = np.nanmean(np.einsum("tjk,tk->tj", d, u), axis=0)
+    b = np.nanmean(np.einsum("tjk,tk->tj", d, v), axis=0)
+    return {n: (float(a[k]), float(b[k])) for k, n in enumerate(names) if np.isfinite(a[k]) and np.isfinite(b[k])}

@@ -4,7 +4,11 @@
 Lifting is scaled-orthographic: the torso is taken parallel to the image plane, which fixes the depth
 of the body (from the torso's real length and its image length); every limb bone of real length L
 whose image length is d (metres at that depth) gets a depth offset of +-sqrt(L^2 - d^2). Each sign
-choice is one member of the front/back ambiguity set (Fig. 6).
+choice of the four arm bones is one member of the front/back ambiguity set (Fig. 6). The legs take one
+sign each by a knee-flexion prior (``leg_depth``): the thigh forward of the hip, the shin bending back
+from it (a knee does not bend forward); the path search then also weighs a soft forearm prior
+(:func:`forearm_cost`: a wrist far behind its elbow is unlikely), our stand-in for the paper's pruning
+of candidates by the robot's joint limits.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import numpy as np
 
 from lfdkit.errors import InvalidArgument
 
-__all__ = ["BodyProportions", "BONES", "sample_candidates", "lift", "smoothest_path"]
+__all__ = ["BodyProportions", "BONES", "sample_candidates", "lift", "forearm_cost", "smoothest_path"]
 
 #: (parent, child) bones of the tracked skeleton, in lifting order (the torso first)
 BONES = [
@@ -78,12 +82,17 @@ def sample_candidates(maps: dict[str, np.ndarray], names: list[str], n: int, rng
     out = np.full((n, len(names), 2), np.nan)
     for k, name in enumerate(names):
         m = maps[name]
-        c = np.cumsum(m.ravel())
-        if c[-1] <= 0:
-            continue
         h, w = m.shape
-        draws = np.minimum(np.searchsorted(c, rng.random(n - 1) * c[-1]), c.size - 1)
-        idx = np.r_[np.argmax(m), draws]
+        if n == 1:  # the peaks alone: no cumulative sum
+            if not m.max() > 0:
+                continue
+            idx = np.array([np.argmax(m)])
+        else:
+            c = np.cumsum(m.ravel())
+            if c[-1] <= 0:
+                continue
+            draws = np.minimum(np.searchsorted(c, rng.random(n - 1) * c[-1]), c.size - 1)
+            idx = np.r_[np.argmax(m), draws]
         out[:, k, 0], out[:, k, 1] = (idx % w + 0.5) * sc - 0.5, (idx // w + 0.5) * sc - 0.5
     return out
 
@@ -94,9 +103,12 @@ def lift(
     body: BodyProportions,
     focal: float,
     centre: tuple[float, float],
+    *,
+    leg_depth: bool = True,
 ) -> np.ndarray:
     """One 2-D pose (J, 2) -> its front/back ambiguity set (S, J', 3) in camera coordinates (x right, y up,
-    z toward the camera, metres), J' = the names plus ``pelvis`` (mid-hips) last; S = 2^4 arm-sign choices."""
+    z toward the camera, metres), J' = the names plus ``pelvis`` (mid-hips) last; S = 2^4 arm-sign choices.
+    ``leg_depth``: the legs leave the torso plane by the knee-flexion prior (else they stay in it)."""
     i = {n: k for k, n in enumerate(names)}
     cx, cy = centre
     uv = np.asarray(pose2d, float)
@@ -117,6 +129,15 @@ def lift(
         L = body.length(a, b)
         d = float(np.linalg.norm(P[j[b], :2] - P[j[a], :2]))
         dz[(a, b)] = np.sqrt(max(L * L - d * d, 0.0))
+    if leg_depth:  # facing the camera when the left hip is on the image's right
+        f = 1.0 if P[j["l_hip"], 0] >= P[j["r_hip"], 0] else -1.0
+        for side in "lr":
+            hip, knee, ankle = (f"{side}_{n}" for n in ("hip", "knee", "ankle"))
+            thigh, shin = dz[(hip, knee)], dz[(knee, ankle)]
+            forward = thigh / body.length(hip, knee)  # the thigh's forward slope, >= 0 by the prior
+            sign = 1.0 if shin / body.length(knee, ankle) <= forward else -1.0
+            P[j[knee], 2] += f * thigh
+            P[j[ankle], 2] += f * (thigh + sign * shin)
     out = []
     for signs in itertools.product((1.0, -1.0), repeat=len(AMBIGUOUS)):
         Q = P.copy()
@@ -128,14 +149,32 @@ def lift(
     return np.array(out)
 
 
-def smoothest_path(cands: list[np.ndarray], m: int = 10) -> tuple[np.ndarray, list[int]]:
+def forearm_cost(cands: np.ndarray, names: list[str], body: BodyProportions, weight: float = 0.2) -> np.ndarray:
+    """Soft anatomical prior per candidate (K, J', 3) -> (K,) metres-equivalent: ``weight`` x how far each
+    wrist lies behind its elbow (relative to the body's facing, in forearm lengths). Measured on the CMU
+    wave and walk: the true wrist is never behind the elbow by more than 0.2 forearm lengths."""
+    j = {n: k for k, n in enumerate(names)}
+    f = np.where(cands[:, j["l_hip"], 0] >= cands[:, j["r_hip"], 0], 1.0, -1.0)
+    cost = np.zeros(len(cands))
+    for side in "lr":
+        e, w = j[f"{side}_elbow"], j[f"{side}_wrist"]
+        ahead = f * (cands[:, w, 2] - cands[:, e, 2]) / body.length(f"{side}_elbow", f"{side}_wrist")
+        cost += np.maximum(-ahead, 0.0)
+    return weight * np.nan_to_num(cost)
+
+
+def smoothest_path(
+    cands: list[np.ndarray], m: int = 10, unary: list[np.ndarray] | None = None
+) -> tuple[np.ndarray, list[int]]:
     """Forward search over per-frame candidates (list of (K_t, J, 3)): keep the ``m`` partial paths with the
-    smallest sum of Euclidean distances between consecutive poses; a frame is committed once all kept
-    paths agree on it. Returns the chosen index per frame (T,) and the commit frame of each frame."""
+    smallest sum of Euclidean distances between consecutive poses (plus, when given, each chosen
+    candidate's ``unary`` cost, list of (K_t,)); a frame is committed once all kept paths agree on it.
+    Returns the chosen index per frame (T,) and the commit frame of each frame."""
     if m < 1:
         raise InvalidArgument(f"need at least one path, got {m}")
     T = len(cands)
-    paths = [(0.0, [k]) for k in range(len(cands[0]))][:m]
+    U = unary if unary is not None else [np.zeros(len(c)) for c in cands]
+    paths = sorted(((float(U[0][k]), [k]) for k in range(len(cands[0]))), key=lambda x: x[0])[:m]
     committed = 0
     commit_at = [T - 1] * T
 
@@ -145,9 +184,10 @@ def smoothest_path(cands: list[np.ndarray], m: int = 10) -> tuple[np.ndarray, li
     for t in range(1, T):
         prev, cur = flat(cands[t - 1]), flat(cands[t])
         D = np.sqrt(((prev[:, None] - cur[None]) ** 2).sum(-1))  # (K_{t-1}, K_t)
-        ext = [(c + D[p[-1], k], p + [k]) for c, p in paths for k in range(len(cur))]
-        ext.sort(key=lambda x: x[0])
-        paths = ext[:m]
+        D = D + np.asarray(U[t], float)[None]
+        tot = np.array([c for c, _ in paths])[:, None] + D[[p[-1] for _, p in paths]]  # (paths, K_t)
+        best = np.argsort(tot, axis=None, kind="stable")[:m]  # path-major order on ties
+        paths = [(float(tot.flat[b]), paths[b // tot.shape[1]][1] + [int(b % tot.shape[1])]) for b in best]
         while committed < t and len({p[committed] for _, p in paths}) == 1:
             commit_at[committed] = t
             committed += 1

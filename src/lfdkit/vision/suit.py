@@ -68,16 +68,20 @@ class SuitSpec:
 
 @dataclass
 class SuitModel:
-    """Fitted RGB Gaussians per label (suit.json): ``means`` (L+1, 3), ``covs`` (L+1, 3, 3), index 0 = background."""
+    """Fitted RGB Gaussians per label (suit.json): ``means`` (L+1, 3), ``covs`` (L+1, 3, 3), index 0 = background;
+    ``offsets``: joint -> (a, b), the calibrated move from its map peak to the joint in torso lengths along
+    the body's image axes (:func:`lfdkit.vision.detect.apply_offsets`; empty without labelled joints)."""
 
     labels: list[str]
     means: np.ndarray
     covs: np.ndarray
     size: tuple[int, int]  # (width, height) of the calibration frame
+    offsets: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     def save(self, path) -> None:
         d = {"format": "lfdkit-suit", "version": 1, "labels": self.labels, "size": list(self.size),
-             "means": self.means.tolist(), "covs": self.covs.tolist()}  # fmt: skip
+             "means": self.means.tolist(), "covs": self.covs.tolist(),
+             "joint_offsets": {k: list(v) for k, v in self.offsets.items()}}  # fmt: skip
         Path(path).write_text(json.dumps(d, indent=1) + "\n")
 
     @classmethod
@@ -93,21 +97,39 @@ class SuitModel:
         missing = [p for p in list(PARTS) + list(PATCHES) if p not in d.get("labels", [])]
         if missing:
             raise DataError(f"{path}: the suit lacks part(s) {', '.join(missing)}")
-        m = cls(list(d["labels"]), np.array(d["means"], float), np.array(d["covs"], float), tuple(d["size"]))
+        try:
+            offsets = {str(k): (float(v[0]), float(v[1])) for k, v in d.get("joint_offsets", {}).items()}
+        except (TypeError, ValueError, IndexError, AttributeError):
+            raise FormatError(f"{path}: joint_offsets must map joint names to [a, b]") from None
+        m = cls(list(d["labels"]), np.array(d["means"], float), np.array(d["covs"], float), tuple(d["size"]), offsets)
         if m.means.shape != (len(m.labels) + 1, 3) or m.covs.shape != (len(m.labels) + 1, 3, 3):
             raise FormatError(f"{path}: means/covs do not match {len(m.labels)} labels + background")
         return m
 
 
-def calibrate(frame: np.ndarray, labels: np.ndarray, names: list[str] | None = None, min_pixels: int = 3) -> SuitModel:
+def calibrate(
+    frame: np.ndarray,
+    labels: np.ndarray,
+    names: list[str] | None = None,
+    min_pixels: int = 3,
+    *,
+    joints2d: np.ndarray | None = None,
+    joint_names: list[str] | None = None,
+) -> SuitModel:
     """Fit one RGB Gaussian per label from a frame (H, W, 3) and its label image (H, W) (0 = background,
-    k = names[k-1]). Every part must have at least ``min_pixels`` labelled pixels."""
+    k = names[k-1]), or from several: frames (N, H, W, 3) and labels (N, H, W), pixels pooled. Every part
+    must have at least ``min_pixels`` labelled pixels.
+
+    With ``joints2d`` ((J, 2) or (N, J, 2) pixels of ``joint_names``, default the tracked joints; NaN =
+    not labelled) the joints clicked in the same frames also calibrate the joint offsets (peak -> joint)."""
     names = names or SuitSpec().labels
     frame = np.asarray(frame)
     rgb = frame[..., :3].astype(float) / (255.0 if frame.dtype == np.uint8 else 1.0)
     labels = np.asarray(labels)
-    if labels.shape != rgb.shape[:2]:
-        raise DataError(f"label image {labels.shape} does not match the frame {rgb.shape[:2]}")
+    if labels.shape != rgb.shape[:-1]:
+        raise DataError(f"label image {labels.shape} does not match the frame {rgb.shape[:-1]}")
+    if rgb.ndim not in (3, 4):
+        raise DataError(f"a frame must be (H, W, 3) or a stack (N, H, W, 3), got {frame.shape}")
     means, covs = [], []
     for k in range(len(names) + 1):
         px = rgb[labels == k]
@@ -118,4 +140,16 @@ def calibrate(frame: np.ndarray, labels: np.ndarray, names: list[str] | None = N
             )
         means.append(px.mean(0))
         covs.append(np.cov(px.T) + 1e-4 * np.eye(3))
-    return SuitModel(list(names), np.array(means), np.array(covs), (rgb.shape[1], rgb.shape[0]))
+    suit = SuitModel(list(names), np.array(means), np.array(covs), (rgb.shape[-2], rgb.shape[-3]))
+    if joints2d is not None:
+        from lfdkit.vision.detect import Detector, fit_joint_offsets
+
+        known = ["head", *JOINTS, *PATCHES]
+        joint_names = list(joint_names or known)
+        unknown = [n for n in joint_names if n not in known]
+        if unknown:
+            raise DataError(f"unknown joint name(s) {', '.join(unknown)}; the suit tracks {', '.join(known)}")
+        frames = frame if frame.ndim == 4 else frame[None]
+        J = np.asarray(joints2d, float)
+        suit.offsets = fit_joint_offsets(Detector(suit), frames, J if J.ndim == 3 else J[None], joint_names)
+    return suit
