@@ -2,7 +2,9 @@
 
 Clips: the 141_16 wave (BVH) and the subject-35 walk 35_01 (ASF/AMC), 30 Hz. The suit is calibrated
 once, as a user would before filming: colours and joint offsets from 12 labelled frames of another
-recording (the procedural ``exercise``, every joint moved in turn, same camera). Reports end-to-end fps
+recording (the procedural ``exercise``, every joint moved in turn, same camera). The camera stands 4 m
+from the subject's mean position, further (5-7 m) when the body would leave the frame (the walk comes
+toward the camera). Reports end-to-end fps
 (video frames to HOAP-2 commands), MPJPE after pelvis alignment (path search and each frame's best
 candidate alone) and its ablation (no joint offsets, no smoothing, no leg depth, no forearm prior,
 8 sampled 2-D candidates), PCK 2-D (within 5 % of the image height), joint-limit violations and
@@ -34,7 +36,7 @@ def main() -> None:
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
     from lfdkit.systems.monocular import mpjpe, to_motion, track, truth_in_camera
-    from lfdkit.vision import SuitRenderer, calibrate
+    from lfdkit.vision import Camera, SuitRenderer, calibrate
     from lfdkit.vision.lift import BodyProportions
     from lfdkit.vision.render import TRACKED
 
@@ -53,7 +55,11 @@ def main() -> None:
     for label, path in clips.items():
         m = resample(load_motion(path), 30.0)
         m = trim(m, 0, min(a.frames, m.n_frames))
-        r = SuitRenderer(m, size=(320, 240), seed=0)
+        for dist in (4.0, 5.0, 6.0, 7.0):  # frame the shot: the nearest camera that keeps the whole body in view
+            r = SuitRenderer(m, camera=Camera(distance=dist), size=(320, 240), seed=0)
+            j2 = r.truth()["joints2d"]
+            if (j2 >= 4).all() and (j2[..., 0] < 316).all() and (j2[..., 1] < 236).all():
+                break
         frames, _ = r.render()
         truth = r.truth()
         cam = truth_in_camera(truth)
@@ -64,7 +70,7 @@ def main() -> None:
         res = track(frames, suit, body=body, fovy=fovy)
         rr = retarget(to_motion(res["poses3d"], 30.0), robots["hoap2"], mode="full", fps=30.0)
         wall = time.perf_counter() - t0
-        row = {"frames": len(frames), "lost_frames": len(res["lost"]), "candidates_per_frame": res["candidates_per_frame"],
+        row = {"frames": len(frames), "camera_distance_m": dist, "lost_frames": len(res["lost"]), "candidates_per_frame": res["candidates_per_frame"],
                "mpjpe_m": round(mpjpe(res["poses3d"], cam), 4), "mpjpe_best_candidate_m": round(mpjpe(res["best3d"], cam), 4),
                "pck_2d": round(float(np.nanmean(np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2) < 12.0)), 4),
                "pose_step_m_path": round(float(np.nanmean(np.linalg.norm(np.diff(res["poses3d"], axis=0), axis=2))), 5),
@@ -88,7 +94,7 @@ def main() -> None:
             row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
-            mpjpe(track(frames, calibrate(f0[0], lab[0]), body=body, fovy=fovy)["poses3d"], cam), 4)
+            mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy)["poses3d"], cam), 4)
         out["clips"][label] = row
         print(label, row, file=sys.stderr, flush=True)
     emit(out, a.out)

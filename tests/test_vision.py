@@ -96,6 +96,32 @@ def test_joint_offsets_correct_the_map_peaks(rendered, tmp_path):
         calibrate(frames[0], labels[0], joints2d=truth["joints2d"][0][:1], joint_names=["nose"])
 
 
+def test_kinematic_priors_keep_joints_on_the_body(rendered):
+    """A patch of the ankle's colour painted on the background: the plain colour map jumps to it; gated by
+    the limbs the ankle joins and kept within reach of the knee, the ankle stays on the leg."""
+    r, frames, labels, truth = rendered
+    suit = calibrate(frames[0], labels[0])
+    frame = frames[1].copy()
+    colour = (np.array(r.spec.colours["l_ankle"]) * 255).astype(np.uint8)
+    frame[5:25, 5:25] = colour  # a big look-alike in the top-left corner, far from the legs
+    k = TRACKED.index("l_ankle")
+    plain = Detector(suit, gate_patches=False, reach=0.0)
+    guarded = Detector(suit)
+    def ankle(det, img):
+        return joint_positions(det.joint_maps(det.part_maps(img)), TRACKED)[k]
+
+    assert np.linalg.norm(ankle(plain, frame) - ankle(plain, frames[1])) > 40  # jumped to the look-alike
+    np.testing.assert_allclose(ankle(guarded, frame), ankle(guarded, frames[1]))  # not moved by it
+    # the shoulder prior pulls the shoulders toward the neck: never further from the truth on this wave
+    for name in ("l_shoulder", "r_shoulder"):
+        j = TRACKED.index(name)
+        no_prior = Detector(suit, shoulder_prior=0.0)
+        a = joint_positions(no_prior.joint_maps(no_prior.part_maps(frames[1])), TRACKED)[j]
+        b = joint_positions(guarded.joint_maps(guarded.part_maps(frames[1])), TRACKED)[j]
+        t = truth["joints2d"][20, j]
+        assert np.linalg.norm(b - t) <= np.linalg.norm(a - t) + 1.0
+
+
 def test_bad_input(rendered, tmp_path):
     r, frames, labels, _ = rendered
     with pytest.raises(DataError, match="does not match the frame"):

@@ -9,6 +9,13 @@ import numpy as np
 from lfdkit.errors import DataError
 from lfdkit.vision.suit import JOINTS, PATCHES, SuitModel
 
+#: limb joint -> (its parent joint, the bone's length / torso length, generous), parents first
+REACH = {
+    "l_elbow": ("l_shoulder", 0.45), "r_elbow": ("r_shoulder", 0.45),
+    "l_wrist": ("l_elbow", 0.4), "r_wrist": ("r_elbow", 0.4),
+    "l_knee": ("l_hip", 0.9), "r_knee": ("r_hip", 0.9),
+    "l_ankle": ("l_knee", 0.9), "r_ankle": ("r_knee", 0.9),
+}  # fmt: skip
 #: the limbs a joint patch sits between (its map is gated by theirs)
 PATCH_NEIGHBOURS = {
     "l_knee": ("l_thigh", "l_shin"),
@@ -37,8 +44,11 @@ class Detector:
         prior: float = 0.05,
         downsample: int = 2,
         gate_patches: bool = True,
+        shoulder_prior: float = 0.35,
+        reach: float = 1.5,
     ) -> None:
         self.suit, self.sigma, self.k, self.gate_patches = suit, sigma, max(1, int(downsample)), gate_patches
+        self.shoulder_prior, self.reach = shoulder_prior, reach
         self.index = {n: i + 1 for i, n in enumerate(suit.labels)}
         inv = np.linalg.inv(suit.covs)
         logc = -0.5 * np.log(np.linalg.det(suit.covs))
@@ -98,6 +108,24 @@ class Detector:
         spec = fft.rfft2(np.asarray(maps, np.float32), workers=-1)
         return fft.irfft2(spec * self._kernel32, s=(h, w), workers=-1)
 
+    def _near_neck(self, out: dict[str, np.ndarray]) -> None:
+        """Weight the shoulder maps by closeness to the neck (a Gaussian of ``shoulder_prior`` torso
+        lengths): where the upper arm hangs along the torso the two parts meet along the whole arm and
+        the product alone peaks halfway down it (measured: 5-23 px low on the CMU walk)."""
+        neck, lh, rh = (_peak(out[n]) for n in ("neck", "l_hip", "r_hip"))
+        if neck is None or lh is None or rh is None:
+            return
+        s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
+        if s < 1.0:
+            return
+        h, w = out["neck"].shape
+        yy, xx = np.mgrid[0:h, 0:w]
+        wgt = np.exp(-((xx - neck[0]) ** 2 + (yy - neck[1]) ** 2) / (2 * (self.shoulder_prior * s) ** 2))
+        for j in ("l_shoulder", "r_shoulder"):
+            m = out[j] * wgt
+            t = m.sum()
+            out[j] = m / t if t > 1e-12 else out[j]
+
     def joint_maps(self, parts: np.ndarray) -> dict[str, np.ndarray]:
         """Joint name -> probability map (H/k, W/k), summing to 1 (all zeros when the joint is not visible);
         ``"_scale"`` -> the downsampling factor k."""
@@ -108,6 +136,8 @@ class Detector:
             m = np.maximum(B[self.index[a]], 0) * np.maximum(B[self.index[b]], 0)
             s = m.sum()
             out[j] = m / s if s > 1e-9 else np.zeros_like(m)
+        if self.shoulder_prior > 0:
+            self._near_neck(out)
         for j in PATCHES:
             m = np.maximum(B[self.index[j]], 0)
             if self.gate_patches:  # only where the limbs it joins are: a look-alike colour elsewhere is not it
@@ -116,8 +146,39 @@ class Detector:
             out[j] = m / s if s > 1e-9 else np.zeros_like(m)
         head = np.maximum(B[self.index["head"]], 0)
         out["head"] = head / head.sum() if head.sum() > 1e-9 else np.zeros_like(head)
+        if self.reach > 0:
+            self._within_reach(out)
         out["_scale"] = self.k
         return out
+
+    def _within_reach(self, out: dict[str, np.ndarray]) -> None:
+        """Keep each limb joint's map within ``reach`` x its bone's longest image length of its parent's
+        peak, parents first (:data:`REACH`: bone length / torso length, generous; a bone seen at an angle
+        only looks shorter). A look-alike colour elsewhere (the magenta hand next to the magenta ankle
+        patch) no longer moves the joint across the body (measured: 40-100 px jumps on the CMU walk)."""
+        neck, lh, rh = (_peak(out[n]) for n in ("neck", "l_hip", "r_hip"))
+        if neck is None or lh is None or rh is None:
+            return
+        s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
+        if s < 1.0:
+            return
+        h, w = out["neck"].shape
+        yy, xx = np.mgrid[0:h, 0:w]
+        for j, (parent, ratio) in REACH.items():
+            p = _peak(out[parent])
+            if p is None:
+                continue
+            keep = (xx - p[0]) ** 2 + (yy - p[1]) ** 2 <= (self.reach * ratio * s) ** 2
+            m = out[j] * keep
+            t = m.sum()
+            out[j] = m / t if t > 1e-12 else out[j]
+
+
+def _peak(m: np.ndarray) -> np.ndarray | None:
+    if not m.max() > 0:
+        return None
+    y, x = np.unravel_index(int(np.argmax(m)), m.shape)
+    return np.array([x, y], float)
 
 
 def joint_positions(maps: dict[str, np.ndarray], names: list[str], min_mass: float = 1e-12) -> np.ndarray:
