@@ -35,7 +35,7 @@ def main() -> None:
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
-    from lfdkit.systems.monocular import mpjpe, to_motion, track, truth_in_camera
+    from lfdkit.systems.monocular import lift_sequence, mpjpe, to_motion, track, truth_in_camera
     from lfdkit.vision import Camera, SuitRenderer, calibrate
     from lfdkit.vision.lift import BodyProportions
     from lfdkit.vision.render import TRACKED
@@ -92,6 +92,9 @@ def main() -> None:
             kw = {"suit": suit, "body": body, "fovy": fovy, **kw}
             rk = track(frames, kw.pop("suit"), **kw)
             row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
+        focal = 0.5 * 240 / np.tan(np.deg2rad(fovy) / 2)
+        true2d = lift_sequence([j[None] for j in truth["joints2d"]], body, focal, (160.0, 120.0), smooth=0.0)
+        row["mpjpe_true_2d_m"] = round(mpjpe(true2d["poses3d"], cam), 4)  # the lifting alone
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
             mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy)["poses3d"], cam), 4)

@@ -1,4 +1,4 @@
-"""``lfdkit video render|calibrate|imitate`` (paper 002, II; work in progress, issue 7)."""
+"""``lfdkit video render|calibrate|imitate`` (paper 002, II)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("video", help="paper 002: colour-suit video -> robot motion (work in progress)")
+    p = sub.add_parser("video", help="paper 002: colour-suit video -> robot motion")
     s = p.add_subparsers(dest="video_command", metavar="ACTION")
     s.required = True
     q = s.add_parser("render", help="film a motion wearing the colour suit, with ground truth")

@@ -1,5 +1,5 @@
 """Paper 002, section II: monocular colour-suit video -> part and joint maps -> 2-D pose candidates ->
-3-D ambiguity sets -> smoothest path -> robot joint angles (work in progress, issue 7).
+3-D ambiguity sets -> smoothest path -> robot joint angles.
 
 Deviation from the paper, stated: the smoothest-path search runs over the 3-D pose candidates and
 the chosen pose sequence is then retargeted to the robot by IK (joint limits hold by construction),
@@ -19,7 +19,7 @@ from lfdkit.vision.lift import BodyProportions, forearm_cost, lift, sample_candi
 from lfdkit.vision.render import TRACKED
 from lfdkit.vision.suit import SuitModel
 
-__all__ = ["track", "to_motion", "mpjpe", "truth_in_camera"]
+__all__ = ["track", "lift_sequence", "to_motion", "mpjpe", "truth_in_camera"]
 
 _NEED = ("neck", "l_hip", "r_hip")
 
@@ -48,8 +48,6 @@ def track(
     ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice), ``poses2d``
     (T, J, 2) the peaks, ``lost`` (frame indices without a body), ``candidates_per_frame``, ``wall_s``.
     """
-    from scipy.ndimage import gaussian_filter1d
-
     from lfdkit.errors import InvalidArgument
 
     if candidates < 1 or paths < 1 or smooth < 0 or forearm_prior < 0:
@@ -74,6 +72,32 @@ def track(
             samples.append(None)
             continue
         samples.append(apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED))
+    out = lift_sequence(samples, body, focal, (w / 2, h / 2), paths=paths, smooth=smooth, leg_depth=leg_depth,
+                        forearm_prior=forearm_prior)  # fmt: skip
+    out.update(lost=lost, wall_s=time.perf_counter() - t0)
+    return out
+
+
+def lift_sequence(
+    samples: list[np.ndarray | None],
+    body: BodyProportions,
+    focal: float,
+    centre: tuple[float, float],
+    *,
+    paths: int = 10,
+    smooth: float = 1.0,
+    leg_depth: bool = True,
+    forearm_prior: float = 0.2,
+) -> dict[str, Any]:
+    """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
+    lost) -> the peaks smoothed over time -> 3-D ambiguity sets -> the smoothest path. The second half of
+    :func:`track`, also usable on 2-D joints from elsewhere (e.g. the true ones, to measure the lifting).
+
+    Returns ``poses3d``, ``best3d`` (T, J+1, 3), ``poses2d`` (T, J, 2) the smoothed peaks,
+    ``candidates_per_frame``."""
+    from scipy.ndimage import gaussian_filter1d
+
+    samples = [None if c is None else np.array(c, float) for c in samples]
     ok = [t for t, c in enumerate(samples) if c is not None]
     peaks = np.full((len(samples), len(TRACKED), 2), np.nan)
     if ok:
@@ -85,7 +109,7 @@ def track(
                 peaks[r] = np.where(np.isnan(peaks[r]), np.nan, gaussian_filter1d(filled, smooth, axis=0, mode="nearest"))
         for t in ok:
             samples[t][0] = peaks[t]
-    cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, (w / 2, h / 2), leg_depth=leg_depth)
+    cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth)
                                                    for p in c]) for c in samples]  # fmt: skip
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)
@@ -100,9 +124,7 @@ def track(
         "poses3d": poses,
         "best3d": best,
         "poses2d": peaks,
-        "lost": lost,
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
-        "wall_s": time.perf_counter() - t0,
     }
 
 

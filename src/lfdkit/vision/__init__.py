@@ -1,9 +1,10 @@
-"""Monocular colour-suit vision (paper 002, section II), work in progress (issue 7).
+"""Monocular colour-suit vision (paper 002, section II).
 
-Done: :mod:`~lfdkit.vision.suit` (the suit's colours, calibration from labelled pixels),
-:mod:`~lfdkit.vision.render` (film any Motion wearing the suit with MuJoCo, with ground truth),
-:mod:`~lfdkit.vision.detect` (per-pixel part maps and FFT-blurred joint maps, 2-D joints).
-Not yet: pose candidates, 3-D lifting, robot angles, smoothest-path search, ``video imitate``.
+:mod:`~lfdkit.vision.suit` (the suit's colours; calibration of colours and joint offsets from labelled
+frames), :mod:`~lfdkit.vision.render` (film any Motion wearing the suit with MuJoCo, with ground truth),
+:mod:`~lfdkit.vision.detect` (per-pixel part maps, FFT-blurred joint maps with kinematic priors, 2-D
+joints), :mod:`~lfdkit.vision.lift` (2-D candidates, foreshortening lift, smoothest path). The whole
+pipeline to robot angles is :mod:`lfdkit.systems.monocular`.
 """
 
 from lfdkit.vision.detect import Detector, joint_positions
