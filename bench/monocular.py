@@ -86,7 +86,7 @@ def main() -> None:
         row["hoap2"]["smoothness_rad_best_candidate"] = round(float(np.abs(np.diff(qb, axis=0)).mean()), 5)
         ablation = {"no_joint_offsets": dict(suit=no_offsets), "no_smoothing": dict(smooth=0.0),
                     "no_leg_depth": dict(leg_depth=False), "no_forearm_prior": dict(forearm_prior=0.0),
-                    "sampled_candidates_8": dict(candidates=8)}  # fmt: skip
+                    "sampled_candidates_8": dict(candidates=8), "scaled_orthographic": dict(perspective=False)}  # fmt: skip
         row["ablation_mpjpe_m"] = {}
         for k, kw in ablation.items():
             kw = {"suit": suit, "body": body, "fovy": fovy, **kw}

@@ -181,7 +181,7 @@ def test_leg_depth_and_forearm_prior():
     for s in "lr":
         P[f"{s}_elbow"] = P[f"{s}_shoulder"] + [0, -0.2, 0]
         P[f"{s}_wrist"] = P[f"{s}_elbow"] + [0, 0, 0.175]  # forearm toward the camera (in front)
-    a, b = np.deg2rad(40), np.deg2rad(-10)  # thigh 40 deg forward, shin 10 deg back
+    a, b = np.deg2rad(40), np.deg2rad(10)  # thigh 40 deg forward, knee bent 30 deg (the least-flexion root)
     for s in "lr":
         P[f"{s}_knee"] = P[f"{s}_hip"] + 0.4 * np.array([0, -np.cos(a), np.sin(a)])
         P[f"{s}_ankle"] = P[f"{s}_knee"] + 0.4 * np.array([0, -np.cos(b), np.sin(b)])
@@ -190,13 +190,17 @@ def test_leg_depth_and_forearm_prior():
     uv = np.stack([c[0] + focal * X[:, 0] / -X[:, 2], c[1] - focal * X[:, 1] / -X[:, 2]], axis=1)
     S = lift(uv, names, body, focal, c)
     flat = lift(uv, names, body, focal, c, leg_depth=False)
+    ortho = lift(uv, names, body, focal, c, perspective=False)
     k = {n: i for i, n in enumerate(names)}
     rel = lambda Q: Q[:, :-1] - Q[:, -1:]  # noqa: E731 - pelvis-relative
     truth = X - 0.5 * (X[k["l_hip"]] + X[k["r_hip"]])
     legs = [k[f"{s}_{n}"] for s in "lr" for n in ("knee", "ankle")]
     e = np.linalg.norm(rel(S)[:, legs] - truth[legs], axis=2).mean(1)
     e_flat = np.linalg.norm(rel(flat)[:, legs] - truth[legs], axis=2).mean(1)
-    assert e.max() < 0.06 and e.max() < 0.3 * e_flat.min()  # what remains is the perspective of legs 0.25 m nearer
+    e_ortho = np.linalg.norm(rel(ortho) - truth, axis=2).mean(1)
+    e_all = np.linalg.norm(rel(S) - truth, axis=2).mean(1)
+    assert e_all.min() < 0.01 < 0.02 < e_ortho.min()  # perspective lifting is exact, the scaled orthographic not
+    assert e.max() < 0.01 and e_flat.min() > 0.1  # exact on the camera rays
     cost = forearm_cost(S, names + ["pelvis"], body, weight=0.2)
     good = int(np.argmin(np.linalg.norm(rel(S) - truth, axis=2).mean(1)))
     assert cost[good] == 0 and cost.max() > 0.3  # both wrists behind: 2 x 0.2 x ~1 forearm

@@ -35,6 +35,7 @@ def track(
     smooth: float = 1.0,
     leg_depth: bool = True,
     forearm_prior: float = 0.2,
+    perspective: bool = True,
     seed: int = 0,
 ) -> dict[str, Any]:
     """Track a suit video: ``frames`` iterable of (H, W, 3) images.
@@ -73,7 +74,7 @@ def track(
             continue
         samples.append(apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED))
     out = lift_sequence(samples, body, focal, (w / 2, h / 2), paths=paths, smooth=smooth, leg_depth=leg_depth,
-                        forearm_prior=forearm_prior)  # fmt: skip
+                        forearm_prior=forearm_prior, perspective=perspective)  # fmt: skip
     out.update(lost=lost, wall_s=time.perf_counter() - t0)
     return out
 
@@ -88,6 +89,7 @@ def lift_sequence(
     smooth: float = 1.0,
     leg_depth: bool = True,
     forearm_prior: float = 0.2,
+    perspective: bool = True,
 ) -> dict[str, Any]:
     """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
     lost) -> the peaks smoothed over time -> 3-D ambiguity sets -> the smoothest path. The second half of
@@ -109,7 +111,7 @@ def lift_sequence(
                 peaks[r] = np.where(np.isnan(peaks[r]), np.nan, gaussian_filter1d(filled, smooth, axis=0, mode="nearest"))
         for t in ok:
             samples[t][0] = peaks[t]
-    cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth)
+    cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth, perspective=perspective)
                                                    for p in c]) for c in samples]  # fmt: skip
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)

@@ -16,7 +16,8 @@ REACH = {
     "l_knee": ("l_hip", 0.9), "r_knee": ("r_hip", 0.9),
     "l_ankle": ("l_knee", 0.9), "r_ankle": ("r_knee", 0.9),
 }  # fmt: skip
-#: the limbs a joint patch sits between (its map is gated by theirs)
+#: the limbs a joint patch sits between (its map is multiplied by their joint map: a hidden patch or a
+#: look-alike colour elsewhere, such as the magenta hand next to the magenta ankle patch, no longer decides)
 PATCH_NEIGHBOURS = {
     "l_knee": ("l_thigh", "l_shin"),
     "r_knee": ("r_thigh", "r_shin"),
@@ -108,6 +109,12 @@ class Detector:
         spec = fft.rfft2(np.asarray(maps, np.float32), workers=-1)
         return fft.irfft2(spec * self._kernel32, s=(h, w), workers=-1)
 
+    def _grid(self, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """Pixel row and column index grids of the map size (cached: built once, read every frame)."""
+        if getattr(self, "_grid_cache", None) is None or self._grid_cache[0].shape != shape:
+            self._grid_cache = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float32)
+        return self._grid_cache[0], self._grid_cache[1]
+
     def _near_neck(self, out: dict[str, np.ndarray]) -> None:
         """Weight the shoulder maps by closeness to the neck (a Gaussian of ``shoulder_prior`` torso
         lengths): where the upper arm hangs along the torso the two parts meet along the whole arm and
@@ -118,8 +125,7 @@ class Detector:
         s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
         if s < 1.0:
             return
-        h, w = out["neck"].shape
-        yy, xx = np.mgrid[0:h, 0:w]
+        yy, xx = self._grid(out["neck"].shape)
         wgt = np.exp(-((xx - neck[0]) ** 2 + (yy - neck[1]) ** 2) / (2 * (self.shoulder_prior * s) ** 2))
         for j in ("l_shoulder", "r_shoulder"):
             m = out[j] * wgt
@@ -140,10 +146,17 @@ class Detector:
             self._near_neck(out)
         for j in PATCHES:
             m = np.maximum(B[self.index[j]], 0)
-            if self.gate_patches:  # only where the limbs it joins are: a look-alike colour elsewhere is not it
-                m = m * (np.maximum.reduce([B[self.index[n]] for n in PATCH_NEIGHBOURS[j]]) > 0.05)
             s = m.sum()
-            out[j] = m / s if s > 1e-9 else np.zeros_like(m)
+            m = m / s if s > 1e-9 else np.zeros_like(m)
+            if self.gate_patches:  # times the joint map of the two limbs it joins (as the upper-body joints)
+                a, b = PATCH_NEIGHBOURS[j]
+                q = np.maximum(B[self.index[a]], 0) * np.maximum(B[self.index[b]], 0)
+                t = q.sum()
+                if t > 1e-9:
+                    eps = 1e-4 / m.size  # either map alone still decides where the other is empty
+                    m = (m + eps) * (q / t + eps)
+                    m /= m.sum()
+            out[j] = m
         head = np.maximum(B[self.index["head"]], 0)
         out["head"] = head / head.sum() if head.sum() > 1e-9 else np.zeros_like(head)
         if self.reach > 0:
@@ -162,8 +175,7 @@ class Detector:
         s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
         if s < 1.0:
             return
-        h, w = out["neck"].shape
-        yy, xx = np.mgrid[0:h, 0:w]
+        yy, xx = self._grid(out["neck"].shape)
         for j, (parent, ratio) in REACH.items():
             p = _peak(out[parent])
             if p is None:

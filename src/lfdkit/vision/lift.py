@@ -105,10 +105,16 @@ def lift(
     centre: tuple[float, float],
     *,
     leg_depth: bool = True,
+    perspective: bool = True,
 ) -> np.ndarray:
     """One 2-D pose (J, 2) -> its front/back ambiguity set (S, J', 3) in camera coordinates (x right, y up,
     z toward the camera, metres), J' = the names plus ``pelvis`` (mid-hips) last; S = 2^4 arm-sign choices.
-    ``leg_depth``: the legs leave the torso plane by the knee-flexion prior (else they stay in it)."""
+    ``leg_depth``: the legs leave the torso plane by the knee-flexion prior (else they stay in it).
+    ``perspective``: each limb joint is placed on its pixel's camera ray at the bone's length from its
+    parent (the two intersections are the two signs; the nearest point of the ray when the bone looks
+    too long) instead of by scaled-orthographic foreshortening at the torso's depth."""
+    if perspective:
+        return _lift_perspective(pose2d, names, body, focal, centre, leg_depth)
     i = {n: k for k, n in enumerate(names)}
     cx, cy = centre
     uv = np.asarray(pose2d, float)
@@ -147,6 +153,61 @@ def lift(
             Q[j[b], 2] = Q[j[a], 2] + s * dz[(a, b)] if (a, b) in sg else Q[j[b], 2] + (Q[j[a], 2] - P[j[a], 2])
         out.append(Q)
     return np.array(out)
+
+
+def _on_ray(A: np.ndarray, r: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
+    """The two points of the camera ray ``lambda r`` (lambda > 0) at distance L from A: (nearer the camera,
+    further); both the ray's closest point to A when it passes further than L."""
+    rr, ra = float(r @ r), float(r @ A)
+    disc = ra * ra - rr * (float(A @ A) - L * L)
+    if disc <= 0:
+        p = max(ra / rr, 1e-6) * r
+        return p, p
+    q = np.sqrt(disc)
+    return max((ra - q) / rr, 1e-6) * r, (ra + q) / rr * r
+
+
+def _lift_perspective(
+    pose2d: np.ndarray, names: list[str], body: BodyProportions, focal: float, centre: tuple[float, float],
+    leg_depth: bool,
+) -> np.ndarray:  # fmt: skip
+    i = {n: k for k, n in enumerate(names)}
+    cx, cy = centre
+    uv = np.asarray(pose2d, float)
+    xy = np.stack([(uv[:, 0] - cx) / focal, -(uv[:, 1] - cy) / focal], axis=1)
+    rays = np.column_stack([xy, -np.ones(len(xy))])  # camera rays through the pixels (z = -1 plane)
+    pel2 = 0.5 * (xy[i["l_hip"]] + xy[i["r_hip"]])
+    torso_img = float(np.linalg.norm(xy[i["neck"]] - pel2))
+    if not np.isfinite(torso_img) or torso_img < 1e-6:
+        return np.full((1, len(names) + 1, 3), np.nan)
+    Z = body.torso_m / torso_img  # the torso plane's depth
+    P = np.zeros((len(names) + 1, 3))
+    P[:-1] = rays * Z  # every joint in the torso plane to start with
+    P[-1] = [pel2[0] * Z, pel2[1] * Z, -Z]
+    j = {n: k for k, n in enumerate(names + ["pelvis"])}
+    if leg_depth:
+        f = 1.0 if P[j["l_hip"], 0] >= P[j["r_hip"], 0] else -1.0  # facing the camera: +z is forward
+        for side in "lr":
+            hip, knee, ankle = (f"{side}_{n}" for n in ("hip", "knee", "ankle"))
+            Lt, Ls = body.length(hip, knee), body.length(knee, ankle)
+            near, far = _on_ray(P[j[hip]], rays[j[knee]], Lt)
+            P[j[knee]] = near if f > 0 else far  # the thigh forward of the hip
+            slope_t = f * (P[j[knee], 2] - P[j[hip], 2]) / Lt
+            near, far = _on_ray(P[j[knee]], rays[j[ankle]], Ls)
+            fwd = near if f > 0 else far
+            P[j[ankle]] = fwd if f * (fwd[2] - P[j[knee], 2]) / Ls <= slope_t + 1e-9 else (far if f > 0 else near)
+    arm = {}  # side -> (2 elbows, 2 x 2 wrists): sign + = nearer the camera
+    for side in "lr":
+        sh, el, wr = (f"{side}_{n}" for n in ("shoulder", "elbow", "wrist"))
+        elbows = _on_ray(P[j[sh]], rays[j[el]], body.length(sh, el))
+        arm[side] = elbows, [_on_ray(e, rays[j[wr]], body.length(el, wr)) for e in elbows]
+    out = np.repeat(P[None], 2 ** len(AMBIGUOUS), axis=0)
+    for k, signs in enumerate(itertools.product((0, 1), repeat=len(AMBIGUOUS))):  # AMBIGUOUS order: l, l, r, r
+        for side, (se, sw) in (("l", signs[:2]), ("r", signs[2:])):
+            elbows, wrists = arm[side]
+            out[k, j[f"{side}_elbow"]] = elbows[se]
+            out[k, j[f"{side}_wrist"]] = wrists[se][sw]
+    return out
 
 
 def forearm_cost(cands: np.ndarray, names: list[str], body: BodyProportions, weight: float = 0.2) -> np.ndarray:
