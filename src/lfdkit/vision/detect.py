@@ -109,12 +109,6 @@ class Detector:
         spec = fft.rfft2(np.asarray(maps, np.float32), workers=-1)
         return fft.irfft2(spec * self._kernel32, s=(h, w), workers=-1)
 
-    def _grid(self, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-        """Pixel row and column index grids of the map size (cached: built once, read every frame)."""
-        if getattr(self, "_grid_cache", None) is None or self._grid_cache[0].shape != shape:
-            self._grid_cache = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float32)
-        return self._grid_cache[0], self._grid_cache[1]
-
     def _near_neck(self, out: dict[str, np.ndarray]) -> None:
         """Weight the shoulder maps by closeness to the neck (a Gaussian of ``shoulder_prior`` torso
         lengths): where the upper arm hangs along the torso the two parts meet along the whole arm and
@@ -125,8 +119,11 @@ class Detector:
         s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
         if s < 1.0:
             return
-        yy, xx = self._grid(out["neck"].shape)
-        wgt = np.exp(-((xx - neck[0]) ** 2 + (yy - neck[1]) ** 2) / (2 * (self.shoulder_prior * s) ** 2))
+        h, w = out["neck"].shape
+        two_var = 2 * (self.shoulder_prior * s) ** 2
+        wy = np.exp(-((np.arange(h, dtype=np.float32) - neck[1]) ** 2) / two_var)
+        wx = np.exp(-((np.arange(w, dtype=np.float32) - neck[0]) ** 2) / two_var)
+        wgt = wy[:, None] * wx[None]  # separable Gaussian: two 1-D exps instead of one per pixel
         for j in ("l_shoulder", "r_shoulder"):
             m = out[j] * wgt
             t = m.sum()
@@ -175,13 +172,20 @@ class Detector:
         s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
         if s < 1.0:
             return
-        yy, xx = self._grid(out["neck"].shape)
+        h, w = out["neck"].shape
         for j, (parent, ratio) in REACH.items():
             p = _peak(out[parent])
             if p is None:
                 continue
-            keep = (xx - p[0]) ** 2 + (yy - p[1]) ** 2 <= (self.reach * ratio * s) ** 2
-            m = out[j] * keep
+            R = self.reach * ratio * s
+            y0, y1 = max(int(p[1] - R), 0), min(int(p[1] + R) + 2, h)
+            x0, x1 = max(int(p[0] - R), 0), min(int(p[0] + R) + 2, w)
+            if y0 >= y1 or x0 >= x1:
+                continue
+            yy = np.arange(y0, y1, dtype=np.float32)[:, None] - p[1]
+            xx = np.arange(x0, x1, dtype=np.float32)[None] - p[0]
+            m = np.zeros_like(out[j])  # only the disc's bounding box is looked at
+            m[y0:y1, x0:x1] = out[j][y0:y1, x0:x1] * (xx * xx + yy * yy <= R * R)
             t = m.sum()
             out[j] = m / t if t > 1e-12 else out[j]
 
