@@ -393,3 +393,21 @@ def test_side_by_side_video(cmu_dir, tmp_path):
 
     frame = imageio.get_reader(tmp_path / "v.mp4").get_data(10)
     assert frame.shape == (240, 640, 3)  # human skeleton | robot
+
+
+def test_arm_ik_leaves_out_couplings_of_frozen_joints():
+    """NAO's HipYawPitch coupling is not part of an arm-only QP (it cannot change the solution): same
+    joint angles as with it; a full-body solver keeps it."""
+    import mink
+
+    nao = load_robot("nao")
+    arm = nao.mapping["arms"]["right"]
+    ee = arm["end_effector"]
+    lean = IKSolver(nao, [IKTask(ee)], joints=arm["joints"], iterations=2, tol=0)
+    ref = IKSolver(nao, [IKTask(ee)], joints=arm["joints"], iterations=2, tol=0)
+    ref.extra.append(mink.EqualityConstraintTask(nao.model, cost=100.0))
+    assert len(lean.extra) == 1 and len(IKSolver(nao, [IKTask(ee)]).extra) == 2
+    x0 = nao.fk(np.array([nao.neutral]), [ee])[0, 0]
+    for k in range(20):
+        target = {ee: x0 + 0.05 * np.array([np.sin(k / 5), 0.0, np.cos(k / 5)])}
+        np.testing.assert_allclose(lean.solve(target), ref.solve(target), atol=1e-12)

@@ -71,7 +71,7 @@ class IKSolver:
         self.posture = mink.PostureTask(model, cost=posture_cost)
         self.posture.set_target(robot.qpos(robot.neutral))
         self.extra: list = [self.posture]
-        if model.neq > 0:
+        if model.neq > 0 and self._equality_matters(robot, joints):
             self.extra.append(mink.EqualityConstraintTask(model, cost=100.0))
         self.limits: list = [mink.ConfigurationLimit(model, gain=0.95)]
         if velocity_limits:
@@ -88,6 +88,25 @@ class IKSolver:
         self.tol = tol
         self.damping = damping
         self.qpos = robot.qpos(robot.neutral)
+
+    @staticmethod
+    def _equality_matters(robot: Robot, joints: Sequence[str] | None) -> bool:
+        """Whether the model's equality constraints touch a moving joint. Joint couplings between frozen
+        joints (NAO's HipYawPitch pair, when only an arm moves) are left out of the QP: their rows
+        cannot change the solution and cost 0.4 ms of a 1 ms arm solve."""
+        import mujoco
+
+        if joints is None:
+            return True
+        m = robot.model
+        moving = {m.jnt_qposadr[m.joint(n).id] for n in joints}
+        for e in range(m.neq):
+            if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT:
+                return True
+            ids = [m.eq_obj1id[e], m.eq_obj2id[e]]
+            if any(i >= 0 and m.jnt_qposadr[i] in moving for i in ids):
+                return True
+        return False
 
     def reset(self, qpos: np.ndarray | None = None) -> None:
         self.qpos = self.robot.qpos(self.robot.neutral) if qpos is None else np.asarray(qpos, float).copy()

@@ -409,7 +409,8 @@ class _RobotArm:
 class Responder:
     """Online responses: ``step(observed_pose)`` with the observed markers (No, 3) in the pair frame.
 
-    Returns a dict: ``label`` (the model's selector), ``phase_label`` / ``paper_label`` (each HMM),
+    Returns a dict: ``label`` (the model's selector), ``phase_label`` (the phase HMM's; the paper's HMM's
+    for comparison: :meth:`paper_label`, outside the step's time budget),
     ``baseline_label`` (Euclidean), ``posterior`` (P(interaction), the selector's), ``frame`` (matched demonstration
     frame), ``controlled`` (adapted controlled markers (Nc, 3)), ``energy_before``/``energy_after``,
     and with a robot ``q`` (robot joints (n,)), ``ee_target`` (3,), ``ik_error_m``.
@@ -482,6 +483,12 @@ class Responder:
         match = subsequence_alignment(WL, ZL[a:b], use_c=True).best_match()
         return a + int(match.segment[1])
 
+    def paper_label(self) -> str:
+        """The paper's HMM's choice for the current window of key poses (for comparisons; with
+        ``selector="phase"`` the step itself does not compute it: 0.2 ms of a 3 ms budget)."""
+        m = self.model
+        return m.labels_[int(np.argmax(m.hmm_.posterior(np.array(self._keys))))]
+
     def step(self, observed_pose: np.ndarray) -> dict[str, Any]:
         m = self.model
         pose = np.asarray(observed_pose, float)
@@ -495,8 +502,7 @@ class Responder:
         self._z.append(z[0])
         post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
         self._keys.append(int(m.keys_.assign(z)[0]))
-        post_paper = m.hmm_.posterior(np.array(self._keys))
-        post = post_phase if m.selector == "phase" else post_paper
+        post = post_phase if m.selector == "phase" else m.hmm_.posterior(np.array(self._keys))
         i = int(np.argmax(post))
         t = self._match_frame(i)
         self._last = (i, t)
@@ -511,7 +517,6 @@ class Responder:
             "label": m.labels_[i],
             "posterior": post,
             "phase_label": m.labels_[int(np.argmax(post_phase))],
-            "paper_label": m.labels_[int(np.argmax(post_paper))],
             "baseline_label": m.labels_[m.euclid_.select(z[0])],
             "frame": t,
             "controlled": X,
@@ -568,7 +573,7 @@ def replay(
         out["labels"].append(lab[s["label"]])
         out["baseline"].append(lab[s["baseline_label"]])
         out["phase"].append(lab[s["phase_label"]])
-        out["paper"].append(lab[s["paper_label"]])
+        out["paper"].append(lab[r.paper_label()])  # after the timing: not part of the step
         for k in ("frames", "controlled", "energy_before", "energy_after"):
             out[k].append(s["frame" if k == "frames" else k])
         if robot is not None:
