@@ -113,12 +113,10 @@ class Detector:
         """Weight the shoulder maps by closeness to the neck (a Gaussian of ``shoulder_prior`` torso
         lengths): where the upper arm hangs along the torso the two parts meet along the whole arm and
         the product alone peaks halfway down it (measured: 5-23 px low on the CMU walk)."""
-        neck, lh, rh = (_peak(out[n]) for n in ("neck", "l_hip", "r_hip"))
-        if neck is None or lh is None or rh is None:
+        torso = _torso(out)
+        if torso is None:
             return
-        s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
-        if s < 1.0:
-            return
+        neck, s = torso
         h, w = out["neck"].shape
         two_var = 2 * (self.shoulder_prior * s) ** 2
         wy = np.exp(-((np.arange(h, dtype=np.float32) - neck[1]) ** 2) / two_var)
@@ -166,12 +164,10 @@ class Detector:
         peak, parents first (:data:`REACH`: bone length / torso length, generous; a bone seen at an angle
         only looks shorter). A look-alike colour elsewhere (the magenta hand next to the magenta ankle
         patch) no longer moves the joint across the body (measured: 40-100 px jumps on the CMU walk)."""
-        neck, lh, rh = (_peak(out[n]) for n in ("neck", "l_hip", "r_hip"))
-        if neck is None or lh is None or rh is None:
+        torso = _torso(out)
+        if torso is None:
             return
-        s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
-        if s < 1.0:
-            return
+        s = torso[1]
         h, w = out["neck"].shape
         for j, (parent, ratio) in REACH.items():
             p = _peak(out[parent])
@@ -188,6 +184,15 @@ class Detector:
             m[y0:y1, x0:x1] = out[j][y0:y1, x0:x1] * (xx * xx + yy * yy <= R * R)
             t = m.sum()
             out[j] = m / t if t > 1e-12 else out[j]
+
+
+def _torso(out: dict[str, np.ndarray]) -> tuple[np.ndarray, float] | None:
+    """The neck's map peak (x, y) and the torso's image length (map pixels), or None when not seen."""
+    neck, lh, rh = (_peak(out[n]) for n in ("neck", "l_hip", "r_hip"))
+    if neck is None or lh is None or rh is None:
+        return None
+    s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
+    return (neck, s) if s >= 1.0 else None
 
 
 def _peak(m: np.ndarray) -> np.ndarray | None:
