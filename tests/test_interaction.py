@@ -189,6 +189,14 @@ def test_model_round_trip_and_bad_input(handover_model, tmp_path):
     np.testing.assert_array_equal(r1["replay"]["phase"], offline)
     with pytest.raises(InvalidArgument, match="selector"):
         InteractionModel(selector="best")
+    # a model file from before the phase HMM: a clear error, not a KeyError
+    from lfdkit.errors import ModelFileError
+    from lfdkit.latent.modelio import load_model, save_model
+
+    a, meta = load_model(tmp_path / "m.npz", "InteractionModel")
+    save_model(tmp_path / "old.npz", "InteractionModel", {k: v for k, v in a.items() if not k.startswith("phase_hmm/")}, meta)
+    with pytest.raises(ModelFileError, match="older lfdkit"):
+        InteractionModel.load(tmp_path / "old.npz")
     from lfdkit.motion.ops import trim
 
     with pytest.raises(DataError, match="differ in length"):

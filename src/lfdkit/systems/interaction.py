@@ -8,8 +8,9 @@ phases of each demonstration, Gaussian emissions on G and its velocity); per int
 interaction-mesh topology (Eq. 4).
 
 Runtime (:class:`Responder`, one ``step`` per observed pose): the pose in G -> the phase HMM's filtered
-posterior (or, with ``selector="paper"``, the window of H key poses -> the paper's HMM) -> interaction i; the window in L_i matched to a segment, then subsequence DTW
-(dtaidistance) -> the demonstration frame t; the interaction mesh of frame t deformed to the live
+posterior (or, with ``selector="paper"``, the window of H key poses -> the paper's HMM) -> interaction i;
+the window in L_i aligned by subsequence DTW (dtaidistance) within the phase HMM's current phase (the
+paper's selector: segment matching first) -> the demonstration frame t; the interaction mesh of frame t deformed to the live
 observed pose (Eq. 6, observed markers hard constraints) -> the controlled agent's markers -> robot IK
 (mink) on the gesture hand, shoulder-aligned and scaled to the robot's reach -> joint command.
 """
@@ -340,6 +341,8 @@ class InteractionModel:
                 a["keys/means"], a["keys/prec_chol"], a["keys/log_weights"], {int(k): v for k, v in meta["bic"].items()}
             )
             m.hmm_ = HMMSelector.from_state({"emission": a["hmm/emission"], "transmat": a["hmm/transmat"]})
+            if "phase_hmm/params" not in a:
+                raise ModelFileError(f"{path}: an interaction model from an older lfdkit (no phase HMM); fit it again")
             m.phase_hmm_ = PhaseHMMSelector.from_state(
                 {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith("phase_hmm/")}
             )
