@@ -31,4 +31,4 @@ def test_demo_runs_end_to_end(tmp_path, capsys):
     b = json.loads((out / "balance/report.json").read_text())["metrics"]
     assert b["naive_fell"] and not b["fell"] and b["tracking_rmse_deg"] < 8
     v = json.loads((out / "monocular/report.json").read_text())["metrics"]
-    assert v["frames"] == 90 and v["joint_limit_violations"] == 0 and v["mpjpe_m"] < 0.3
+    assert v["frames"] == 90 and v["joint_limit_violations"] == 0 and v["mpjpe_m"] < 0.2  # default proportions: 0.14

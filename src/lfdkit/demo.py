@@ -200,8 +200,8 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
 
 
 def _monocular(out: Path, seed: int) -> dict[str, Any]:
-    """Paper 002, II: film a procedural wave in the colour suit, calibrate on its first frame, track it and
-    retarget the tracked poses to HOAP-2."""
+    """Paper 002, II: film a procedural wave in the colour suit, calibrate on its first frame (labels and
+    clicked joints), track it and retarget the tracked poses to HOAP-2."""
     from lfdkit.errors import LfdError
     from lfdkit.motion.ops import resample, trim
     from lfdkit.motion.synth import synth
@@ -222,8 +222,9 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
         f0, lab = r.render([0], labels=True)
     except LfdError as e:  # no offscreen rendering on this machine
         return {"summary": f"skipped: {e}"}
-    res = track(frames, calibrate(f0[0], lab[0]), fovy=r.camera.fovy, seed=seed)
     truth = r.truth()
+    # the labelling step: part labels and the clicked joints of the first frame (colours + joint offsets)
+    res = track(frames, calibrate(f0[0], lab[0], joints2d=truth["joints2d"][0]), fovy=r.camera.fovy, seed=seed)
     cam = truth_in_camera(truth)
     robot = load_robot("hoap2")
     rr = retarget(to_motion(res["poses3d"], 30.0), robot, mode="full", fps=30.0)

@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--truth", help="ground truth .npz from `video render` (for mpjpe_m, pck_2d; sets the camera)")
     q.add_argument("--fovy", type=float, default=45.0, help="camera vertical field of view (deg) without --truth")
     q.add_argument("--candidates", type=int, default=1,
-                   help="2-D poses per frame: the map peaks + N-1 samples (measured: samples were never chosen)")
+                   help="2-D poses per frame: the map peaks + N-1 samples (measured: sampling raised MPJPE on the CMU clips)")
     q.add_argument("--smooth", type=float, default=1.0, help="temporal smoothing of the 2-D joints (frames, 0 = off)")
     q.add_argument("--paths", type=int, default=10, help="partial paths kept by the smoothest-path search")
     q.add_argument("--seed", type=int, default=0)
