@@ -1,10 +1,12 @@
 """2-D pose candidates sampled from the joint maps, 3-D lifting by foreshortening with body proportions
 (paper 002, II-C), and the smoothest-path search over the candidates (II-D).
 
-Lifting is scaled-orthographic: the torso is taken parallel to the image plane, which fixes the depth
-of the body (from the torso's real length and its image length); every limb bone of real length L
-whose image length is d (metres at that depth) gets a depth offset of +-sqrt(L^2 - d^2). Each sign
-choice of the four arm bones is one member of the front/back ambiguity set (Fig. 6). The legs take one
+The torso is taken parallel to the image plane, which fixes the depth of the body (from the torso's
+real length and its image length). Each limb joint then lies on its pixel's camera ray at its bone's
+real length from its parent: the ray meets that sphere twice, nearer and further (``perspective``,
+default); or, as the paper's foreshortening, a bone of real length L and image length d (metres at the
+torso's depth) gets a depth offset of +-sqrt(L^2 - d^2) (``perspective=False``, scaled orthography).
+Each choice of the four arm bones' two solutions is one member of the front/back ambiguity set (Fig. 6). The legs take one
 sign each by a knee-flexion prior (``leg_depth``): the thigh forward of the hip, the shin bending back
 from it (a knee does not bend forward); the path search then also weighs a soft forearm prior
 (:func:`forearm_cost`: a wrist far behind its elbow is unlikely), our stand-in for the paper's pruning
