@@ -255,12 +255,40 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert imageio.get_reader(tmp_path / "o.mp4").get_data(0).shape == (120, 160, 3)
     m = json.loads((tmp_path / "r.json").read_text())["metrics"]
     assert m["frames"] == 40 and m["lost_frames"] == 0 and m["joint_limit_violations"] == 0
+    assert m["joints_out_of_view"] == 0 and m["frames_with_joints_out_of_view"] == 0
     assert m["pck_2d"] > 0.8 and m["mpjpe_m"] < 0.25 and m["fps"] > 0  # 160 x 120: 6-pixel PCK radius
     # bad input: a video of another size than the calibration, a missing video
     assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(tmp_path / "big.mp4"),
                  "--truth", str(tmp_path / "t2.npz"), "--size", "200x160"]) == 0  # fmt: skip
     assert main(args[:2] + [str(tmp_path / "big.mp4")] + args[3:]) == 2
     assert main(args[:2] + [str(tmp_path / "none.mp4")] + args[3:]) == 2
+
+
+def test_joints_past_the_frame_edge_are_reported_not_invented(tmp_path):
+    """Filmed from close up, the feet leave the bottom of the picture: the ankles are reported out of view
+    (NaN in 2-D, listed in ``missing``) instead of being put on the shins, the rest is tracked, and the
+    robot still gets finite joints (the ankles held at their last seen offset)."""
+    from lfdkit.systems.monocular import to_motion, track
+    from lfdkit.vision import Camera
+
+    m = resample(synth("wave", 2), 30.0)
+    far = SuitRenderer(m, size=(160, 120), seed=0)
+    near = SuitRenderer(m, camera=Camera(distance=1.9), size=(160, 120), seed=0)
+    try:
+        f_far, l_far = far.render([0, 10], labels=True)
+        frames, _ = near.render(list(range(0, 30, 3)))
+    except Exception as e:  # noqa: BLE001
+        pytest.skip(f"no offscreen rendering here: {e}")
+    j2 = near.truth()["joints2d"][0:30:3]
+    outside = (j2[..., 1] >= 120) | (j2[..., 1] < 0) | (j2[..., 0] < 0) | (j2[..., 0] >= 160)
+    ankles = [TRACKED.index("l_ankle"), TRACKED.index("r_ankle")]
+    assert outside[:, ankles].all() and not outside[:, : TRACKED.index("l_hip")].any()  # the set-up
+    res = track(frames, calibrate(f_far, l_far), fovy=45.0)
+    assert res["missing"][:, ankles].mean() > 0.8  # reported, not invented
+    arms = [TRACKED.index(n) for n in ("l_elbow", "r_elbow", "l_wrist", "r_wrist", "neck")]
+    assert not res["missing"][:, arms].any() and np.isfinite(res["poses2d"][:, arms]).all()
+    assert np.isfinite(res["poses3d"]).all() and res["lost"] == []
+    assert np.isfinite(to_motion(res["poses3d"], 30.0).positions).all()
 
 
 def test_frames_without_the_person_are_reported_lost(rendered):

@@ -203,6 +203,8 @@ def _imitate(args: argparse.Namespace) -> int:
         "lost_frames": len(res["lost"]),
         "fps": len(frames) / res["wall_s"],
         "candidates_per_frame": res["candidates_per_frame"],
+        "joints_out_of_view": int(res["missing"].sum()),  # joint-frames past the frame's edge (stand-ins)
+        "frames_with_joints_out_of_view": int(res["missing"].any(axis=1).sum()),
         "joint_limit_violations": robot.limit_violations(q),
         "smoothness": float(np.abs(np.diff(q, axis=0)).mean()) if len(q) > 1 else 0.0,
     }

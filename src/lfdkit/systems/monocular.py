@@ -47,7 +47,8 @@ def track(
 
     Returns ``poses3d`` (T, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis along the smoothest path,
     ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice), ``poses2d``
-    (T, J, 2) the peaks, ``lost`` (frame indices without a body), ``candidates_per_frame``, ``wall_s``.
+    (T, J, 2) the peaks, ``missing`` (T, J) joints out of view (a stand-in in ``poses3d``), ``lost`` (frame
+    indices without a body), ``candidates_per_frame``, ``wall_s``.
     """
     from lfdkit.errors import InvalidArgument
 
@@ -95,8 +96,9 @@ def lift_sequence(
     lost) -> the peaks smoothed over time -> 3-D ambiguity sets -> the smoothest path. The second half of
     :func:`track`, also usable on 2-D joints from elsewhere (e.g. the true ones, to measure the lifting).
 
-    Returns ``poses3d``, ``best3d`` (T, J+1, 3), ``poses2d`` (T, J, 2) the smoothed peaks,
-    ``candidates_per_frame``."""
+    Returns ``poses3d``, ``best3d`` (T, J+1, 3), ``poses2d`` (T, J, 2) the smoothed peaks (NaN where out of
+    view), ``missing`` (T, J) joints out of view (their 3-D position is a stand-in: see
+    :func:`_fill_missing`), ``candidates_per_frame``."""
     from scipy.ndimage import gaussian_filter1d
 
     samples = [None if c is None else np.array(c, float) for c in samples]
@@ -107,8 +109,16 @@ def lift_sequence(
         if smooth > 0 and len(ok) > 1:
             run = np.split(np.array(ok), np.flatnonzero(np.diff(ok) > 1) + 1)  # smooth within unbroken runs
             for r in run:
-                filled = np.where(np.isnan(peaks[r]), np.nanmean(peaks[r], axis=0), peaks[r])
-                peaks[r] = np.where(np.isnan(peaks[r]), np.nan, gaussian_filter1d(filled, smooth, axis=0, mode="nearest"))
+                seg = peaks[r]
+                filled = seg.copy()  # gaps (a joint out of view) bridged linearly, so they do not pull the rest
+                for jj in range(seg.shape[1]):
+                    for c in range(2):
+                        good = np.isfinite(seg[:, jj, c])
+                        if good.any() and not good.all():
+                            t = np.arange(len(seg))
+                            filled[:, jj, c] = np.interp(t, t[good], seg[good, jj, c])
+                sm = gaussian_filter1d(np.nan_to_num(filled), smooth, axis=0, mode="nearest")
+                peaks[r] = np.where(np.isnan(seg), np.nan, sm)
         for t in ok:
             samples[t][0] = peaks[t]
     cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth, perspective=perspective)
@@ -122,12 +132,40 @@ def lift_sequence(
         for k, t in enumerate(ok):
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
+    missing = np.zeros((len(cands), len(TRACKED)), bool)
+    missing[ok] = np.isnan(poses[ok, :-1]).any(axis=2)
+    if missing.any():
+        _fill_missing(poses, missing, ok, body)
+        _fill_missing(best, missing, ok, body)
     return {
         "poses3d": poses,
         "best3d": best,
         "poses2d": peaks,
+        "missing": missing,
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
     }
+
+
+def _fill_missing(P: np.ndarray, missing: np.ndarray, ok: list[int], body: BodyProportions) -> None:
+    """Joints out of view (``missing`` (T, J)) get a stand-in for the robot, in place: their parent plus
+    the nearest seen frame's parent-to-joint vector (earlier first), else the bone hanging straight down.
+    They stay listed in ``missing``: a stand-in, not a measurement."""
+    from lfdkit.vision.lift import BONES
+
+    names = TRACKED + ["pelvis"]
+    j = {n: k for k, n in enumerate(names)}
+    for a, b in BONES:  # parents first: a missing knee is filled before its ankle
+        jb, ja = j[b], j[a]
+        if jb >= len(TRACKED) or not missing[:, jb].any():
+            continue
+        seen = [t for t in ok if not missing[t, jb]]
+        for t in ok:
+            if not missing[t, jb]:
+                continue
+            src = max((u for u in seen if u < t), default=None)
+            src = min((u for u in seen if u > t), default=None) if src is None else src
+            v = P[src, jb] - P[src, ja] if src is not None else np.array([0.0, -body.length(a, b), 0.0])
+            P[t, jb] = P[t, ja] + v
 
 
 def to_motion(poses3d: np.ndarray, fps: float) -> Motion:

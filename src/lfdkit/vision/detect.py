@@ -16,6 +16,12 @@ REACH = {
     "l_knee": ("l_hip", 0.9), "r_knee": ("r_hip", 0.9),
     "l_ankle": ("l_knee", 0.9), "r_ankle": ("r_knee", 0.9),
 }  # fmt: skip
+#: limb joint -> the part that leads to it from its parent (a joint past the frame's edge leaves that part
+#: cut by the edge, beyond the joint's estimate)
+LIMB_TO = {
+    "l_elbow": "l_upper_arm", "r_elbow": "r_upper_arm", "l_wrist": "l_forearm", "r_wrist": "r_forearm",
+    "l_knee": "l_thigh", "r_knee": "r_thigh", "l_ankle": "l_shin", "r_ankle": "r_shin",
+}  # fmt: skip
 #: the limbs a joint patch sits between (its map is multiplied by their joint map: a hidden patch or a
 #: look-alike colour elsewhere, such as the magenta hand next to the magenta ankle patch, no longer decides)
 PATCH_NEIGHBOURS = {
@@ -157,7 +163,36 @@ class Detector:
         if self.reach > 0:
             self._within_reach(out)
         out["_scale"] = self.k
+        out["_out_of_view"] = self._out_of_view(B, out)
         return out
+
+    def _out_of_view(self, blurred: np.ndarray, out: dict[str, np.ndarray]) -> list[str]:
+        """Limb joints past the frame's edge: the part leading to the joint (:data:`LIMB_TO`) ends at the
+        edge (its pixel farthest from the parent joint lies on the border), so the limb goes on out of the
+        picture and whatever the joint map peaks on is not the joint. (Measured on the CMU walk filmed
+        from 4 m: the right ankle left the frame for 6 frames and was put 41-62 px up the shin.)"""
+        h, w = blurred.shape[1:]
+        torso = _torso(out)
+        gone: list[str] = []
+        if torso is None:
+            return gone
+        for j, part in LIMB_TO.items():
+            parent, ratio = REACH[j]
+            if parent in gone:  # beyond a joint that is out of view
+                gone.append(j)
+                continue
+            p_par = _peak(out[parent])
+            if p_par is None:
+                continue
+            ys, xs = np.nonzero(blurred[self.index[part]] > 0.3)  # blurred: stray pixels do not count
+            d = np.hypot(xs - p_par[0], ys - p_par[1])
+            near = d <= 1.5 * ratio * torso[1]  # the limb itself, not the same colour elsewhere
+            if near.sum() < 3:
+                continue
+            k = np.flatnonzero(near)[int(np.argmax(d[near]))]
+            if min(xs[k], ys[k], w - 1 - xs[k], h - 1 - ys[k]) <= 1:
+                gone.append(j)
+        return gone
 
     def _within_reach(self, out: dict[str, np.ndarray]) -> None:
         """Keep each limb joint's map within ``reach`` x its bone's longest image length of its parent's
@@ -203,12 +238,14 @@ def _peak(m: np.ndarray) -> np.ndarray | None:
 
 
 def joint_positions(maps: dict[str, np.ndarray], names: list[str], min_mass: float = 1e-12) -> np.ndarray:
-    """The peak of each joint map, (J, 2) full-resolution pixels (x right, y down); NaN where the map is empty."""
+    """The peak of each joint map, (J, 2) full-resolution pixels (x right, y down); NaN where the map is empty
+    or the joint is out of view (``maps["_out_of_view"]``)."""
     s = maps.get("_scale", 1)
+    gone = set(maps.get("_out_of_view", ()))
     out = np.full((len(names), 2), np.nan)
     for k, n in enumerate(names):
         m = maps[n]
-        if m.max() > min_mass:
+        if n not in gone and m.max() > min_mass:
             y, x = np.unravel_index(int(np.argmax(m)), m.shape)
             out[k] = ((x + 0.5) * s - 0.5, (y + 0.5) * s - 0.5)
     return out

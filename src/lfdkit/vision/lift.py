@@ -79,10 +79,14 @@ class BodyProportions:
 
 def sample_candidates(maps: dict[str, np.ndarray], names: list[str], n: int, rng: np.random.Generator) -> np.ndarray:
     """N 2-D poses (N, J, 2) full-resolution pixels: candidate 0 is every map's peak, the rest sampled from
-    the maps (with replacement, by inverting the cumulative sum). Joints with empty maps are NaN."""
+    the maps (with replacement, by inverting the cumulative sum). Joints with empty maps or out of view
+    are NaN."""
     sc = maps.get("_scale", 1)
+    gone = set(maps.get("_out_of_view", ()))
     out = np.full((n, len(names), 2), np.nan)
     for k, name in enumerate(names):
+        if name in gone:  # past the frame's edge: not invented
+            continue
         m = maps[name]
         h, w = m.shape
         if n == 1:  # the peaks alone: no cumulative sum
