@@ -181,10 +181,13 @@ class Detector:
             if parent in gone:  # beyond a joint that is out of view
                 gone.append(j)
                 continue
+            b = blurred[self.index[part]]
+            if max(b[:2].max(), b[-2:].max(), b[:, :2].max(), b[:, -2:].max()) <= 0.3:
+                continue  # the limb does not touch the border (nearly always): nothing to look at
             p_par = _peak(out[parent])
             if p_par is None:
                 continue
-            ys, xs = np.nonzero(blurred[self.index[part]] > 0.3)  # blurred: stray pixels do not count
+            ys, xs = np.nonzero(b > 0.3)  # blurred: stray pixels do not count
             d = np.hypot(xs - p_par[0], ys - p_par[1])
             near = d <= 1.5 * ratio * torso[1]  # the limb itself, not the same colour elsewhere
             if near.sum() < 3:
