@@ -291,6 +291,34 @@ def test_joints_past_the_frame_edge_are_reported_not_invented(tmp_path):
     assert np.isfinite(to_motion(res["poses3d"], 30.0).positions).all()
 
 
+def test_lift_sequence_stands_in_for_missing_joints():
+    """A knee unseen in the middle frames: listed in ``missing``, placed at its hip plus the last seen
+    hip-to-knee vector; its ankle (seen) is lifted on its own camera ray from there."""
+    from lfdkit.systems.monocular import lift_sequence
+    from lfdkit.vision.lift import BodyProportions
+
+    rng = np.random.default_rng(0)
+    base = {"head": (160, 40), "neck": (160, 60), "l_shoulder": (175, 62), "r_shoulder": (145, 62),
+            "l_elbow": (180, 80), "r_elbow": (140, 80), "l_wrist": (182, 98), "r_wrist": (138, 98),
+            "l_hip": (168, 110), "r_hip": (152, 110), "l_knee": (169, 140), "r_knee": (151, 140),
+            "l_ankle": (170, 170), "r_ankle": (150, 170)}  # fmt: skip
+    P = np.array([[base[n] for n in TRACKED]], float).repeat(12, 0) + rng.normal(0, 0.3, (12, len(TRACKED), 2))
+    k = TRACKED.index("l_knee")
+    P[4:8, k] = np.nan
+    out = lift_sequence([p[None] for p in P], BodyProportions(), 290.0, (160.0, 120.0))
+    assert out["missing"][:, k].tolist() == [False] * 4 + [True] * 4 + [False] * 4
+    assert out["missing"].sum() == 4 and np.isfinite(out["poses3d"]).all()
+    hip = TRACKED.index("l_hip")
+    Q = out["poses3d"]
+    np.testing.assert_allclose(Q[5, k] - Q[5, hip], Q[3, k] - Q[3, hip], atol=1e-12)  # the last seen vector
+    a = TRACKED.index("l_ankle")
+    shin = np.linalg.norm(Q[5, a] - Q[5, k])
+    assert abs(shin - BodyProportions().length("l_knee", "l_ankle")) < 1e-6  # at the bone's length
+    ray = Q[5, a] / -Q[5, a, 2]  # the ankle's 3-D point projects onto its pixel
+    np.testing.assert_allclose(160 + 290 * ray[0], out["poses2d"][5, a, 0], atol=1e-6)
+    assert np.isnan(out["poses2d"][4:8, k]).all() and np.isfinite(out["poses2d"][:4, k]).all()
+
+
 def test_frames_without_the_person_are_reported_lost(rendered):
     from lfdkit.systems.monocular import track
 

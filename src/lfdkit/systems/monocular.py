@@ -133,10 +133,10 @@ def lift_sequence(
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
     missing = np.zeros((len(cands), len(TRACKED)), bool)
-    missing[ok] = np.isnan(poses[ok, :-1]).any(axis=2)
+    missing[ok] = np.isnan(peaks[ok]).any(axis=2)
     if missing.any():
-        _fill_missing(poses, missing, ok, body)
-        _fill_missing(best, missing, ok, body)
+        _fill_missing(poses, missing, ok, body, peaks, focal, centre)
+        _fill_missing(best, missing, ok, body, peaks, focal, centre)
     return {
         "poses3d": poses,
         "best3d": best,
@@ -146,26 +146,42 @@ def lift_sequence(
     }
 
 
-def _fill_missing(P: np.ndarray, missing: np.ndarray, ok: list[int], body: BodyProportions) -> None:
+def _fill_missing(
+    P: np.ndarray,
+    missing: np.ndarray,
+    ok: list[int],
+    body: BodyProportions,
+    peaks: np.ndarray,
+    focal: float,
+    centre: tuple[float, float],
+) -> None:
     """Joints out of view (``missing`` (T, J)) get a stand-in for the robot, in place: their parent plus
     the nearest seen frame's parent-to-joint vector (earlier first), else the bone hanging straight down.
-    They stay listed in ``missing``: a stand-in, not a measurement."""
-    from lfdkit.vision.lift import BONES
+    They stay listed in ``missing``: a stand-in, not a measurement. A seen joint below a missing one (an
+    ankle under an unseen knee) is put back on its own camera ray at its bone's length from the stand-in,
+    on the side nearer the last seen direction."""
+    from lfdkit.vision.lift import BONES, _on_ray
 
     names = TRACKED + ["pelvis"]
     j = {n: k for k, n in enumerate(names)}
+    cx, cy = centre
     for a, b in BONES:  # parents first: a missing knee is filled before its ankle
         jb, ja = j[b], j[a]
-        if jb >= len(TRACKED) or not missing[:, jb].any():
+        if jb >= len(TRACKED):
             continue
-        seen = [t for t in ok if not missing[t, jb]]
+        seen = [t for t in ok if not missing[t, jb] and np.isfinite(P[t, jb]).all()]
         for t in ok:
-            if not missing[t, jb]:
+            if not missing[t, jb] and np.isfinite(P[t, jb]).all():
                 continue
             src = max((u for u in seen if u < t), default=None)
             src = min((u for u in seen if u > t), default=None) if src is None else src
             v = P[src, jb] - P[src, ja] if src is not None else np.array([0.0, -body.length(a, b), 0.0])
-            P[t, jb] = P[t, ja] + v
+            if missing[t, jb]:
+                P[t, jb] = P[t, ja] + v
+            else:  # seen in 2-D, lost in 3-D with its parent
+                ray = np.array([(peaks[t, jb, 0] - cx) / focal, -(peaks[t, jb, 1] - cy) / focal, -1.0])
+                two = _on_ray(P[t, ja], ray, body.length(a, b))
+                P[t, jb] = min(two, key=lambda q: float(np.linalg.norm(q - P[t, ja] - v)))
 
 
 def to_motion(poses3d: np.ndarray, fps: float) -> Motion:
