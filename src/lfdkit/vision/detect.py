@@ -67,14 +67,13 @@ class Detector:
             b = A @ mu
             W[:, k] = [-0.5 * A[0, 0], -0.5 * A[1, 1], -0.5 * A[2, 2], -A[0, 1], -A[0, 2], -A[1, 2], *b,
                        -0.5 * mu @ b + logc[k] + logprior[k]]  # fmt: skip
-        self._W = W
+        self._W32 = W.astype(np.float32)
         w, h = suit.size
         hs, ws = h // self.k, w // self.k
         fy, fx = np.fft.fftfreq(hs)[:, None], np.fft.rfftfreq(ws)[None]
         sd = sigma / self.k
-        self._kernel = np.exp(-2 * (np.pi * sd) ** 2 * (fx**2 + fy**2))  # Gaussian in the frequency domain
-        self._kernel32 = self._kernel.astype(np.float32)
-        self._W32 = W.astype(np.float32)
+        # a Gaussian in the frequency domain
+        self._kernel32 = np.exp(-2 * (np.pi * sd) ** 2 * (fx**2 + fy**2)).astype(np.float32)
 
     def _check(self, frame: np.ndarray) -> np.ndarray:
         """The frame as float32 RGB in 0..1, averaged over k x k blocks (sums of the k^2 strided views:
@@ -115,13 +114,10 @@ class Detector:
         spec = fft.rfft2(np.asarray(maps, np.float32), workers=-1)
         return fft.irfft2(spec * self._kernel32, s=(h, w), workers=-1)
 
-    def _near_neck(self, out: dict[str, np.ndarray]) -> None:
+    def _near_neck(self, out: dict[str, np.ndarray], torso: tuple[np.ndarray, float]) -> None:
         """Weight the shoulder maps by closeness to the neck (a Gaussian of ``shoulder_prior`` torso
         lengths): where the upper arm hangs along the torso the two parts meet along the whole arm and
         the product alone peaks halfway down it (measured: 5-23 px low on the CMU walk)."""
-        torso = _torso(out)
-        if torso is None:
-            return
         neck, s = torso
         h, w = out["neck"].shape
         two_var = 2 * (self.shoulder_prior * s) ** 2
@@ -129,9 +125,7 @@ class Detector:
         wx = np.exp(-((np.arange(w, dtype=np.float32) - neck[0]) ** 2) / two_var)
         wgt = wy[:, None] * wx[None]  # separable Gaussian: two 1-D exps instead of one per pixel
         for j in ("l_shoulder", "r_shoulder"):
-            m = out[j] * wgt
-            t = m.sum()
-            out[j] = m / t if t > 1e-12 else out[j]
+            out[j] = _normalised(out[j] * wgt, out[j])
 
     def joint_maps(self, parts: np.ndarray) -> dict[str, np.ndarray]:
         """Joint name -> probability map (H/k, W/k), summing to 1 (all zeros when the joint is not visible);
@@ -140,42 +134,34 @@ class Detector:
         B[1:] = self.blur(parts[1:])  # the background map is not needed: one FFT pair fewer
         out = {}
         for j, (a, b) in JOINTS.items():
-            m = np.maximum(B[self.index[a]], 0) * np.maximum(B[self.index[b]], 0)
-            s = m.sum()
-            out[j] = m / s if s > 1e-9 else np.zeros_like(m)
-        if self.shoulder_prior > 0:
-            self._near_neck(out)
+            out[j] = _normalised(np.maximum(B[self.index[a]], 0) * np.maximum(B[self.index[b]], 0))
+        torso = _torso(out)  # neck and hips: read by the priors below, which do not change them
+        if self.shoulder_prior > 0 and torso is not None:
+            self._near_neck(out, torso)
         for j in PATCHES:
-            m = np.maximum(B[self.index[j]], 0)
-            s = m.sum()
-            m = m / s if s > 1e-9 else np.zeros_like(m)
+            m = _normalised(np.maximum(B[self.index[j]], 0))
             if self.gate_patches:  # times the joint map of the two limbs it joins (as the upper-body joints)
                 a, b = PATCH_NEIGHBOURS[j]
                 q = np.maximum(B[self.index[a]], 0) * np.maximum(B[self.index[b]], 0)
                 t = q.sum()
                 if t > 1e-9:
                     eps = 1e-4 / m.size  # either map alone still decides where the other is empty
-                    m = (m + eps) * (q / t + eps)
-                    m /= m.sum()
+                    m = _normalised((m + eps) * (q / t + eps))
             out[j] = m
-        head = np.maximum(B[self.index["head"]], 0)
-        out["head"] = head / head.sum() if head.sum() > 1e-9 else np.zeros_like(head)
-        if self.reach > 0:
-            self._within_reach(out)
+        out["head"] = _normalised(np.maximum(B[self.index["head"]], 0))
+        if self.reach > 0 and torso is not None:
+            self._within_reach(out, torso[1])
         out["_scale"] = self.k
-        out["_out_of_view"] = self._out_of_view(B, out)
+        out["_out_of_view"] = self._out_of_view(B, out, torso[1]) if torso is not None else []
         return out
 
-    def _out_of_view(self, blurred: np.ndarray, out: dict[str, np.ndarray]) -> list[str]:
+    def _out_of_view(self, blurred: np.ndarray, out: dict[str, np.ndarray], s: float) -> list[str]:
         """Limb joints past the frame's edge: the part leading to the joint (:data:`LIMB_TO`) ends at the
         edge (its pixel farthest from the parent joint lies on the border), so the limb goes on out of the
         picture and whatever the joint map peaks on is not the joint. (Measured on the CMU walk filmed
         from 4 m: the right ankle left the frame for 6 frames and was put 41-62 px up the shin.)"""
         h, w = blurred.shape[1:]
-        torso = _torso(out)
         gone: list[str] = []
-        if torso is None:
-            return gone
         for j, part in LIMB_TO.items():
             parent, ratio = REACH[j]
             if parent in gone:  # beyond a joint that is out of view
@@ -189,7 +175,7 @@ class Detector:
                 continue
             ys, xs = np.nonzero(b > 0.3)  # blurred: stray pixels do not count
             d = np.hypot(xs - p_par[0], ys - p_par[1])
-            near = d <= 1.5 * ratio * torso[1]  # the limb itself, not the same colour elsewhere
+            near = d <= 1.5 * ratio * s  # the limb itself, not the same colour elsewhere
             if near.sum() < 3:
                 continue
             k = np.flatnonzero(near)[int(np.argmax(d[near]))]
@@ -197,15 +183,11 @@ class Detector:
                 gone.append(j)
         return gone
 
-    def _within_reach(self, out: dict[str, np.ndarray]) -> None:
+    def _within_reach(self, out: dict[str, np.ndarray], s: float) -> None:
         """Keep each limb joint's map within ``reach`` x its bone's longest image length of its parent's
         peak, parents first (:data:`REACH`: bone length / torso length, generous; a bone seen at an angle
         only looks shorter). A look-alike colour elsewhere (the magenta hand next to the magenta ankle
         patch) no longer moves the joint across the body (measured: 40-100 px jumps on the CMU walk)."""
-        torso = _torso(out)
-        if torso is None:
-            return
-        s = torso[1]
         h, w = out["neck"].shape
         for j, (parent, ratio) in REACH.items():
             p = _peak(out[parent])
@@ -220,8 +202,15 @@ class Detector:
             xx = np.arange(x0, x1, dtype=np.float32)[None] - p[0]
             m = np.zeros_like(out[j])  # only the disc's bounding box is looked at
             m[y0:y1, x0:x1] = out[j][y0:y1, x0:x1] * (xx * xx + yy * yy <= R * R)
-            t = m.sum()
-            out[j] = m / t if t > 1e-12 else out[j]
+            out[j] = _normalised(m, out[j])
+
+
+def _normalised(m: np.ndarray, empty: np.ndarray | None = None) -> np.ndarray:
+    """``m / m.sum()``; when ``m`` has no mass, ``empty`` (the map before a prior emptied it) or zeros."""
+    t = m.sum()
+    if t > 1e-9:
+        return m / t
+    return np.zeros_like(m) if empty is None else empty
 
 
 def _torso(out: dict[str, np.ndarray]) -> tuple[np.ndarray, float] | None:
