@@ -160,11 +160,10 @@ def _fill_missing(
     They stay listed in ``missing``: a stand-in, not a measurement. A seen joint below a missing one (an
     ankle under an unseen knee) is put back on its own camera ray at its bone's length from the stand-in,
     on the side nearer the last seen direction."""
-    from lfdkit.vision.lift import BONES, _on_ray
+    from lfdkit.vision.lift import BONES, _on_ray, camera_rays
 
     names = TRACKED + ["pelvis"]
     j = {n: k for k, n in enumerate(names)}
-    cx, cy = centre
     for a, b in BONES:  # parents first: a missing knee is filled before its ankle
         jb, ja = j[b], j[a]
         if jb >= len(TRACKED):
@@ -179,8 +178,7 @@ def _fill_missing(
             if missing[t, jb]:
                 P[t, jb] = P[t, ja] + v
             else:  # seen in 2-D, lost in 3-D with its parent
-                ray = np.array([(peaks[t, jb, 0] - cx) / focal, -(peaks[t, jb, 1] - cy) / focal, -1.0])
-                two = _on_ray(P[t, ja], ray, body.length(a, b))
+                two = _on_ray(P[t, ja], camera_rays(peaks[t, jb], focal, centre), body.length(a, b))
                 P[t, jb] = min(two, key=lambda q: float(np.linalg.norm(q - P[t, ja] - v)))
 
 

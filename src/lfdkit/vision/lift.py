@@ -22,7 +22,7 @@ import numpy as np
 
 from lfdkit.errors import InvalidArgument
 
-__all__ = ["BodyProportions", "BONES", "sample_candidates", "lift", "forearm_cost", "smoothest_path"]
+__all__ = ["BodyProportions", "BONES", "sample_candidates", "camera_rays", "lift", "forearm_cost", "smoothest_path"]
 
 #: (parent, child) bones of the tracked skeleton, in lifting order (the torso first)
 BONES = [
@@ -119,23 +119,12 @@ def lift(
     ``perspective``: each limb joint is placed on its pixel's camera ray at the bone's length from its
     parent (the two intersections are the two signs; the nearest point of the ray when the bone looks
     too long) instead of by scaled-orthographic foreshortening at the torso's depth."""
-    if perspective:
-        return _lift_perspective(pose2d, names, body, focal, centre, leg_depth)
-    i = {n: k for k, n in enumerate(names)}
-    cx, cy = centre
-    uv = np.asarray(pose2d, float)
-    xy = np.stack([(uv[:, 0] - cx) / focal, -(uv[:, 1] - cy) / focal], axis=1)  # normalised image coordinates
-    pel2 = 0.5 * (xy[i["l_hip"]] + xy[i["r_hip"]])
-    torso_img = float(np.linalg.norm(xy[i["neck"]] - pel2))
-    if not np.isfinite(torso_img) or torso_img < 1e-6:
+    plane = _torso_plane(pose2d, names, body, focal, centre)
+    if plane is None:
         return np.full((1, len(names) + 1, 3), np.nan)
-    Z = body.torso_m / torso_img  # depth of the torso plane
-    P = np.zeros((len(names) + 1, 3))
-    P[:-1, :2] = xy * Z
-    P[:-1, 2] = -Z
-    P[-1] = [pel2[0] * Z, pel2[1] * Z, -Z]
-    allnames = names + ["pelvis"]
-    j = {n: k for k, n in enumerate(allnames)}
+    if perspective:
+        return _lift_perspective(*plane, body, leg_depth)
+    _, P, j = plane
     dz = {}
     for a, b in BONES:
         L = body.length(a, b)
@@ -173,24 +162,33 @@ def _on_ray(A: np.ndarray, r: np.ndarray, L: float) -> tuple[np.ndarray, np.ndar
     return max((ra - q) / rr, 1e-6) * r, (ra + q) / rr * r
 
 
-def _lift_perspective(
-    pose2d: np.ndarray, names: list[str], body: BodyProportions, focal: float, centre: tuple[float, float],
-    leg_depth: bool,
-) -> np.ndarray:  # fmt: skip
+def camera_rays(uv: np.ndarray, focal: float, centre: tuple[float, float]) -> np.ndarray:
+    """Pixels (..., 2) -> their camera rays (..., 3) on the z = -1 plane (x right, y up, z toward the camera)."""
+    uv = np.asarray(uv, float)
+    x, y = (uv[..., 0] - centre[0]) / focal, -(uv[..., 1] - centre[1]) / focal
+    return np.stack([x, y, -np.ones_like(x)], axis=-1)
+
+
+def _torso_plane(
+    pose2d: np.ndarray, names: list[str], body: BodyProportions, focal: float, centre: tuple[float, float]
+) -> tuple[np.ndarray, np.ndarray, dict[str, int]] | None:
+    """The rays (J, 3) of a 2-D pose and every joint in the torso plane (J+1, 3; the pelvis last, at the
+    depth that gives the torso its real length), with the joint index; None without a torso."""
     i = {n: k for k, n in enumerate(names)}
-    cx, cy = centre
-    uv = np.asarray(pose2d, float)
-    xy = np.stack([(uv[:, 0] - cx) / focal, -(uv[:, 1] - cy) / focal], axis=1)
-    rays = np.column_stack([xy, -np.ones(len(xy))])  # camera rays through the pixels (z = -1 plane)
-    pel2 = 0.5 * (xy[i["l_hip"]] + xy[i["r_hip"]])
-    torso_img = float(np.linalg.norm(xy[i["neck"]] - pel2))
+    rays = camera_rays(pose2d, focal, centre)
+    pel = 0.5 * (rays[i["l_hip"]] + rays[i["r_hip"]])
+    torso_img = float(np.linalg.norm(rays[i["neck"], :2] - pel[:2]))
     if not np.isfinite(torso_img) or torso_img < 1e-6:
-        return np.full((1, len(names) + 1, 3), np.nan)
-    Z = body.torso_m / torso_img  # the torso plane's depth
-    P = np.zeros((len(names) + 1, 3))
-    P[:-1] = rays * Z  # every joint in the torso plane to start with
-    P[-1] = [pel2[0] * Z, pel2[1] * Z, -Z]
-    j = {n: k for k, n in enumerate(names + ["pelvis"])}
+        return None
+    Z = body.torso_m / torso_img
+    P = np.concatenate([rays, pel[None]]) * Z
+    return rays, P, {n: k for k, n in enumerate(names + ["pelvis"])}
+
+
+def _lift_perspective(
+    rays: np.ndarray, P: np.ndarray, j: dict[str, int], body: BodyProportions, leg_depth: bool
+) -> np.ndarray:
+    P = P.copy()
     if leg_depth:
         f = 1.0 if P[j["l_hip"], 0] >= P[j["r_hip"], 0] else -1.0  # facing the camera: +z is forward
         for side in "lr":
