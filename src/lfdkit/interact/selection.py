@@ -170,7 +170,7 @@ class PhaseHMMSelector:
 
     def _transitions(self, length: np.ndarray, S: int) -> np.ndarray:
         N, o = len(length), self.owner_
-        first = np.flatnonzero(np.concatenate([[True], o[1:] != o[:-1]]))
+        first = self.first_phases
         A = np.zeros((N, N))
         for j in range(N):
             stay = 1.0 - 1.0 / max(length[j], 2)

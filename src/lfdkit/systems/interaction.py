@@ -441,7 +441,6 @@ class Responder:
     def reset(self) -> None:
         H = self.model.window
         self._poses: deque[np.ndarray] = deque(maxlen=H)
-        self._keys: deque[int] = deque(maxlen=H)
         self._feats: deque[np.ndarray] = deque(maxlen=H)
         self._last: tuple[int, int] | None = None
         self._z: deque[np.ndarray] = deque(maxlen=VELOCITY_LAG + 1)
@@ -489,8 +488,12 @@ class Responder:
     def paper_label(self) -> str:
         """The paper's HMM's choice for the current window of key poses (for comparisons; with
         ``selector="phase"`` the step itself does not compute it: 0.2 ms of a 3 ms budget)."""
+        return self.model.labels_[int(np.argmax(self._paper_posterior()))]
+
+    def _paper_posterior(self) -> np.ndarray:
+        """The paper's HMM posterior over the window's key poses (derived from the window's features)."""
         m = self.model
-        return m.labels_[int(np.argmax(m.hmm_.posterior(np.array(self._keys))))]
+        return m.hmm_.posterior(m.keys_.assign(m.G_.transform(np.array(self._feats))))
 
     def step(self, observed_pose: np.ndarray) -> dict[str, Any]:
         m = self.model
@@ -504,8 +507,7 @@ class Responder:
         z = m.G_.transform(feat)
         self._z.append(z[0])
         post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
-        self._keys.append(int(m.keys_.assign(z)[0]))
-        post = post_phase if m.selector == "phase" else m.hmm_.posterior(np.array(self._keys))
+        post = post_phase if m.selector == "phase" else self._paper_posterior()
         i = int(np.argmax(post))
         t = self._match_frame(i)
         self._last = (i, t)
