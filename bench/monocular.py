@@ -38,7 +38,7 @@ def main() -> None:
     from lfdkit.systems.monocular import lift_sequence, mpjpe, to_motion, track, truth_in_camera
     from lfdkit.vision import Camera, SuitRenderer, calibrate
     from lfdkit.vision.lift import BodyProportions
-    from lfdkit.vision.render import TRACKED
+    from lfdkit.vision.render import TRACKED, focal_px
 
     out = {"benchmark": "monocular", "machine": machine(), "size": "320x240",
            "goal": {"fps": 60, "mpjpe_m": 0.05, "joint_limit_violations": 0}, "paper_fps": 17, "clips": {}}  # fmt: skip
@@ -92,8 +92,8 @@ def main() -> None:
             kw = {"suit": suit, "body": body, "fovy": fovy, **kw}
             rk = track(frames, kw.pop("suit"), **kw)
             row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
-        focal = 0.5 * 240 / np.tan(np.deg2rad(fovy) / 2)
-        true2d = lift_sequence([j[None] for j in truth["joints2d"]], body, focal, (160.0, 120.0), smooth=0.0)
+        w, h = (int(x) for x in truth["size"])
+        true2d = lift_sequence([j[None] for j in truth["joints2d"]], body, focal_px(fovy, h), (w / 2, h / 2), smooth=0.0)
         row["mpjpe_true_2d_m"] = round(mpjpe(true2d["poses3d"], cam), 4)  # the lifting alone
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(

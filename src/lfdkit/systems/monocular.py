@@ -16,7 +16,7 @@ import numpy as np
 from lfdkit.motion.motion import Motion
 from lfdkit.vision.detect import Detector, apply_offsets
 from lfdkit.vision.lift import BodyProportions, forearm_cost, lift, sample_candidates, smoothest_path
-from lfdkit.vision.render import TRACKED
+from lfdkit.vision.render import TRACKED, focal_px
 from lfdkit.vision.suit import SuitModel
 
 __all__ = ["track", "lift_sequence", "to_motion", "mpjpe", "truth_in_camera"]
@@ -60,7 +60,7 @@ def track(
     body = body or BodyProportions()
     det = Detector(suit)
     w, h = suit.size
-    focal = 0.5 * h / np.tan(np.deg2rad(fovy) / 2)
+    focal = focal_px(fovy, h)
     rng = np.random.default_rng(seed)
     samples: list[np.ndarray | None] = []
     lost: list[int] = []

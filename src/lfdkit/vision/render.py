@@ -19,6 +19,11 @@ __all__ = ["Camera", "SuitRenderer", "TRACKED"]
 TRACKED = ["head", *JOINTS, *PATCHES]
 
 
+def focal_px(fovy: float, height: int) -> float:
+    """Focal length in pixels of a pinhole camera with vertical field of view ``fovy`` (deg), image ``height`` px."""
+    return 0.5 * height / float(np.tan(np.deg2rad(fovy) / 2))
+
+
 @dataclass
 class Camera:
     """A pinhole camera looking at ``target`` from ``distance`` metres at ``azimuth`` degrees around z
@@ -49,7 +54,7 @@ class Camera:
         """World points (..., 3) -> pixel coordinates (..., 2) (x right, y down), image ``size`` (W, H)."""
         w, h = size
         c = (np.asarray(P, float) - pos) @ R  # camera coordinates: x right, y up, z backward
-        f = 0.5 * h / np.tan(np.deg2rad(self.fovy) / 2)
+        f = focal_px(self.fovy, h)
         z = np.maximum(-c[..., 2], 1e-6)
         return np.stack([0.5 * w + f * c[..., 0] / z, 0.5 * h - f * c[..., 1] / z], axis=-1)
 
