@@ -7,8 +7,10 @@ from the subject's mean position, further (5-7 m) when the body would leave the 
 toward the camera). Reports end-to-end fps
 (video frames to HOAP-2 commands), MPJPE after pelvis alignment (path search and each frame's best
 candidate alone) and its ablation (no joint offsets, no smoothing, no leg depth, no forearm prior,
-8 sampled 2-D candidates), PCK 2-D (within 5 % of the image height), joint-limit violations and
-smoothness. Usage: ``python bench/monocular.py [--out FILE]``.
+8 sampled 2-D candidates), PCK 2-D (within 5 % of the image height), and per robot (HOAP-2, NAO) the
+path over the closed-form arm angle sets within the joint limits: angle sets per frame after pruning,
+joint-limit violations, smoothness (mean joint step) of the path and of each frame's best candidate
+alone; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison. Usage: ``python bench/monocular.py [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -24,6 +26,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, emit, machine, need  # noqa: E402
 
 
+def _step(q: np.ndarray) -> float:
+    """Mean absolute joint step, rad per frame (NaN rows of lost frames left out)."""
+    q = q[np.isfinite(q).all(axis=1)]
+    return round(float(np.abs(np.diff(q, axis=0)).mean()), 5)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out")
@@ -35,7 +43,7 @@ def main() -> None:
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
-    from lfdkit.systems.monocular import lift_sequence, mpjpe, to_motion, track, truth_in_camera
+    from lfdkit.systems.monocular import lift_sequence, mpjpe, robot_trajectory, to_motion, track, truth_in_camera
     from lfdkit.vision import Camera, SuitRenderer, calibrate
     from lfdkit.vision.lift import BodyProportions
     from lfdkit.vision.render import TRACKED, focal_px
@@ -65,31 +73,40 @@ def main() -> None:
         cam = truth_in_camera(truth)
         body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])
         fovy = float(truth["fovy"])
-        track(frames[:3], suit, body=body, fovy=fovy)  # warm-up (FFT plans, imports)
+        robot = robots["hoap2"]
+        track(frames[:3], suit, body=body, fovy=fovy, robot=robot)  # warm-up (FFT plans, imports)
         t0 = time.perf_counter()
-        res = track(frames, suit, body=body, fovy=fovy)
-        rr = retarget(to_motion(res["poses3d"], 30.0), robots["hoap2"], mode="full", fps=30.0)
+        res = track(frames, suit, body=body, fovy=fovy, robot=robot)
+        robot_trajectory(res, robot, 30.0)  # the commands: part of the end-to-end time
         wall = time.perf_counter() - t0
         row = {"frames": len(frames), "camera_distance_m": dist, "lost_frames": len(res["lost"]), "candidates_per_frame": res["candidates_per_frame"],
                "mpjpe_m": round(mpjpe(res["poses3d"], cam), 4), "mpjpe_best_candidate_m": round(mpjpe(res["best3d"], cam), 4),
                "pck_2d": round(float(np.nanmean(np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2) < 12.0)), 4),
-               "pose_step_m_path": round(float(np.nanmean(np.linalg.norm(np.diff(res["poses3d"], axis=0), axis=2))), 5),
-               "pose_step_m_best": round(float(np.nanmean(np.linalg.norm(np.diff(res["best3d"], axis=0), axis=2))), 5),
                "fps_end_to_end": round(len(frames) / wall, 1), "fps_tracking_only": round(len(frames) / res["wall_s"], 1)}  # fmt: skip
-        for name, robot in robots.items():
-            q = (rr if name == "hoap2" else retarget(to_motion(res["poses3d"], 30.0), robot, mode="full", fps=30.0)).trajectory.positions
+        for name, rb in robots.items():
+            rk = res if name == "hoap2" else track(frames, suit, body=body, fovy=fovy, robot=rb)
+            q, qb = (robot_trajectory(rk, rb, 30.0, which=w).positions for w in ("path", "best"))
             row[name] = {
-                "joint_limit_violations": robot.limit_violations(q),
-                "smoothness_rad": round(float(np.abs(np.diff(q, axis=0)).mean()), 5),
+                "mpjpe_m": round(mpjpe(rk["poses3d"], cam), 4),
+                "joint_limit_violations": rb.limit_violations(q) + rb.limit_violations(qb),
+                "commands_per_frame": round(rk["commands_per_frame"], 1),
+                "pruned_fraction": round(rk["pruned_fraction"], 3),
+                "frames_beyond_limits": rk["frames_beyond_limits"],
+                "smoothness_rad": _step(q),
+                "smoothness_rad_best_candidate": _step(qb),
+                "arm_smoothness_rad": _step(rk["arm_commands"]),
+                "arm_smoothness_rad_best_candidate": _step(rk["best_arm_commands"]),
             }
-        qb = retarget(to_motion(res["best3d"], 30.0), robots["hoap2"], mode="full", fps=30.0).trajectory.positions
-        row["hoap2"]["smoothness_rad_best_candidate"] = round(float(np.abs(np.diff(qb, axis=0)).mean()), 5)
+        # the 3-D pose path (no robot angles), retargeted by IK: the previous pipeline
+        r3 = track(frames, suit, body=body, fovy=fovy)
+        q3 = retarget(to_motion(r3["poses3d"], 30.0), robot, mode="full", fps=30.0).trajectory.positions
+        row["pose_space_path_ik"] = {"mpjpe_m": round(mpjpe(r3["poses3d"], cam), 4), "hoap2_smoothness_rad": _step(q3)}
         ablation = {"no_joint_offsets": dict(suit=no_offsets), "no_smoothing": dict(smooth=0.0),
                     "no_leg_depth": dict(leg_depth=False), "no_forearm_prior": dict(forearm_prior=0.0),
                     "sampled_candidates_8": dict(candidates=8), "scaled_orthographic": dict(perspective=False)}  # fmt: skip
         row["ablation_mpjpe_m"] = {}
         for k, kw in ablation.items():
-            kw = {"suit": suit, "body": body, "fovy": fovy, **kw}
+            kw = {"suit": suit, "body": body, "fovy": fovy, "robot": robot, **kw}
             rk = track(frames, kw.pop("suit"), **kw)
             row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
         w, h = (int(x) for x in truth["size"])
@@ -97,7 +114,7 @@ def main() -> None:
         row["mpjpe_true_2d_m"] = round(mpjpe(true2d["poses3d"], cam), 4)  # the lifting alone
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
-            mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy)["poses3d"], cam), 4)
+            mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4)
         out["clips"][label] = row
         print(label, row, file=sys.stderr, flush=True)
     emit(out, a.out)

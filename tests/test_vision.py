@@ -1,4 +1,4 @@
-"""Paper 002, II (work in progress): the suit renderer's ground truth, calibration, part and joint maps."""
+"""Paper 002, II: the suit renderer's ground truth, calibration, part and joint maps, lifting, path, CLI."""
 
 from __future__ import annotations
 
@@ -257,6 +257,7 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert m["frames"] == 40 and m["lost_frames"] == 0 and m["joint_limit_violations"] == 0
     assert m["joints_out_of_view"] == 0 and m["frames_with_joints_out_of_view"] == 0
     assert m["pck_2d"] > 0.8 and m["mpjpe_m"] < 0.25 and m["fps"] > 0  # 160 x 120: 6-pixel PCK radius
+    assert m["commands_per_frame"] >= 1 and 0 < m["pruned_fraction"] < 1 and m["frames_beyond_limits"] == 0
     # bad input: a video of another size than the calibration, a missing video
     assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(tmp_path / "big.mp4"),
                  "--truth", str(tmp_path / "t2.npz"), "--size", "200x160"]) == 0  # fmt: skip

@@ -206,9 +206,8 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.motion.ops import resample, trim
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
-    from lfdkit.robots.retarget import retarget
     from lfdkit.robots.sim import write_video
-    from lfdkit.systems.monocular import mpjpe, to_motion, track, truth_in_camera
+    from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitRenderer, calibrate
     from lfdkit.vision.render import TRACKED
     from lfdkit.viz.vision_plots import overlay_frames
@@ -224,22 +223,25 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
         return {"summary": f"skipped: {e}"}
     truth = r.truth()
     # the labelling step: part labels and the clicked joints of the first frame (colours + joint offsets)
-    res = track(frames, calibrate(f0[0], lab[0], joints2d=truth["joints2d"][0]), fovy=r.camera.fovy, seed=seed)
-    cam = truth_in_camera(truth)
     robot = load_robot("hoap2")
-    rr = retarget(to_motion(res["poses3d"], 30.0), robot, mode="full", fps=30.0)
-    rr.trajectory.save(d / "hoap2.npz")
+    suit = calibrate(f0[0], lab[0], joints2d=truth["joints2d"][0])
+    res = track(frames, suit, fovy=r.camera.fovy, robot=robot, seed=seed)
+    cam = truth_in_camera(truth)
+    traj = robot_trajectory(res, robot, 30.0)
+    traj.save(d / "hoap2.npz")
     write_video(overlay_frames(frames, res["poses2d"], TRACKED), d / "overlay.mp4", 30.0)
     metrics = {
         "frames": len(frames),
         "fps": len(frames) / res["wall_s"],
         "mpjpe_m": mpjpe(res["poses3d"], cam),
-        "joint_limit_violations": robot.limit_violations(rr.trajectory.positions),
+        "joint_limit_violations": robot.limit_violations(traj.positions),
+        "commands_per_frame": res["commands_per_frame"],
     }
     write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2"}, metrics)
     return {
         "summary": f"suit video of a wave tracked at {metrics['fps']:.0f} fps, MPJPE {metrics['mpjpe_m']:.3f} m "
-        "(default body proportions), retargeted to HOAP-2",
+        "(default body proportions); HOAP-2 commands from the smoothest path over the arm angle sets "
+        "within its joint limits",
         "metrics": metrics,
     }
 

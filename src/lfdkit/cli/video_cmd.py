@@ -166,13 +166,19 @@ def _frames(path: str):
     return frames
 
 
+def _smoothness(q) -> float:
+    """Mean absolute joint step (rad per frame) of a (T, n) trajectory."""
+    import numpy as np
+
+    return float(np.abs(np.diff(q, axis=0)).mean()) if len(q) > 1 else 0.0
+
+
 def _imitate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from lfdkit.report import write_report
     from lfdkit.robots import load_robot
-    from lfdkit.robots.retarget import retarget
-    from lfdkit.systems.monocular import mpjpe, to_motion, track, truth_in_camera
+    from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitModel
     from lfdkit.vision.lift import BodyProportions
     from lfdkit.vision.render import TRACKED
@@ -187,26 +193,29 @@ def _imitate(args: argparse.Namespace) -> int:
         cam = truth_in_camera(truth)
         body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])  # the subject, measured once
     res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths,
-                smooth=args.smooth, seed=args.seed)  # fmt: skip
-    ok = np.isfinite(res["poses3d"]).all(axis=(1, 2))
-    rr = retarget(to_motion(res["poses3d"][ok], 30.0), robot, mode="full", fps=30.0)
-    rr.trajectory.meta.update(system="monocular", lost_frames=res["lost"])
-    rr.trajectory.save(args.out)
+                smooth=args.smooth, robot=robot, seed=args.seed)  # fmt: skip
+    traj = robot_trajectory(res, robot, 30.0)
+    traj.meta.update(system="monocular", lost_frames=res["lost"])
+    traj.save(args.out)
     if args.overlay:
         from lfdkit.robots.sim import write_video
         from lfdkit.viz.vision_plots import overlay_frames
 
         write_video(overlay_frames(np.array(frames), res["poses2d"], TRACKED), args.overlay, 30.0)
-    q = rr.trajectory.positions
+    q = traj.positions
     metrics = {
         "frames": len(frames),
         "lost_frames": len(res["lost"]),
         "fps": len(frames) / res["wall_s"],
         "candidates_per_frame": res["candidates_per_frame"],
+        "commands_per_frame": res["commands_per_frame"],  # robot angle sets within the limits
+        "pruned_fraction": res["pruned_fraction"],  # angle sets pruned by the joint limits
+        "frames_beyond_limits": res["frames_beyond_limits"],  # no set within them: the nearest, clipped
         "joints_out_of_view": int(res["missing"].sum()),  # joint-frames past the frame's edge (stand-ins)
         "frames_with_joints_out_of_view": int(res["missing"].any(axis=1).sum()),
         "joint_limit_violations": robot.limit_violations(q),
-        "smoothness": float(np.abs(np.diff(q, axis=0)).mean()) if len(q) > 1 else 0.0,
+        "smoothness": _smoothness(q),
+        "smoothness_best_candidate": _smoothness(robot_trajectory(res, robot, 30.0, which="best").positions),
     }
     if truth is not None:
         n = min(len(cam), len(frames))

@@ -1,9 +1,11 @@
 """Paper 002, section II: monocular colour-suit video -> part and joint maps -> 2-D pose candidates ->
-3-D ambiguity sets -> smoothest path -> robot joint angles.
+3-D ambiguity sets -> robot angles (pruned by the joint limits) -> smoothest path -> robot commands.
 
-Deviation from the paper, stated: the smoothest-path search runs over the 3-D pose candidates and
-the chosen pose sequence is then retargeted to the robot by IK (joint limits hold by construction),
-instead of converting every candidate to robot angles and pruning those outside the limits.
+With a robot (``track(..., robot=...)``), as the paper: every 3-D candidate's arms are converted to the
+robot's arm angles in closed form (:class:`lfdkit.robots.arm_angles.ArmAngles`, up to 4 angle sets per
+arm), sets outside the joint limits are pruned, and the smoothest path runs over the remaining motor
+commands; the legs (the same in every candidate of a frame) are solved by IK when the chosen poses are
+retargeted (:func:`robot_trajectory`). Without a robot the path runs over the 3-D poses.
 """
 
 from __future__ import annotations
@@ -14,14 +16,17 @@ from typing import Any
 import numpy as np
 
 from lfdkit.motion.motion import Motion
+from lfdkit.robots.robot import Robot
 from lfdkit.vision.detect import Detector, apply_offsets
 from lfdkit.vision.lift import BodyProportions, forearm_cost, lift, sample_candidates, smoothest_path
 from lfdkit.vision.render import TRACKED, focal_px
 from lfdkit.vision.suit import SuitModel
 
-__all__ = ["track", "lift_sequence", "to_motion", "mpjpe", "truth_in_camera"]
+__all__ = ["track", "lift_sequence", "candidate_commands", "robot_trajectory", "to_motion", "mpjpe", "truth_in_camera"]
 
 _NEED = ("neck", "l_hip", "r_hip")
+#: elbow bend (rad) below which the upper-arm roll is blended toward rest (see ``ArmAngles.solve``)
+ROLL_DAMPING = 0.4
 
 
 def track(
@@ -36,6 +41,8 @@ def track(
     leg_depth: bool = True,
     forearm_prior: float = 0.2,
     perspective: bool = True,
+    robot: Robot | None = None,
+    limit_tolerance: float = 0.1,
     seed: int = 0,
 ) -> dict[str, Any]:
     """Track a suit video: ``frames`` iterable of (H, W, 3) images.
@@ -43,19 +50,21 @@ def track(
     Per frame: part and joint maps -> ``candidates`` 2-D poses (the peaks + samples), moved by the suit's
     calibrated joint offsets -> their 3-D ambiguity sets; the peaks are smoothed over time first (Gaussian,
     ``smooth`` frames, 0 = off; centred, so a frame waits ~3 frames, as the path search's commit does);
-    the smoothest path over all candidates (``paths`` kept) with the ``forearm_prior`` weight.
+    the smoothest path over all candidates (``paths`` kept) with the ``forearm_prior`` weight: over the
+    ``robot``'s arm commands when given (see :func:`lift_sequence`), else over the 3-D poses.
 
     Returns ``poses3d`` (T, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis along the smoothest path,
-    ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice), ``poses2d``
-    (T, J, 2) the peaks, ``missing`` (T, J) joints out of view (a stand-in in ``poses3d``), ``lost`` (frame
-    indices without a body), ``candidates_per_frame``, ``wall_s``.
+    ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice; with a robot
+    the lowest prior cost among those within its limits), ``poses2d`` (T, J, 2) the peaks, ``missing``
+    (T, J) joints out of view (a stand-in in ``poses3d``), ``lost`` (frame indices without a body),
+    ``candidates_per_frame``, ``wall_s``; with a robot also its arm commands (see :func:`lift_sequence`).
     """
     from lfdkit.errors import InvalidArgument
 
-    if candidates < 1 or paths < 1 or smooth < 0 or forearm_prior < 0:
+    if candidates < 1 or paths < 1 or smooth < 0 or forearm_prior < 0 or limit_tolerance < 0:
         raise InvalidArgument(
-            f"need candidates >= 1, paths >= 1, smooth >= 0, forearm_prior >= 0; got {candidates}, {paths}, "
-            f"{smooth}, {forearm_prior}"
+            f"need candidates >= 1, paths >= 1, smooth >= 0, forearm_prior >= 0, limit_tolerance >= 0; got "
+            f"{candidates}, {paths}, {smooth}, {forearm_prior}, {limit_tolerance}"
         )
     body = body or BodyProportions()
     det = Detector(suit)
@@ -75,7 +84,8 @@ def track(
             continue
         samples.append(apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED))
     out = lift_sequence(samples, body, focal, (w / 2, h / 2), paths=paths, smooth=smooth, leg_depth=leg_depth,
-                        forearm_prior=forearm_prior, perspective=perspective)  # fmt: skip
+                        forearm_prior=forearm_prior, perspective=perspective, robot=robot,
+                        limit_tolerance=limit_tolerance)  # fmt: skip
     out.update(lost=lost, wall_s=time.perf_counter() - t0)
     return out
 
@@ -91,6 +101,8 @@ def lift_sequence(
     leg_depth: bool = True,
     forearm_prior: float = 0.2,
     perspective: bool = True,
+    robot: Robot | None = None,
+    limit_tolerance: float = 0.1,
 ) -> dict[str, Any]:
     """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
     lost) -> the peaks smoothed over time -> 3-D ambiguity sets -> the smoothest path. The second half of
@@ -98,7 +110,14 @@ def lift_sequence(
 
     Returns ``poses3d``, ``best3d`` (T, J+1, 3), ``poses2d`` (T, J, 2) the smoothed peaks (NaN where out of
     view), ``missing`` (T, J) joints out of view (their 3-D position is a stand-in: see
-    :func:`_fill_missing`), ``candidates_per_frame``."""
+    :func:`_fill_missing`), ``candidates_per_frame``.
+
+    With a ``robot``: each candidate's arm angle sets (:func:`candidate_commands`) within the joint limits
+    (widened by ``limit_tolerance`` rad, then clipped) are the path's nodes, distances between motor
+    commands its cost, as the paper. Also returns ``arm_joints`` (names), ``arm_commands`` (T, A) rad along
+    the path and ``best_arm_commands`` for each frame's best candidate alone (lowest prior cost),
+    ``commands_per_frame`` (after pruning), ``pruned_fraction`` (angle sets outside the limits) and
+    ``frames_beyond_limits`` (frames where no set was within them: the nearest, clipped, is used)."""
     from scipy.ndimage import gaussian_filter1d
 
     samples = [None if c is None else np.array(c, float) for c in samples]
@@ -125,25 +144,144 @@ def lift_sequence(
                                                    for p in c]) for c in samples]  # fmt: skip
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)
-    if ok:
-        names = TRACKED + ["pelvis"]
-        unary = [forearm_cost(cands[t], names, body, forearm_prior) for t in ok] if forearm_prior > 0 else None
+    names = TRACKED + ["pelvis"]
+    unary = [forearm_cost(cands[t], names, body, forearm_prior) for t in ok]
+    extra: dict[str, Any] = {}
+    if robot is not None and not ok:  # nothing tracked: the same keys, empty
+        arms = _arms(robot)
+        none = np.full((len(cands), 4 * len(arms)), np.nan)
+        extra = {"arm_joints": [j for a in arms for j in a.joints], "arm_commands": none, "best_arm_commands": none,
+                 "commands_per_frame": 0.0, "pruned_fraction": 0.0, "frames_beyond_limits": 0}  # fmt: skip
+    elif ok and robot is None:
         choice, _ = smoothest_path([cands[t] for t in ok], paths, unary)
         for k, t in enumerate(ok):
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
+    elif ok:
+        arms = _arms(robot)
+        nodes, pruned, beyond = [], [], 0
+        sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
+        every = candidate_commands(np.concatenate([cands[t] for t in ok]), arms, robot, limit_tolerance)
+        for k, (cmd, valid, excess) in enumerate(zip(*(np.split(x, sizes) for x in every), strict=True)):
+            pruned.append(1.0 - valid.mean())
+            if not valid.any():  # no angle set within the limits: the least-violating ones, clipped
+                valid = excess <= excess.min() + 1e-9
+                beyond += 1
+            K, B = valid.shape
+            pose_of = np.repeat(np.arange(K), B)[valid.ravel()]
+            cmd = cmd.reshape(K * B, -1)[valid.ravel()]
+            cmd = np.clip(cmd, *_arm_limits(arms))
+            nodes.append((cmd, pose_of, unary[k][pose_of]))
+        choice, _ = smoothest_path([c for c, _, _ in nodes], paths, [u for _, _, u in nodes])
+        n_arm = nodes[0][0].shape[1]
+        chosen = np.full((len(cands), n_arm), np.nan)
+        alone = np.full_like(chosen, np.nan)
+        for k, t in enumerate(ok):
+            cmd, pose_of, u = nodes[k]
+            b = int(np.argmin(u))  # each frame's best candidate alone: the lowest prior cost, first on ties
+            poses[t], chosen[t] = cands[t][pose_of[choice[k]]], cmd[choice[k]]
+            best[t], alone[t] = cands[t][pose_of[b]], cmd[b]
+        extra = {
+            "arm_joints": [j for a in arms for j in a.joints],
+            "arm_commands": chosen,
+            "best_arm_commands": alone,
+            "commands_per_frame": float(np.mean([len(c) for c, _, _ in nodes])),
+            "pruned_fraction": float(np.mean(pruned)),
+            "frames_beyond_limits": beyond,
+        }
     missing = np.zeros((len(cands), len(TRACKED)), bool)
     missing[ok] = np.isnan(peaks[ok]).any(axis=2)
     if missing.any():
         _fill_missing(poses, missing, ok, body, peaks, focal, centre)
         _fill_missing(best, missing, ok, body, peaks, focal, centre)
+        if robot is not None:  # arm angles of the stand-ins, the set nearest the chosen one
+            for key, P in (("arm_commands", poses), ("best_arm_commands", best)):
+                _refill_commands(extra[key], P, missing, robot, limit_tolerance)
     return {
         "poses3d": poses,
         "best3d": best,
         "poses2d": peaks,
         "missing": missing,
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
+        **extra,
     }
+
+
+def _arms(robot: Robot) -> list:
+    from lfdkit.robots.arm_angles import ArmAngles
+
+    return [ArmAngles(robot, side) for side in ("left", "right")]
+
+
+def _arm_limits(arms: list) -> tuple[np.ndarray, np.ndarray]:
+    return np.concatenate([a.lower for a in arms]), np.concatenate([a.upper for a in arms])
+
+
+def candidate_commands(
+    cands: np.ndarray, arms: list, robot: Robot, tol: float = 0.1, roll_damping: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """3-D candidates (K, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis -> every arm angle set
+    (K, 16, 8) rad [candidate, left set x right set, left arm's 4 then right arm's 4 joints], whether
+    each is within the limits widened by ``tol`` (K, 16) and its largest excess over them (K, 16) rad.
+
+    The arms are read in the person's chest frame (lateral from the shoulders, up from the pelvis to the
+    neck) and put in the robot's (its forward/left/up axes), so the angles are relative to the chest."""
+    from lfdkit.robots.retarget import robot_axes
+
+    roll_damping = ROLL_DAMPING if roll_damping is None else roll_damping
+    j = {n: k for k, n in enumerate(TRACKED + ["pelvis"])}
+    left = cands[:, j["l_shoulder"]] - cands[:, j["r_shoulder"]]
+    left /= np.linalg.norm(left, axis=1, keepdims=True)
+    up = cands[:, j["neck"]] - cands[:, j["pelvis"]]
+    up -= np.sum(up * left, 1, keepdims=True) * left
+    up /= np.linalg.norm(up, axis=1, keepdims=True)
+    body = np.stack([np.cross(left, up), left, up], axis=2)  # (K, 3, 3) columns forward, left, up
+    to_robot = robot_axes(robot) @ body.transpose(0, 2, 1)  # camera -> robot model frame
+    per_side = []
+    for arm, side in zip(arms, "lr", strict=True):
+        s, e, w = (cands[:, j[f"{side}_{n}"]] for n in ("shoulder", "elbow", "wrist"))
+        q = arm.solve(np.einsum("kij,kj->ki", to_robot, e - s), np.einsum("kij,kj->ki", to_robot, w - e),
+                      roll_damping=roll_damping)  # fmt: skip
+        per_side.append(q)  # (K, 4, 4)
+    ql, qr = per_side
+    K = len(cands)
+    cmd = np.concatenate([np.repeat(ql, 4, axis=1), np.tile(qr, (1, 4, 1))], axis=2)  # (K, 16, 8)
+    lo, hi = _arm_limits(arms)
+    excess = np.max(np.maximum(lo - cmd, 0) + np.maximum(cmd - hi, 0), axis=2)
+    excess = np.where(np.isfinite(excess), excess, np.inf)
+    return cmd, excess <= tol, excess.reshape(K, 16)
+
+
+def _refill_commands(Q: np.ndarray, P: np.ndarray, missing: np.ndarray, robot: Robot, tol: float) -> None:
+    """Frames with arm joints out of view: the stand-in poses' angle sets, the one nearest the frame
+    before (in place)."""
+    arms = _arms(robot)
+    lo, hi = _arm_limits(arms)
+    arm_joints = {TRACKED.index(f"{s}_{n}") for s in "lr" for n in ("shoulder", "elbow", "wrist")}
+    for t in np.flatnonzero(missing[:, sorted(arm_joints)].any(axis=1)):
+        if not np.isfinite(P[t]).all():
+            continue
+        cmd, valid, excess = candidate_commands(P[t][None], arms, robot, tol)
+        ref = Q[t - 1] if t > 0 and np.isfinite(Q[t - 1]).all() else np.nan_to_num(Q[t])
+        c = np.clip(cmd[0], lo, hi)
+        cost = np.linalg.norm(c - ref, axis=1) + 1e3 * ~valid[0]
+        Q[t] = c[int(np.argmin(cost))]
+
+
+def robot_trajectory(res: dict[str, Any], robot: Robot, fps: float = 30.0, which: str = "path"):
+    """:func:`track`'s result -> the robot's ``JointTrajectory`` over the tracked (not lost) frames: the
+    chosen poses retargeted (``full``: legs, torso, head by IK), the arms set to the path's closed-form
+    angles when the result has them. ``which`` = ``path`` or ``best`` (each frame's best candidate)."""
+    from lfdkit.robots.retarget import retarget
+
+    P = res["poses3d" if which == "path" else "best3d"]
+    ok = np.isfinite(P).all(axis=(1, 2))
+    rr = retarget(to_motion(P[ok], fps), robot, mode="full", fps=fps)
+    key = "arm_commands" if which == "path" else "best_arm_commands"
+    if key in res:
+        q = rr.trajectory.positions
+        q[:, [rr.trajectory.joints.index(n) for n in res["arm_joints"]]] = res[key][ok]
+    return rr.trajectory
 
 
 def _fill_missing(

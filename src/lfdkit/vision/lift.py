@@ -231,10 +231,16 @@ def forearm_cost(cands: np.ndarray, names: list[str], body: BodyProportions, wei
 def smoothest_path(
     cands: list[np.ndarray], m: int = 10, unary: list[np.ndarray] | None = None
 ) -> tuple[np.ndarray, list[int]]:
-    """Forward search over per-frame candidates (list of (K_t, J, 3)): keep the ``m`` partial paths with the
-    smallest sum of Euclidean distances between consecutive poses (plus, when given, each chosen
-    candidate's ``unary`` cost, list of (K_t,)); a frame is committed once all kept paths agree on it.
-    Returns the chosen index per frame (T,) and the commit frame of each frame."""
+    """Forward search over per-frame candidates (list of (K_t, ...), e.g. 3-D poses or motor commands): keep
+    the ``m`` partial paths with the smallest sum of Euclidean distances between consecutive candidates
+    (plus, when given, each chosen candidate's ``unary`` cost, list of (K_t,)); a frame is committed once
+    all kept paths agree on it. Returns the chosen index per frame (T,) and the commit frame of each frame.
+
+    Beyond the paper: of the partial paths that reach the same candidate only the cheapest is kept (the
+    rest cannot do better from there on), so the ``m`` paths end at ``m`` different candidates. Without
+    this, paths differing only early on filled the beam and it lost the better ones (measured: the
+    arm commands of a 45-frame wave took a path 1.5 % rougher than each frame's best candidate alone);
+    with ``m`` >= the candidates per frame the search is exact (Viterbi)."""
     if m < 1:
         raise InvalidArgument(f"need at least one path, got {m}")
     T = len(cands)
@@ -247,12 +253,13 @@ def smoothest_path(
         return np.nan_to_num(c.reshape(len(c), -1))
 
     for t in range(1, T):
-        prev, cur = flat(cands[t - 1]), flat(cands[t])
-        D = np.sqrt(((prev[:, None] - cur[None]) ** 2).sum(-1))  # (K_{t-1}, K_t)
-        D = D + np.asarray(U[t], float)[None]
-        tot = np.array([c for c, _ in paths])[:, None] + D[[p[-1] for _, p in paths]]  # (paths, K_t)
-        best = np.argsort(tot, axis=None, kind="stable")[:m]  # path-major order on ties
-        paths = [(float(tot.flat[b]), paths[b // tot.shape[1]][1] + [int(b % tot.shape[1])]) for b in best]
+        prev, cur = flat(cands[t - 1])[[p[-1] for _, p in paths]], flat(cands[t])
+        D = np.sqrt(((prev[:, None] - cur[None]) ** 2).sum(-1))  # (paths, K_t): from each path's last pose
+        tot = np.array([c for c, _ in paths])[:, None] + D + np.asarray(U[t], float)[None]
+        src = np.argmin(tot, axis=0)  # paths meeting at a candidate: only the cheapest has a future
+        end = tot[src, np.arange(tot.shape[1])]
+        best = np.argsort(end, kind="stable")[:m]
+        paths = [(float(end[k]), paths[src[k]][1] + [int(k)]) for k in best]
         while committed < t and len({p[committed] for _, p in paths}) == 1:
             commit_at[committed] = t
             committed += 1
