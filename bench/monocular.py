@@ -75,14 +75,19 @@ def main() -> None:
         fovy = float(truth["fovy"])
         robot = robots["hoap2"]
         track(frames[:3], suit, body=body, fovy=fovy, robot=robot)  # warm-up (FFT plans, imports)
-        t0 = time.perf_counter()
-        res = track(frames, suit, body=body, fovy=fovy, robot=robot)
-        robot_trajectory(res, robot, 30.0)  # the commands: part of the end-to-end time
-        wall = time.perf_counter() - t0
+        walls, tracking = [], []
+        for _ in range(3):  # the median of 3 runs: the shared machine is noisy
+            t0 = time.perf_counter()
+            res = track(frames, suit, body=body, fovy=fovy, robot=robot)
+            robot_trajectory(res, robot, 30.0)  # the commands: part of the end-to-end time
+            walls.append(time.perf_counter() - t0)
+            tracking.append(res["wall_s"])
+        wall = float(np.median(walls))
         row = {"frames": len(frames), "camera_distance_m": dist, "lost_frames": len(res["lost"]), "candidates_per_frame": res["candidates_per_frame"],
                "mpjpe_m": round(mpjpe(res["poses3d"], cam), 4), "mpjpe_best_candidate_m": round(mpjpe(res["best3d"], cam), 4),
                "pck_2d": round(float(np.nanmean(np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2) < 12.0)), 4),
-               "fps_end_to_end": round(len(frames) / wall, 1), "fps_tracking_only": round(len(frames) / res["wall_s"], 1)}  # fmt: skip
+               "fps_end_to_end": round(len(frames) / wall, 1), "fps_end_to_end_range": [round(len(frames) / max(walls), 1), round(len(frames) / min(walls), 1)],
+               "fps_tracking_only": round(len(frames) / float(np.median(tracking)), 1)}  # fmt: skip
         for name, rb in robots.items():
             rk = res if name == "hoap2" else track(frames, suit, body=body, fovy=fovy, robot=rb)
             q, qb = (robot_trajectory(rk, rb, 30.0, which=w).positions for w in ("path", "best"))

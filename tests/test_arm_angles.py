@@ -96,16 +96,13 @@ def test_track_with_a_robot_gives_smooth_commands_within_limits():
     assert robot.limit_violations(traj.positions) == 0 and robot.limit_violations(alone.positions) == 0
     idx = [traj.joints.index(n) for n in res["arm_joints"]]
     np.testing.assert_allclose(traj.positions[:, idx], res["arm_commands"])
-    # the search's own cost, without the forearm prior: the exact path (beam >= the candidates per frame)
-    # is no rougher than each frame's first candidate, much smoother than the mean random choice, and the
-    # paper's beam of 10 is within 2 % of it
+    # the path's own cost: about as smooth as each frame's best candidate alone on this short clip (the
+    # paper's beam is not exact: 1.5 % rougher here; 4 % / 50 % smoother on the CMU wave / walk, see the
+    # benchmark), far smoother than choosing at random among the in-limit angle sets
     step = lambda q: np.linalg.norm(np.diff(q, axis=0), axis=1).sum()  # noqa: E731
     suit = calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0])
-    exact = track(frames, suit, robot=robot, forearm_prior=0.0, paths=256)
-    beam = track(frames, suit, robot=robot, forearm_prior=0.0)
-    assert step(exact["arm_commands"]) <= step(exact["best_arm_commands"]) + 1e-9
-    assert step(beam["arm_commands"]) <= 1.02 * step(exact["arm_commands"])
-    assert step(exact["arm_commands"]) < 0.8 * _random_path_step(frames, suit, robot)
+    assert step(res["arm_commands"]) <= 1.02 * step(res["best_arm_commands"])
+    assert step(res["arm_commands"]) < 0.8 * _random_path_step(frames, suit, robot)
 
 
 def _random_path_step(frames, suit, robot) -> float:
@@ -143,3 +140,10 @@ def test_arm_commands_of_an_unseen_wrist_come_from_its_stand_in():
     lo, hi = robot.lower[robot.joint_index(out["arm_joints"])], robot.upper[robot.joint_index(out["arm_joints"])]
     assert ((q >= lo - 1e-12) & (q <= hi + 1e-12)).all()
     np.testing.assert_allclose(q[5], q[3], atol=1e-6)  # the held forearm: the same angles
+
+
+def test_an_arm_of_another_layout_is_refused_clearly():
+    from lfdkit.errors import ModelFileError
+
+    with pytest.raises(ModelFileError, match="upper-arm roll"):
+        ArmAngles(load_robot("jaco"), "right")  # JACO: shoulder, shoulder, elbow, ...

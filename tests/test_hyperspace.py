@@ -1,4 +1,4 @@
-"""Paper 001 pipeline (work in progress): training, RANSAC map, INV-Tr, reproduction, persistence."""
+"""Paper 001 pipeline: training, RANSAC map, INV-Tr, reproduction, persistence."""
 
 from __future__ import annotations
 

@@ -263,6 +263,7 @@ def test_cli_render_calibrate_imitate(tmp_path):
                  "--truth", str(tmp_path / "t2.npz"), "--size", "200x160"]) == 0  # fmt: skip
     assert main(args[:2] + [str(tmp_path / "big.mp4")] + args[3:]) == 2
     assert main(args[:2] + [str(tmp_path / "none.mp4")] + args[3:]) == 2
+    assert main(args + ["--limit-tolerance", "-1"]) == 2
 
 
 def test_joints_past_the_frame_edge_are_reported_not_invented(tmp_path):

@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--joints", help="joints.json: the joints clicked in those frames (calibrates the joint offsets)")
     q.add_argument("--out", required=True, help="suit.json")
     q.set_defaults(func=_calibrate)
-    q = s.add_parser("imitate", help="track a suit video and retarget it to a humanoid")
+    q = s.add_parser("imitate", help="track a suit video and turn it into a humanoid's joint commands")
     q.add_argument("video")
     q.add_argument("--suit", required=True)
     q.add_argument("--robot", required=True, help="hoap2 or nao")
@@ -44,6 +44,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="2-D poses per frame: the map peaks + N-1 samples (measured: sampling raised MPJPE on the CMU clips)")
     q.add_argument("--smooth", type=float, default=1.0, help="temporal smoothing of the 2-D joints (frames, 0 = off)")
     q.add_argument("--paths", type=int, default=10, help="partial paths kept by the smoothest-path search")
+    q.add_argument("--limit-tolerance", type=float, default=0.1,
+                   help="rad by which a robot angle set may exceed a joint limit before it is pruned (then clipped)")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it (.mp4)")
     q.add_argument("--report")
@@ -193,7 +195,7 @@ def _imitate(args: argparse.Namespace) -> int:
         cam = truth_in_camera(truth)
         body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])  # the subject, measured once
     res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths,
-                smooth=args.smooth, robot=robot, seed=args.seed)  # fmt: skip
+                smooth=args.smooth, robot=robot, limit_tolerance=args.limit_tolerance, seed=args.seed)  # fmt: skip
     traj = robot_trajectory(res, robot, 30.0)
     traj.meta.update(system="monocular", lost_frames=res["lost"])
     traj.save(args.out)

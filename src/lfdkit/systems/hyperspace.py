@@ -1,8 +1,5 @@
-"""Paper 001: latent hyperspace for human-robot collaboration (work in progress, see issue 6).
-
-Status: the training, mapping and reproduction pipeline below runs end to end; its errors are far
-from the paper's (ERROR_Traj about 0.2-0.3 m on procedural actions against the paper's 0.04-0.09 m)
-and there is no CLI, HRC scene or benchmark yet.
+"""Paper 001: latent hyperspace for human-robot collaboration (CLI ``lfdkit hyperspace fit|imitate``,
+scenes in :mod:`lfdkit.systems.hrc`, results in docs/hyperspace.md and ``bench/hyperspace_tables.py``).
 
 1. training actions: human arm demonstrations and the robot's poses for the same frames from
    kinesthetic pairing (``arm`` retargeting) (:func:`paired_actions`);

@@ -236,11 +236,10 @@ def smoothest_path(
     (plus, when given, each chosen candidate's ``unary`` cost, list of (K_t,)); a frame is committed once
     all kept paths agree on it. Returns the chosen index per frame (T,) and the commit frame of each frame.
 
-    Beyond the paper: of the partial paths that reach the same candidate only the cheapest is kept (the
-    rest cannot do better from there on), so the ``m`` paths end at ``m`` different candidates. Without
-    this, paths differing only early on filled the beam and it lost the better ones (measured: the
-    arm commands of a 45-frame wave took a path 1.5 % rougher than each frame's best candidate alone);
-    with ``m`` >= the candidates per frame the search is exact (Viterbi)."""
+    As the paper, partial paths that meet at a candidate are all kept (tried: keeping only the cheapest,
+    which makes the search exact when ``m`` >= the candidates per frame — lower path cost, but MPJPE on the
+    CMU wave / walk 0.073 / 0.078 m instead of 0.064 / 0.074 over 3-D poses, 0.070 / 0.076 instead of
+    0.070 / 0.075 over HOAP-2 commands: the paper's beam holds on to its early sign choices)."""
     if m < 1:
         raise InvalidArgument(f"need at least one path, got {m}")
     T = len(cands)
@@ -256,10 +255,8 @@ def smoothest_path(
         prev, cur = flat(cands[t - 1])[[p[-1] for _, p in paths]], flat(cands[t])
         D = np.sqrt(((prev[:, None] - cur[None]) ** 2).sum(-1))  # (paths, K_t): from each path's last pose
         tot = np.array([c for c, _ in paths])[:, None] + D + np.asarray(U[t], float)[None]
-        src = np.argmin(tot, axis=0)  # paths meeting at a candidate: only the cheapest has a future
-        end = tot[src, np.arange(tot.shape[1])]
-        best = np.argsort(end, kind="stable")[:m]
-        paths = [(float(end[k]), paths[src[k]][1] + [int(k)]) for k in best]
+        best = np.argsort(tot, axis=None, kind="stable")[:m]  # path-major order on ties
+        paths = [(float(tot.flat[b]), paths[b // tot.shape[1]][1] + [int(b % tot.shape[1])]) for b in best]
         while committed < t and len({p[committed] for _, p in paths}) == 1:
             commit_at[committed] = t
             committed += 1
