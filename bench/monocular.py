@@ -10,7 +10,8 @@ candidate alone) and its ablation (no joint offsets, no smoothing, no leg depth,
 8 sampled 2-D candidates), PCK 2-D (within 5 % of the image height), and per robot (HOAP-2, NAO) the
 path over the closed-form arm angle sets within the joint limits: angle sets per frame after pruning,
 joint-limit violations, smoothness (mean joint step) of the path and of each frame's best candidate
-alone; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison. Usage: ``python bench/monocular.py [--out FILE]``.
+alone; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison, and
+for the walk the MPJPE when the suit is calibrated on another recording of the same subject (35_02). Usage: ``python bench/monocular.py [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ def main() -> None:
     out = {"benchmark": "monocular", "machine": machine(), "size": "320x240",
            "goal": {"fps": 60, "mpjpe_m": 0.05, "joint_limit_violations": 0}, "paper_fps": 17, "clips": {}}  # fmt: skip
     clips = {"141_16_wave": CMU / "bvh/141_16.bvh", "35_01_walk": CMU / "asfamc/35/35_01.amc"}
+    same_subject = {"35_01_walk": CMU / "asfamc/35/35_02.amc"}  # another recording of the same person
     robots = {n: load_robot(n) for n in ("hoap2", "nao")}
     ex = resample(synth("exercise", 0), 30.0)
     rc = SuitRenderer(ex, size=(320, 240), seed=1)
@@ -120,6 +122,16 @@ def main() -> None:
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
             mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4)
+        if label in same_subject:  # calibrated on the same person's other recording, same camera
+            mc = resample(load_motion(same_subject[label]), 30.0)
+            rs = SuitRenderer(mc, camera=Camera(distance=dist), size=(320, 240), seed=1)
+            si = [int(i) for i in np.linspace(0, mc.n_frames - 1, 12)]
+            sf, sl = rs.render(si, labels=True)
+            own = calibrate(sf, sl, joints2d=rs.truth()["joints2d"][si])
+            row["mpjpe_m_calibrated_on_same_subject"] = {
+                "recording": same_subject[label].name,
+                "mpjpe_m": round(mpjpe(track(frames, own, body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4),
+            }
         out["clips"][label] = row
         print(label, row, file=sys.stderr, flush=True)
     emit(out, a.out)
