@@ -96,6 +96,13 @@ def test_track_with_a_robot_gives_smooth_commands_within_limits():
     assert robot.limit_violations(traj.positions) == 0 and robot.limit_violations(alone.positions) == 0
     idx = [traj.joints.index(n) for n in res["arm_joints"]]
     np.testing.assert_allclose(traj.positions[:, idx], res["arm_commands"])
+    # the person waves with the right hand (above the left in most frames): so does the robot, not mirrored
+    J = r.truth()["joints3d"]
+    person = J[:, TRACKED.index("r_wrist"), 2] > J[:, TRACKED.index("l_wrist"), 2] + 0.1
+    q = np.tile(robot.neutral, (traj.n_frames, 1))
+    q[:, robot.joint_index(traj.joints)] = traj.positions
+    W = robot.fk(q, ["r_wrist", "l_wrist"])
+    assert person.mean() > 0.5 and (W[person, 0, 2] > W[person, 1, 2]).mean() > 0.9
     # the path's own cost: about as smooth as each frame's best candidate alone on this short clip (the
     # paper's beam is not exact: 1.5 % rougher here; 4 % / 50 % smoother on the CMU wave / walk, see the
     # benchmark), far smoother than choosing at random among the in-limit angle sets

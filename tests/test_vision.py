@@ -252,7 +252,7 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert main(args + ["--overlay", str(tmp_path / "o.mp4")]) == 0
     import imageio.v2 as imageio
 
-    assert imageio.get_reader(tmp_path / "o.mp4").get_data(0).shape == (120, 160, 3)
+    assert imageio.get_reader(tmp_path / "o.mp4").get_data(0).shape == (120, 320, 3)  # the video | the robot
     m = json.loads((tmp_path / "r.json").read_text())["metrics"]
     assert m["frames"] == 40 and m["lost_frames"] == 0 and m["joint_limit_violations"] == 0
     assert m["joints_out_of_view"] == 0 and m["frames_with_joints_out_of_view"] == 0

@@ -210,7 +210,7 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitRenderer, calibrate
     from lfdkit.vision.render import TRACKED
-    from lfdkit.viz.vision_plots import overlay_frames
+    from lfdkit.viz.vision_plots import overlay_with_robot
 
     d = out / "monocular"
     d.mkdir(parents=True, exist_ok=True)
@@ -229,7 +229,7 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     cam = truth_in_camera(truth)
     traj = robot_trajectory(res, robot, 30.0)
     traj.save(d / "hoap2.npz")
-    write_video(overlay_frames(frames, res["poses2d"], TRACKED), d / "overlay.mp4", 30.0)
+    write_video(overlay_with_robot(frames, res["poses2d"], TRACKED, robot, traj), d / "overlay.mp4", 30.0)
     metrics = {
         "frames": len(frames),
         "fps": len(frames) / res["wall_s"],

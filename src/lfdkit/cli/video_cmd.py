@@ -47,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--limit-tolerance", type=float, default=0.1,
                    help="rad by which a robot angle set may exceed a joint limit before it is pruned (then clipped)")
     q.add_argument("--seed", type=int, default=0)
-    q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it (.mp4)")
+    q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it, the robot beside it (.mp4)")
     q.add_argument("--report")
     q.set_defaults(func=_imitate)
 
@@ -201,9 +201,9 @@ def _imitate(args: argparse.Namespace) -> int:
     traj.save(args.out)
     if args.overlay:
         from lfdkit.robots.sim import write_video
-        from lfdkit.viz.vision_plots import overlay_frames
+        from lfdkit.viz.vision_plots import overlay_with_robot
 
-        write_video(overlay_frames(np.array(frames), res["poses2d"], TRACKED), args.overlay, 30.0)
+        write_video(overlay_with_robot(np.array(frames), res["poses2d"], TRACKED, robot, traj), args.overlay, 30.0)
     q = traj.positions
     metrics = {
         "frames": len(frames),

@@ -109,8 +109,10 @@ def render_trajectory(
     size: tuple[int, int] = (320, 240),
     camera_distance: float | None = None,
     follow: str | None = None,
+    azimuth: float = 135.0,
 ) -> np.ndarray:
-    """RGB frames (T, H, W, 3) of a kinematic replay (``traj``) or of recorded ``qpos`` (T, nq)."""
+    """RGB frames (T, H, W, 3) of a kinematic replay (``traj``) or of recorded ``qpos`` (T, nq); the camera
+    at ``azimuth`` degrees (MuJoCo's free camera: 180 = facing a robot whose forward is +x)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     m = robot.model
     d = mujoco.MjData(m)
@@ -140,7 +142,7 @@ def render_trajectory(
     robot.forward(robot.neutral)
     height = float(max(robot.data.xpos[1:, 2].max(), 0.3))
     cam.distance = camera_distance or (3.0 if robot.floating else 1.8) * height
-    cam.azimuth, cam.elevation = 135.0, -15.0
+    cam.azimuth, cam.elevation = float(azimuth), -15.0
     frames = np.empty((len(qpos), h, w, 3), dtype=np.uint8)
     body = None
     if follow is not None:

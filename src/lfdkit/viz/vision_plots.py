@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 
 from lfdkit.viz._figure import save_figure  # noqa: E402
 
-__all__ = ["plot_detection", "plot_candidates3d", "overlay_frames"]
+__all__ = ["plot_detection", "plot_candidates3d", "overlay_frames", "overlay_with_robot"]
 
 _EDGES = [("head", "neck"), ("neck", "l_shoulder"), ("neck", "r_shoulder"), ("l_shoulder", "l_elbow"),
           ("l_elbow", "l_wrist"), ("r_shoulder", "r_elbow"), ("r_elbow", "r_wrist"), ("neck", "l_hip"),
@@ -71,12 +71,33 @@ def overlay_frames(frames: np.ndarray, poses2d: np.ndarray, names: list[str]) ->
     out = np.array(frames, copy=True)
     i = {n: k for k, n in enumerate(names)}
     for t, p in enumerate(poses2d):
-        if not np.isfinite(p).all():
-            continue
         for a, b in _EDGES:
+            if not (np.isfinite(p[i[a]]).all() and np.isfinite(p[i[b]]).all()):  # lost frame, joint out of view
+                continue
             (x0, y0), (x1, y1) = p[i[a]], p[i[b]]
             n = int(max(abs(x1 - x0), abs(y1 - y0))) + 1
             xs = np.clip(np.round(np.linspace(x0, x1, n)).astype(int), 0, out.shape[2] - 1)
             ys = np.clip(np.round(np.linspace(y0, y1, n)).astype(int), 0, out.shape[1] - 1)
             out[t, ys, xs] = (255, 40, 40)
     return out
+
+
+def overlay_with_robot(frames: np.ndarray, poses2d: np.ndarray, names: list[str], robot, traj) -> np.ndarray:
+    """:func:`overlay_frames` with the robot performing ``traj`` beside it (facing the viewer, as the person
+    faces the camera), (T, H, 2W, 3) uint8. ``traj`` has one row per tracked frame (``meta["lost_frames"]``
+    are left out); during a lost frame the robot holds its last command."""
+    from lfdkit.robots.sim import render_trajectory, side_by_side
+
+    T, h, w = frames.shape[:3]
+    lost = set(traj.meta.get("lost_frames", []))
+    row = np.cumsum([t not in lost for t in range(T)]) - 1  # the trajectory row shown at each video frame
+    fwd = np.asarray(robot.mapping.get("forward", [1, 0, 0]), float)
+    if traj.base_quat is not None:  # the base turned as the person's pelvis: face the robot's first heading
+        import mujoco
+
+        R = np.empty(9)
+        mujoco.mju_quat2Mat(R, np.asarray(traj.base_quat[0], float))
+        fwd = R.reshape(3, 3) @ fwd
+    azimuth = float(np.degrees(np.arctan2(fwd[1], fwd[0]))) + 180.0  # MuJoCo's camera looks along its azimuth
+    robot_frames = render_trajectory(robot, traj, size=(w, h), azimuth=azimuth)
+    return side_by_side(overlay_frames(frames, poses2d, names), robot_frames[np.clip(row, 0, len(robot_frames) - 1)])
