@@ -244,12 +244,11 @@ def candidate_commands(
                       roll_damping=roll_damping)  # fmt: skip
         per_side.append(q)  # (K, 4, 4)
     ql, qr = per_side
-    K = len(cands)
     cmd = np.concatenate([np.repeat(ql, 4, axis=1), np.tile(qr, (1, 4, 1))], axis=2)  # (K, 16, 8)
     lo, hi = _arm_limits(arms)
     excess = np.max(np.maximum(lo - cmd, 0) + np.maximum(cmd - hi, 0), axis=2)
-    excess = np.where(np.isfinite(excess), excess, np.inf)
-    return cmd, excess <= tol, excess.reshape(K, 16)
+    excess = np.where(np.isfinite(excess), excess, np.inf)  # a joint out of view: no angles
+    return cmd, excess <= tol, excess
 
 
 def _refill_commands(Q: np.ndarray, P: np.ndarray, missing: np.ndarray, robot: Robot, tol: float) -> None:
@@ -272,8 +271,11 @@ def robot_trajectory(res: dict[str, Any], robot: Robot, fps: float = 30.0, which
     """:func:`track`'s result -> the robot's ``JointTrajectory`` over the tracked (not lost) frames: the
     chosen poses retargeted (``full``: legs, torso, head by IK), the arms set to the path's closed-form
     angles when the result has them. ``which`` = ``path`` or ``best`` (each frame's best candidate)."""
+    from lfdkit.errors import InvalidArgument
     from lfdkit.robots.retarget import retarget
 
+    if which not in ("path", "best"):
+        raise InvalidArgument(f"which must be 'path' or 'best', got {which!r}")
     P = res["poses3d" if which == "path" else "best3d"]
     ok = np.isfinite(P).all(axis=(1, 2))
     rr = retarget(to_motion(P[ok], fps), robot, mode="full", fps=fps)
