@@ -264,6 +264,9 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert main(args[:2] + [str(tmp_path / "big.mp4")] + args[3:]) == 2
     assert main(args[:2] + [str(tmp_path / "none.mp4")] + args[3:]) == 2
     assert main(args + ["--limit-tolerance", "-1"]) == 2
+    jaco = list(args)
+    jaco[jaco.index("nao")] = "jaco"  # an arm robot: refused clearly, not a traceback
+    assert main(jaco) == 2
 
 
 def test_joints_past_the_frame_edge_are_reported_not_invented(tmp_path):

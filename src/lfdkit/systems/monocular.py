@@ -208,8 +208,11 @@ def lift_sequence(
 
 
 def _arms(robot: Robot) -> list:
+    from lfdkit.errors import InvalidArgument
     from lfdkit.robots.arm_angles import ArmAngles
 
+    if robot.kind != "humanoid" or not {"left", "right"} <= set(robot.mapping.get("arms", {})):
+        raise InvalidArgument(f"imitating a person from video needs a humanoid with two arms; {robot.name!r} is not one")
     return [ArmAngles(robot, side) for side in ("left", "right")]
 
 
