@@ -5,7 +5,8 @@ Protocols (the paper's two kinds of novel action, section IV-A):
   30 actions), each kind reproduced from a demonstration by another person (seed 999: other height,
   targets and speed);
 * ``held_out_kind``: each kind reproduced by a model trained on the four other kinds.
-Hyperparameters: ``paper`` (alpha = 1, gamma = 2, the default) and ``learned`` (ML-II), new-demonstrator only.
+Hyperparameters: ``paper`` (alpha = 1, gamma = 2, the default) and ``learned`` (ML-II), new-demonstrator only;
+and the ``warp`` map (the RANSAC homography plus a thin-plate-spline warp of its residuals) with the paper's.
 Also the CMU 141_16 wave, and the three HRC scenarios over ``--hrc-seeds`` seeds with the paper model.
 Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--hrc-seeds 20] [--robots jaco nao] [--ik-start JSON] [--out FILE]``
 (``--robots jaco --ik-start "[0, 2.9, 1.5, 0, 1.0, 0]"`` measures the elbow-branch choice, docs/hyperspace.md).
@@ -61,25 +62,26 @@ def main() -> None:
         novel = {k: paired_actions([synth(k, 999)], robot)[0] for k in ARM_ACTIONS}
         every = [x for k in ARM_ACTIONS for x in acts[k]]
         res: dict = {}
-        for hyper in ("paper", "learned"):
+        for hyper, kind in (("paper", "homography"), ("learned", "homography"), ("paper", "warp")):
             t0 = time.perf_counter()
-            hs = Hyperspace(hyper=hyper).fit(every, robot)
+            hs = Hyperspace(hyper=hyper, map_kind=kind).fit(every, robot)
             fit_s = time.perf_counter() - t0
             table = {k: _row(hs, robot, novel[k]) for k in ARM_ACTIONS}
             if CMU.exists():
                 table["cmu_141_16_wave"] = _row(
                     hs, robot, paired_actions([load_motion(CMU / "bvh/141_16.bvh")], robot)[0]
                 )
-            res[f"new_demonstrator_{hyper}"] = {
+            tag = f"new_demonstrator_{hyper}" + ("_warp" if kind == "warp" else "")
+            res[tag] = {
                 "fit_s": round(fit_s, 1),
                 "ransac_inlier_ratio": round(hs.map_.inlier_ratio, 3),
                 "intrinsic_dimension": {k: round(v, 2) for k, v in hs.intrinsic_dim_.items()},
                 "actions": table,
                 "max_error_traj_m": max(r["error_traj_m"] for k, r in table.items() if k in ARM_ACTIONS),
             }
-            print(name, hyper, res[f"new_demonstrator_{hyper}"], file=sys.stderr, flush=True)
-            if hyper == "paper":
-                model = hs
+            print(name, tag, res[tag], file=sys.stderr, flush=True)
+            if (hyper, kind) == ("paper", "homography"):
+                model = hs  # the HRC runs use the paper's model
         if not a.skip_held_out:
             table = {}
             for held in ARM_ACTIONS:

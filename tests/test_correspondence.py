@@ -42,7 +42,7 @@ def test_degenerate_inputs():
     line = np.column_stack([t, 2 * t])
     with pytest.raises(DataError, match="collinear"):
         fit_latent_map(line, np.random.default_rng(0).normal(size=(20, 2)))
-    with pytest.raises(InvalidArgument, match="homography' or 'affine"):
+    with pytest.raises(InvalidArgument, match="map kind must be one of homography, affine, warp"):
         fit_latent_map(line, line, kind="spline")
     with pytest.raises(DataError, match="two \\(N, q\\) arrays"):
         fit_latent_map(np.zeros((10, 3)), np.zeros((10, 2)))
@@ -74,3 +74,35 @@ def test_intrinsic_dimension():
     assert intrinsic_dimension(flat3) == pytest.approx(3.0, abs=0.6)
     held = np.repeat(helix[:100], 5, axis=0)  # repeated rows do not break it
     assert np.isfinite(intrinsic_dimension(held))
+
+
+def test_warp_follows_a_curved_correspondence():
+    """Two latent spaces related by a homography plus a smooth bend: the homography alone leaves the bend,
+    the warp (homography + thin-plate spline on the inliers) removes most of it on held-out points, and
+    its inverse maps back; the 10 % outliers do not enter the spline."""
+    rng = np.random.default_rng(3)
+    A = rng.uniform(-2, 2, (300, 2))
+    bend = lambda P: 0.4 * np.column_stack([np.sin(P[:, 1]), np.cos(P[:, 0])])  # noqa: E731
+    B = _project(H_TRUE, A) + bend(A)
+    B[:30] += rng.normal(0, 4, (30, 2))
+    hom = fit_latent_map(A[:250], B[:250], threshold=0.6)
+    warp = fit_latent_map(A[:250], B[:250], kind="warp", threshold=0.6, smoothing=1e-3)
+    test = slice(250, 300)
+    e_hom = np.linalg.norm(hom.apply(A[test]) - B[test], axis=1).mean()
+    e_warp = np.linalg.norm(warp.apply(A[test]) - B[test], axis=1).mean()
+    assert e_warp < 0.1 * e_hom and e_warp < 0.02
+    assert len(warp.src) == warp.inliers.sum() and not warp.inliers[:30].any()
+    back = np.linalg.norm(warp.inverse(warp.apply(A[test])) - A[test], axis=1)
+    assert back.mean() < 0.01 and back.max() < 0.05
+
+
+def test_map_kind_and_warp_arguments_are_checked():
+    from lfdkit.latent.correspondence import LatentMap
+
+    A = np.random.default_rng(0).normal(size=(20, 2))
+    with pytest.raises(InvalidArgument, match="map kind"):
+        fit_latent_map(A, A, kind="spline")
+    with pytest.raises(InvalidArgument, match="smoothing"):
+        fit_latent_map(A, A, kind="warp", smoothing=-1.0)
+    with pytest.raises(DataError, match="inlier correspondences"):
+        LatentMap(np.eye(3), "warp", np.ones(20, bool))

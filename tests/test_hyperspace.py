@@ -45,6 +45,30 @@ def test_inv_tr_stays_in_limits_and_round_trips(trained, tmp_path):
     np.testing.assert_allclose(h2.reproduce(acts[0].human)["joints"], hs.reproduce(acts[0].human)["joints"])
 
 
+def test_warp_map_reproduces_better_and_round_trips(trained, tmp_path):
+    """The warp map on the same two latent spaces: lower training residual and ERROR_Traj than the
+    homography; saved and reloaded, the same map."""
+    from lfdkit.latent.correspondence import fit_latent_map
+
+    robot, acts, hs = trained
+    Xa, Xb = hs.human_model_.X_, hs.robot_model_.X_
+    warp = fit_latent_map(Xa, Xb, kind="warp", seed=hs.seed)
+    res = lambda m: np.linalg.norm(m.apply(Xa) - Xb, axis=1)[m.inliers].mean()  # noqa: E731
+    assert res(warp) < 0.5 * res(hs.map_)
+    good = hs.map_
+    err = lambda: np.mean([hs.errors(hs.reproduce(a.human), robot, a.ee_target, a.robot)["error_traj_m"] for a in acts])  # noqa: E731
+    e_hom = err()
+    hs.map_, hs.map_kind = warp, "warp"
+    try:
+        assert err() < e_hom
+        hs.save(tmp_path / "w.npz")
+        h2 = Hyperspace.load(tmp_path / "w.npz")
+        assert h2.map_.kind == "warp"
+        np.testing.assert_allclose(h2.map_.apply(Xa[:30]), warp.apply(Xa[:30]), atol=1e-12)
+    finally:
+        hs.map_, hs.map_kind = good, "homography"
+
+
 def test_bad_input(trained):
     _, _, hs = trained
     with pytest.raises(DataError, match=r"\(T, 9\)"):

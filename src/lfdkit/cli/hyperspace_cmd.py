@@ -23,7 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="paper",
         help="paper: RBF alpha=1, gamma=2 fixed (generalises better to new demonstrators, see docs/hyperspace.md)",
     )
-    q.add_argument("--map", dest="map_kind", choices=("homography", "affine"), default="homography")
+    q.add_argument("--map", dest="map_kind", choices=("homography", "affine", "warp"), default="homography",
+                   help="actor -> robot latent map: the paper's RANSAC homography, affine, or the homography plus a "
+                   "thin-plate-spline warp of its residuals (lower ERROR_Traj, docs/hyperspace.md)")
     q.add_argument("--ransac-threshold", type=float)
     q.add_argument("--ransac-trials", type=int, default=1000)
     q.add_argument("--grid-steps", type=int, default=6, help="INV-Tr values per joint")

@@ -3,6 +3,11 @@ maximum-likelihood intrinsic dimension (Levina & Bickel 2004).
 
 The homography / affine map is estimated by scikit-learn's ``RANSACRegressor`` around a small
 direct-linear-transform estimator written here (scikit-learn has none for projective maps).
+
+``warp`` (beyond the paper): the RANSAC homography plus a smoothed thin-plate-spline warp of its
+residuals on the inliers (scipy's ``RBFInterpolator``). Two GPLVM latent spaces learned separately are
+not related by a homography in general: on the paper's 30 procedural actions the homography leaves a
+mean residual of 0.7-0.8 latent units (latent std ~2.1) on the training correspondences themselves.
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ import numpy as np
 
 from lfdkit.errors import DataError, InvalidArgument
 
-__all__ = ["LatentMap", "fit_latent_map", "intrinsic_dimension"]
+__all__ = ["LatentMap", "MAP_KINDS", "fit_latent_map", "intrinsic_dimension"]
 
 
 def _dlt_class():
@@ -76,18 +81,56 @@ def _apply(H: np.ndarray, P: np.ndarray) -> np.ndarray:
     return Ph[:, :-1] / w
 
 
-class LatentMap:
-    """A fitted map ``T`` between two q-D latent spaces: ``apply(X)`` (M, q) -> (M, q); ``H`` is (q+1, q+1)."""
+MAP_KINDS = ("homography", "affine", "warp")
 
-    def __init__(self, H: np.ndarray, kind: str, inliers: np.ndarray) -> None:
+
+class LatentMap:
+    """A fitted map ``T`` between two q-D latent spaces: ``apply(X)`` (M, q) -> (M, q), ``inverse(X)`` back;
+    ``H`` is the (q+1, q+1) homography / affine part. A ``warp`` also holds its inlier correspondences
+    ``src`` (N, q), ``dst`` (N, q) and the thin-plate spline's ``smoothing``, from which the residual
+    warps (forward and inverse) are rebuilt deterministically."""
+
+    def __init__(
+        self,
+        H: np.ndarray,
+        kind: str,
+        inliers: np.ndarray,
+        src: np.ndarray | None = None,
+        dst: np.ndarray | None = None,
+        smoothing: float = 0.03,
+    ) -> None:
         self.H, self.kind, self.inliers = np.asarray(H, float), kind, np.asarray(inliers, bool)
+        self.src = None if src is None else np.asarray(src, float)
+        self.dst = None if dst is None else np.asarray(dst, float)
+        self.smoothing = float(smoothing)
+        if kind == "warp" and (self.src is None or self.dst is None or self.src.shape != self.dst.shape):
+            raise DataError("a warp map needs its inlier correspondences src and dst of one shape")
+        self._fwd = self._inv = None
 
     @property
     def inlier_ratio(self) -> float:
         return float(self.inliers.mean()) if self.inliers.size else 0.0
 
+    def _warps(self):
+        if self._fwd is None:
+            from scipy.interpolate import RBFInterpolator
+
+            kw = {"kernel": "thin_plate_spline", "smoothing": self.smoothing}
+            self._fwd = RBFInterpolator(self.src, self.dst - _apply(self.H, self.src), **kw)
+            back = _apply(np.linalg.inv(self.H), self.dst)
+            self._inv = RBFInterpolator(self.dst, self.src - back, **kw)
+        return self._fwd, self._inv
+
     def apply(self, X: np.ndarray) -> np.ndarray:
-        return _apply(self.H, np.atleast_2d(np.asarray(X, float)))
+        X = np.atleast_2d(np.asarray(X, float))
+        Y = _apply(self.H, X)
+        return Y + self._warps()[0](X) if self.kind == "warp" else Y
+
+    def inverse(self, X: np.ndarray) -> np.ndarray:
+        """Target-space points (M, q) -> source-space points (the warp's inverse is fitted the same way)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        Y = _apply(np.linalg.inv(self.H), X)
+        return Y + self._warps()[1](X) if self.kind == "warp" else Y
 
 
 def fit_latent_map(
@@ -97,23 +140,29 @@ def fit_latent_map(
     kind: str = "homography",
     threshold: float | None = None,
     max_trials: int = 1000,
+    smoothing: float = 0.03,
     seed: int = 0,
 ) -> LatentMap:
     """RANSAC estimate of the map from latent points ``Xa`` (N, q) to their correspondents ``Xb`` (N, q)
     (q = 2 in the paper: a 3x3 homography).
 
-    threshold : inlier distance in ``Xb`` units (default: the median absolute deviation of ``Xb``, as
-        scikit-learn does); max_trials : RANSAC iterations.
+    kind : ``homography`` (the paper), ``affine`` or ``warp`` (the homography plus a thin-plate-spline
+        warp of its residuals on the inliers, ``smoothing`` its regularisation); threshold : inlier
+        distance in ``Xb`` units (default: the median absolute deviation of ``Xb``, as scikit-learn does);
+        max_trials : RANSAC iterations.
     """
     from sklearn.linear_model import RANSACRegressor
 
-    if kind not in ("homography", "affine"):
-        raise InvalidArgument(f"map kind must be 'homography' or 'affine', got {kind!r}")
+    if kind not in MAP_KINDS:
+        raise InvalidArgument(f"map kind must be one of {', '.join(MAP_KINDS)}, got {kind!r}")
+    if not smoothing >= 0:
+        raise InvalidArgument(f"warp smoothing must be >= 0, got {smoothing}")
+    base = "affine" if kind == "affine" else "homography"
     Xa, Xb = np.asarray(Xa, float), np.asarray(Xb, float)
     if Xa.ndim != 2 or Xa.shape[1] < 1 or Xa.shape != Xb.shape:
         raise DataError(f"need two (N, q) arrays of corresponding latent points, got {Xa.shape} and {Xb.shape}")
     q = Xa.shape[1]
-    need = q + 2 if kind == "homography" else q + 1
+    need = q + 2 if base == "homography" else q + 1
     if len(Xa) < need:
         raise DataError(f"a {kind} needs at least {need} correspondences, got {len(Xa)}")
     for name, P in (("source", Xa), ("target", Xb)):
@@ -123,7 +172,7 @@ def fit_latent_map(
             what = "collinear" if q == 2 else "degenerate (they lie in a lower-dimensional subspace)"
             raise DataError(f"the {name} latent points are {what} (or all equal): a {kind} is not determined")
     r = RANSACRegressor(
-        _dlt_class()(kind),
+        _dlt_class()(base),
         min_samples=need,
         residual_threshold=threshold,
         max_trials=max_trials,
@@ -134,7 +183,11 @@ def fit_latent_map(
         r.fit(Xa, Xb)
     except ValueError as e:
         raise DataError(f"RANSAC found no consistent {kind}: {e}") from None
-    return LatentMap(r.estimator_.H_, kind, r.inlier_mask_)
+    if kind != "warp":
+        return LatentMap(r.estimator_.H_, kind, r.inlier_mask_)
+    inl = r.inlier_mask_
+    src, idx = np.unique(Xa[inl], axis=0, return_index=True)  # a thin-plate spline needs distinct centres
+    return LatentMap(r.estimator_.H_, kind, inl, src, Xb[inl][idx], smoothing)
 
 
 def intrinsic_dimension(Y: np.ndarray, k: int = 10) -> float:

@@ -35,6 +35,7 @@ _PARAMS = (
     "latent_dim",
     "hyper",
     "map_kind",
+    "warp_smoothing",
     "ransac_threshold",
     "ransac_trials",
     "grid_steps",
@@ -96,7 +97,9 @@ class Hyperspace:
         Levina-Bickel intrinsic-dimension estimate of each agent's data as ``intrinsic_dim_``)
     hyper : "learned" (ML-II kernel hyperparameters) or "paper" (alpha = 1, gamma = 2 fixed: RBF variance 1,
         lengthscale 1/sqrt(2); the noise is still learned)
-    map_kind : "homography" or "affine"; ransac_threshold, ransac_trials : RANSAC settings
+    map_kind : "homography" (the paper), "affine" or "warp" (the homography plus a thin-plate-spline
+        warp of its residuals, ``warp_smoothing`` its regularisation: see
+        :func:`lfdkit.latent.correspondence.fit_latent_map`); ransac_threshold, ransac_trials : RANSAC settings
     grid_steps : values per joint in the INV-Tr grid (within the joint limits)
     max_frames : the GPLVMs are fitted on at most this many evenly spaced training frames (exact GPs
         cost O(N^3); thirty 3-s actions at 30 Hz are 2700 frames)
@@ -112,6 +115,7 @@ class Hyperspace:
         latent_dim: int = 2,
         hyper: str = "paper",
         map_kind: str = "homography",
+        warp_smoothing: float = 0.03,
         ransac_threshold: float | None = None,
         ransac_trials: int = 1000,
         grid_steps: int = 6,
@@ -126,7 +130,11 @@ class Hyperspace:
         if not 1 <= int(latent_dim) <= 8:
             raise InvalidArgument(f"latent_dim must be 1..8, got {latent_dim}")
         self.latent_dim = int(latent_dim)
-        self.hyper, self.map_kind = hyper, map_kind
+        from lfdkit.latent.correspondence import MAP_KINDS
+
+        if map_kind not in MAP_KINDS or not warp_smoothing >= 0:
+            raise InvalidArgument(f"need map_kind in {MAP_KINDS} and warp_smoothing >= 0, got {map_kind!r}, {warp_smoothing}")
+        self.hyper, self.map_kind, self.warp_smoothing = hyper, map_kind, float(warp_smoothing)
         self.ransac_threshold, self.ransac_trials = ransac_threshold, ransac_trials
         self.grid_steps, self.max_iter, self.seed = grid_steps, max_iter, seed
         self.max_frames = max_frames
@@ -178,6 +186,7 @@ class Hyperspace:
             kind=self.map_kind,
             threshold=self.ransac_threshold,
             max_trials=self.ransac_trials,
+            smoothing=self.warp_smoothing,
             seed=self.seed,
         )
         self._build_inv_tr(robot, idx)
@@ -263,9 +272,7 @@ class Hyperspace:
 
     def map_inverse(self, X_robot: np.ndarray) -> np.ndarray:
         """Robot latent points (M, Q) -> actor latent points through the inverse of T."""
-        from lfdkit.latent.correspondence import _apply
-
-        return _apply(np.linalg.inv(self.map_.H), np.atleast_2d(np.asarray(X_robot, float)))
+        return self.map_.inverse(X_robot)
 
     def check_robot(self, robot: Robot) -> None:
         if robot.name != self.robot_:
@@ -298,6 +305,7 @@ class Hyperspace:
         arrays: dict[str, np.ndarray] = {
             "H": self.map_.H,
             "inliers": self.map_.inliers,
+            **({"warp_src": self.map_.src, "warp_dst": self.map_.dst} if self.map_.kind == "warp" else {}),
             "grid_q": self.grid_q_,
             "grid_x": self.grid_x_,
             "lower": self.lower_,
@@ -330,11 +338,12 @@ class Hyperspace:
 
         a, meta = load_model(path, MODEL_KIND)
         try:
-            h = cls(**{k: meta[k] for k in _PARAMS})
+            h = cls(**{k: meta[k] for k in _PARAMS if k != "warp_smoothing" or k in meta})  # files before the warp
             for tag in ("human", "robot"):
                 sub = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith(f"{tag}/")}
                 setattr(h, f"{tag}_model_", GPLVM._from_state(sub, meta[f"{tag}_model"]))
-            h.map_ = LatentMap(a["H"], meta["map_kind"], a["inliers"])
+            warp = (a["warp_src"], a["warp_dst"], h.warp_smoothing) if meta["map_kind"] == "warp" else ()
+            h.map_ = LatentMap(a["H"], meta["map_kind"], a["inliers"], *warp)
             h.grid_q_, h.grid_x_, h.lower_, h.upper_ = a["grid_q"], a["grid_x"], a["lower"], a["upper"]
             h.action_frames_ = a["action_frames"]
             h.hcols_, h.rcols_, h.hconst_, h.rconst_ = a["hcols"], a["rcols"], a["hconst"], a["rconst"]
