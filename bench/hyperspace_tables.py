@@ -83,12 +83,13 @@ def main() -> None:
             if (hyper, kind) == ("paper", "homography"):
                 model = hs  # the HRC runs use the paper's model
         if not a.skip_held_out:
-            table = {}
-            for held in ARM_ACTIONS:
-                hs = Hyperspace().fit([x for k in ARM_ACTIONS if k != held for x in acts[k]], robot)
-                table[held] = _row(hs, robot, novel[held])
-            res["held_out_kind_paper"] = {"actions": table}
-            print(name, "held out", table, file=sys.stderr, flush=True)
+            for kind in ("homography", "warp"):
+                table = {}
+                for held in ARM_ACTIONS:
+                    hs = Hyperspace(map_kind=kind).fit([x for k in ARM_ACTIONS if k != held for x in acts[k]], robot)
+                    table[held] = _row(hs, robot, novel[held])
+                res["held_out_kind_paper" + ("_warp" if kind == "warp" else "")] = {"actions": table}
+                print(name, "held out", kind, table, file=sys.stderr, flush=True)
         hrc = {}
         for scen in SCENARIOS:
             runs = [run_scenario(model, robot, scen, seed=s)[0] for s in range(a.hrc_seeds)]
