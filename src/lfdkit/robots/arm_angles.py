@@ -11,9 +11,10 @@ Near a straight elbow the upper-arm roll is ill-determined (the forearm barely l
 a pixel of wrist noise turns it by a radian); ``roll_damping`` blends it toward the robot's rest value
 by the elbow bend b, weight b^2 / (b^2 + roll_damping^2), as an IK posture cost would.
 
-Written here rather than taken from an IK library: it is ~20 numpy lines, vectorised over thousands
-of candidates per second (the video path needs 16+ candidates per frame at 60 fps), where an iterative
-solver (:class:`lfdkit.robots.ik.IKSolver`, ~0.5 ms per solve) would cost ~8 ms per frame.
+Written here rather than taken from an IK library: it is ~20 numpy lines, vectorised over a whole
+clip's candidates (measured: 0.31 ms per frame of 16 candidates, both arms, all four sets each), where
+an iterative solver (:class:`lfdkit.robots.ik.IKSolver`, ~0.5 ms per solve) would need ~4 ms per frame
+for the 8 distinct arm poses and would find one set of the four, the one its start leads to.
 """
 
 from __future__ import annotations
