@@ -11,7 +11,8 @@ candidate alone) and its ablation (no joint offsets, no smoothing, no leg depth,
 path over the closed-form arm angle sets within the joint limits: angle sets per frame after pruning,
 joint-limit violations, smoothness (mean joint step) of the path and of each frame's best candidate
 alone; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison, and
-for the walk the MPJPE when the suit is calibrated on another recording of the same subject (35_02). Usage: ``python bench/monocular.py [--out FILE]``.
+for the walk the MPJPE when the suit is calibrated on another recording of the same subject (35_02);
+and the MPJPE with the floor cue (the camera's height and tilt known). Usage: ``python bench/monocular.py [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def main() -> None:
     from lfdkit.robots.retarget import retarget
     from lfdkit.systems.monocular import lift_sequence, mpjpe, robot_trajectory, to_motion, track, truth_in_camera
     from lfdkit.vision import Camera, SuitRenderer, calibrate
-    from lfdkit.vision.lift import BodyProportions
+    from lfdkit.vision.lift import BodyProportions, Floor
     from lfdkit.vision.render import TRACKED, focal_px
 
     out = {"benchmark": "monocular", "machine": machine(), "size": "320x240",
@@ -122,6 +123,10 @@ def main() -> None:
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
             mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4)
+        # the floor cue: the camera's height and tilt known (as a user measures the tripod)
+        rf = track(frames, suit, body=body, fovy=fovy, robot=robot, floor=Floor.from_truth(truth))
+        row["with_floor"] = {"mpjpe_m": round(mpjpe(rf["poses3d"], cam), 4),
+                             "hoap2_smoothness_rad": _step(robot_trajectory(rf, robot, 30.0).positions)}  # fmt: skip
         if label in same_subject:  # calibrated on the same person's other recording, same camera
             mc = resample(load_motion(same_subject[label]), 30.0)
             rs = SuitRenderer(mc, camera=Camera(distance=dist), size=(320, 240), seed=1)

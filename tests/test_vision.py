@@ -264,6 +264,8 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert main(args[:2] + [str(tmp_path / "big.mp4")] + args[3:]) == 2
     assert main(args[:2] + [str(tmp_path / "none.mp4")] + args[3:]) == 2
     assert main(args + ["--limit-tolerance", "-1"]) == 2
+    assert main(args + ["--camera-height", "-1"]) == 2
+    assert main(args + ["--camera-height", "1.0", "--camera-pitch", "0.7"]) == 0  # the renderer's camera
     jaco = list(args)
     jaco[jaco.index("nao")] = "jaco"  # an arm robot: refused clearly, not a traceback
     assert main(jaco) == 2
@@ -334,3 +336,42 @@ def test_frames_without_the_person_are_reported_lost(rendered):
     res = track(seq, suit, candidates=4)
     assert res["lost"] == [2, 3]
     assert np.isnan(res["poses3d"][[2, 3]]).all() and np.isfinite(res["poses3d"][[0, 1, 4, 5]]).all()
+
+
+def test_floor_cue_puts_a_standing_leg_behind_the_hip():
+    """A person 4 m from a level camera 1 m up, the right leg a step behind (knee 8 cm, ankle 20 cm
+    behind the hip, the foot on the floor). The thigh-forward prior puts that knee in front; with the
+    floor known the ankle's height tells the thigh is back. The other leg, under the body, is not moved."""
+    from lfdkit.vision.lift import BodyProportions, Floor, lift
+
+    X = {"head": (0, 0.6, 0), "neck": (0, 0.45, 0), "l_shoulder": (0.18, 0.43, 0), "r_shoulder": (-0.18, 0.43, 0),
+         "l_elbow": (0.2, 0.15, 0), "r_elbow": (-0.2, 0.15, 0), "l_wrist": (0.21, -0.1, 0), "r_wrist": (-0.21, -0.1, 0),
+         "l_hip": (0.1, -0.05, 0), "r_hip": (-0.1, -0.05, 0), "l_knee": (0.1, -0.47, 0.03), "r_knee": (-0.1, -0.462, -0.08),
+         "l_ankle": (0.1, -0.92, 0.0), "r_ankle": (-0.1, -0.92, -0.2)}  # fmt: skip
+    P = np.array([X[n] for n in TRACKED], float) + [0.0, 0.0, -4.0]  # camera coordinates
+    P = np.vstack([P, 0.5 * (P[TRACKED.index("l_hip")] + P[TRACKED.index("r_hip")])])
+    uv = np.column_stack([160 + 290 * P[:-1, 0] / -P[:-1, 2], 120 - 290 * P[:-1, 1] / -P[:-1, 2]])
+    body = BodyProportions.from_points(P[None], TRACKED + ["pelvis"])
+    floor = Floor.from_camera(1.0, 0.0)
+    assert abs(float(floor.height(P[TRACKED.index("r_ankle")])) - 0.08) < 1e-9
+    k, a = TRACKED.index("r_knee"), TRACKED.index("r_ankle")
+    plain, cued = lift(uv, TRACKED, body, 290.0, (160.0, 120.0))[0], lift(uv, TRACKED, body, 290.0, (160.0, 120.0), floor=floor)[0]
+    assert plain[k, 2] - plain[TRACKED.index("r_hip"), 2] > 0.05  # the prior: in front
+    assert np.linalg.norm(cued[k] - P[k]) < 0.02 and np.linalg.norm(cued[a] - P[a]) < 0.02
+    lk = TRACKED.index("l_knee")
+    np.testing.assert_allclose(cued[lk], plain[lk])
+
+
+def test_floor_geometry_and_arguments():
+    from lfdkit.errors import InvalidArgument
+    from lfdkit.vision.lift import Floor
+
+    f = Floor.from_camera(1.5, 10.0)  # tilted down: a point straight ahead at 4 m is 4 sin(10 deg) lower
+    assert abs(float(f.height(np.array([0.0, 0.0, -4.0]))) - (1.5 - 4 * np.sin(np.deg2rad(10)))) < 1e-12
+    R = np.column_stack([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])  # the renderer's level camera: right, up, back
+    g = Floor.from_truth({"cam_R": R, "cam_pos": np.array([0.0, 4.0, 1.2])})
+    np.testing.assert_allclose(g.up, [0.0, 1.0, 0.0]) and abs(g.camera_height_m - 1.2) < 1e-12
+    for bad in (dict(up=np.zeros(3), camera_height_m=1.0), dict(up=np.ones(3), camera_height_m=-1.0),
+                dict(up=np.ones(3), camera_height_m=1.0, tolerance_m=-0.1)):  # fmt: skip
+        with pytest.raises(InvalidArgument):
+            Floor(**bad)

@@ -46,6 +46,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--paths", type=int, default=10, help="partial paths kept by the smoothest-path search")
     q.add_argument("--limit-tolerance", type=float, default=0.1,
                    help="rad by which a robot angle set may exceed a joint limit before it is pruned (then clipped)")
+    q.add_argument("--camera-height", type=float,
+                   help="camera height above the floor (m): lets a standing leg be behind the hip (the floor cue)")
+    q.add_argument("--camera-pitch", type=float, default=0.0, help="camera tilt down (deg), with --camera-height")
+    q.add_argument("--ankle-height", type=float, default=0.08, help="a standing ankle joint above the floor (m)")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it, the robot beside it (.mp4)")
     q.add_argument("--report")
@@ -182,7 +186,7 @@ def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.robots import load_robot
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitModel
-    from lfdkit.vision.lift import BodyProportions
+    from lfdkit.vision.lift import BodyProportions, Floor
     from lfdkit.vision.render import TRACKED
 
     suit = SuitModel.load(args.suit)
@@ -194,8 +198,11 @@ def _imitate(args: argparse.Namespace) -> int:
         fovy = float(truth["fovy"])
         cam = truth_in_camera(truth)
         body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])  # the subject, measured once
-    res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths,
-                smooth=args.smooth, robot=robot, limit_tolerance=args.limit_tolerance, seed=args.seed)  # fmt: skip
+    floor = None
+    if args.camera_height is not None:
+        floor = Floor.from_camera(args.camera_height, args.camera_pitch, ankle_height_m=args.ankle_height)
+    res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths, smooth=args.smooth,
+                robot=robot, limit_tolerance=args.limit_tolerance, floor=floor, seed=args.seed)  # fmt: skip
     traj = robot_trajectory(res, robot, 30.0)
     traj.meta.update(system="monocular", lost_frames=res["lost"])
     traj.save(args.out)

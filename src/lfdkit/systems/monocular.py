@@ -18,7 +18,7 @@ import numpy as np
 from lfdkit.motion.motion import Motion
 from lfdkit.robots.robot import Robot
 from lfdkit.vision.detect import Detector, apply_offsets
-from lfdkit.vision.lift import BodyProportions, forearm_cost, lift, sample_candidates, smoothest_path
+from lfdkit.vision.lift import BodyProportions, Floor, forearm_cost, lift, sample_candidates, smoothest_path
 from lfdkit.vision.render import TRACKED, focal_px
 from lfdkit.vision.suit import SuitModel
 
@@ -43,6 +43,7 @@ def track(
     perspective: bool = True,
     robot: Robot | None = None,
     limit_tolerance: float = 0.1,
+    floor: Floor | None = None,
     seed: int = 0,
 ) -> dict[str, Any]:
     """Track a suit video: ``frames`` iterable of (H, W, 3) images.
@@ -51,7 +52,8 @@ def track(
     calibrated joint offsets -> their 3-D ambiguity sets; the peaks are smoothed over time first (Gaussian,
     ``smooth`` frames, 0 = off; centred, so a frame waits ~3 frames, as the path search's commit does);
     the smoothest path over all candidates (``paths`` kept) with the ``forearm_prior`` weight: over the
-    ``robot``'s arm commands when given (see :func:`lift_sequence`), else over the 3-D poses.
+    ``robot``'s arm commands when given (see :func:`lift_sequence`), else over the 3-D poses. ``floor``
+    (the camera's height and tilt, :class:`lfdkit.vision.lift.Floor`) lets a standing leg be behind the hip.
 
     Returns ``poses3d`` (T, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis along the smoothest path,
     ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice; with a robot
@@ -85,7 +87,7 @@ def track(
         samples.append(apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED))
     out = lift_sequence(samples, body, focal, (w / 2, h / 2), paths=paths, smooth=smooth, leg_depth=leg_depth,
                         forearm_prior=forearm_prior, perspective=perspective, robot=robot,
-                        limit_tolerance=limit_tolerance)  # fmt: skip
+                        limit_tolerance=limit_tolerance, floor=floor)  # fmt: skip
     out.update(lost=lost, wall_s=time.perf_counter() - t0)
     return out
 
@@ -103,6 +105,7 @@ def lift_sequence(
     perspective: bool = True,
     robot: Robot | None = None,
     limit_tolerance: float = 0.1,
+    floor: Floor | None = None,
 ) -> dict[str, Any]:
     """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
     lost) -> the peaks smoothed over time -> 3-D ambiguity sets -> the smoothest path. The second half of
@@ -140,7 +143,8 @@ def lift_sequence(
                 peaks[r] = np.where(np.isnan(seg), np.nan, sm)
         for t in ok:
             samples[t][0] = peaks[t]
-    cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth, perspective=perspective)
+    cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth,
+                                                         perspective=perspective, floor=floor)
                                                    for p in c]) for c in samples]  # fmt: skip
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)

@@ -22,7 +22,7 @@ import numpy as np
 
 from lfdkit.errors import InvalidArgument
 
-__all__ = ["BodyProportions", "BONES", "sample_candidates", "camera_rays", "lift", "forearm_cost", "smoothest_path"]
+__all__ = ["BodyProportions", "Floor", "BONES", "sample_candidates", "camera_rays", "lift", "forearm_cost", "smoothest_path"]
 
 #: (parent, child) bones of the tracked skeleton, in lifting order (the torso first)
 BONES = [
@@ -77,6 +77,48 @@ class BodyProportions:
         return cls(torso, r)
 
 
+@dataclass
+class Floor:
+    """The floor in camera coordinates, for the legs' front/back choice (``lift(..., floor=...)``).
+
+    ``up``: the world's up direction in camera coordinates (3,) (x right, y up, z toward the camera);
+    ``camera_height_m``: the camera above the floor; ``ankle_height_m``: a standing foot's ankle joint
+    above the floor; ``tolerance_m``: how much closer to it the thigh-back solution's ankle must be
+    before it replaces the thigh-forward prior. A standing person often has one leg behind the other
+    (the CMU wave: the right knee 8 cm, the ankle 20 cm behind the hip); the thigh-forward prior then
+    puts that ankle 20 cm too near the camera, which on its pixel's ray also means too high above the
+    floor. The cue is weak (3 px per 20 cm at 4 m), so it needs the camera's height and tilt."""
+
+    up: np.ndarray
+    camera_height_m: float
+    ankle_height_m: float = 0.08
+    tolerance_m: float = 0.02
+
+    def __post_init__(self) -> None:
+        self.up = np.asarray(self.up, float)
+        n = float(np.linalg.norm(self.up)) if self.up.shape == (3,) else 0.0
+        if not (n > 0 and np.isfinite(self.camera_height_m) and self.camera_height_m > 0):
+            raise InvalidArgument(f"a floor needs an up direction (3,) and a camera height > 0, got {self.up}, {self.camera_height_m}")
+        if not (self.ankle_height_m >= 0 and self.tolerance_m >= 0):
+            raise InvalidArgument(f"need ankle_height_m >= 0 and tolerance_m >= 0, got {self.ankle_height_m}, {self.tolerance_m}")
+        self.up = self.up / n
+
+    @classmethod
+    def from_camera(cls, height_m: float, pitch_deg: float = 0.0, **kw) -> Floor:
+        """A level-rolled camera ``height_m`` above the floor, tilted down by ``pitch_deg`` degrees."""
+        t = np.deg2rad(pitch_deg)
+        return cls(np.array([0.0, np.cos(t), np.sin(t)]), float(height_m), **kw)
+
+    @classmethod
+    def from_truth(cls, truth: dict, **kw) -> Floor:
+        """The renderer's camera (``cam_R`` columns right/up/back in the world, ``cam_pos``; world z up)."""
+        return cls(np.asarray(truth["cam_R"]).T @ np.array([0.0, 0.0, 1.0]), float(np.asarray(truth["cam_pos"])[2]), **kw)
+
+    def height(self, P: np.ndarray) -> np.ndarray:
+        """Camera-coordinate points (..., 3) -> their height above the floor (...), metres."""
+        return self.camera_height_m + np.asarray(P, float) @ self.up
+
+
 def sample_candidates(maps: dict[str, np.ndarray], names: list[str], n: int, rng: np.random.Generator) -> np.ndarray:
     """N 2-D poses (N, J, 2) full-resolution pixels: candidate 0 is every map's peak, the rest sampled from
     the maps (with replacement, by inverting the cumulative sum). Joints with empty maps or out of view
@@ -112,18 +154,21 @@ def lift(
     *,
     leg_depth: bool = True,
     perspective: bool = True,
+    floor: Floor | None = None,
 ) -> np.ndarray:
     """One 2-D pose (J, 2) -> its front/back ambiguity set (S, J', 3) in camera coordinates (x right, y up,
     z toward the camera, metres), J' = the names plus ``pelvis`` (mid-hips) last; S = 2^4 arm-sign choices.
     ``leg_depth``: the legs leave the torso plane by the knee-flexion prior (else they stay in it).
     ``perspective``: each limb joint is placed on its pixel's camera ray at the bone's length from its
     parent (the two intersections are the two signs; the nearest point of the ray when the bone looks
-    too long) instead of by scaled-orthographic foreshortening at the torso's depth."""
+    too long) instead of by scaled-orthographic foreshortening at the torso's depth. ``floor`` (perspective
+    only): a leg whose thigh-back solution puts the ankle nearer a standing ankle's height takes it
+    (:class:`Floor`)."""
     plane = _torso_plane(pose2d, names, body, focal, centre)
     if plane is None:
         return np.full((1, len(names) + 1, 3), np.nan)
     if perspective:
-        return _lift_perspective(*plane, body, leg_depth)
+        return _lift_perspective(*plane, body, leg_depth, floor)
     _, P, j = plane
     dz = {}
     for a, b in BONES:
@@ -186,8 +231,9 @@ def _torso_plane(
 
 
 def _lift_perspective(
-    rays: np.ndarray, P: np.ndarray, j: dict[str, int], body: BodyProportions, leg_depth: bool
-) -> np.ndarray:
+    rays: np.ndarray, P: np.ndarray, j: dict[str, int], body: BodyProportions, leg_depth: bool,
+    floor: Floor | None = None,
+) -> np.ndarray:  # fmt: skip
     P = P.copy()
     if leg_depth:
         f = 1.0 if P[j["l_hip"], 0] >= P[j["r_hip"], 0] else -1.0  # facing the camera: +z is forward
@@ -195,11 +241,17 @@ def _lift_perspective(
             hip, knee, ankle = (f"{side}_{n}" for n in ("hip", "knee", "ankle"))
             Lt, Ls = body.length(hip, knee), body.length(knee, ankle)
             near, far = _on_ray(P[j[hip]], rays[j[knee]], Lt)
-            P[j[knee]] = near if f > 0 else far  # the thigh forward of the hip
-            slope_t = f * (P[j[knee], 2] - P[j[hip], 2]) / Lt
-            near, far = _on_ray(P[j[knee]], rays[j[ankle]], Ls)
-            fwd = near if f > 0 else far
-            P[j[ankle]] = fwd if f * (fwd[2] - P[j[knee], 2]) / Ls <= slope_t + 1e-9 else (far if f > 0 else near)
+            legs = []
+            for kn in (near, far) if f > 0 else (far, near):  # the thigh forward of the hip first
+                slope_t = f * (kn[2] - P[j[hip], 2]) / Lt
+                a_near, a_far = _on_ray(kn, rays[j[ankle]], Ls)
+                fwd, back = (a_near, a_far) if f > 0 else (a_far, a_near)
+                legs.append((kn, fwd if f * (fwd[2] - kn[2]) / Ls <= slope_t + 1e-9 else back))  # knee bends back
+            pick = 0
+            if floor is not None:  # the thigh back only when its ankle stands clearly nearer the floor
+                off = [abs(float(floor.height(a)) - floor.ankle_height_m) for _, a in legs]
+                pick = int(off[1] + floor.tolerance_m < off[0])
+            P[j[knee]], P[j[ankle]] = legs[pick]
     arm = {}  # side -> (2 elbows, 2 x 2 wrists): sign + = nearer the camera
     for side in "lr":
         sh, el, wr = (f"{side}_{n}" for n in ("shoulder", "elbow", "wrist"))
