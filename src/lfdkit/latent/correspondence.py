@@ -111,26 +111,31 @@ class LatentMap:
     def inlier_ratio(self) -> float:
         return float(self.inliers.mean()) if self.inliers.size else 0.0
 
-    def _warps(self):
-        if self._fwd is None:
-            from scipy.interpolate import RBFInterpolator
+    def _spline(self, a: np.ndarray, b: np.ndarray, H: np.ndarray):
+        """The thin-plate spline of the residuals b - H(a) over the points a."""
+        from scipy.interpolate import RBFInterpolator
 
-            kw = {"kernel": "thin_plate_spline", "smoothing": self.smoothing}
-            self._fwd = RBFInterpolator(self.src, self.dst - _apply(self.H, self.src), **kw)
-            back = _apply(np.linalg.inv(self.H), self.dst)
-            self._inv = RBFInterpolator(self.dst, self.src - back, **kw)
-        return self._fwd, self._inv
+        return RBFInterpolator(a, b - _apply(H, a), kernel="thin_plate_spline", smoothing=self.smoothing)
 
     def apply(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, float))
         Y = _apply(self.H, X)
-        return Y + self._warps()[0](X) if self.kind == "warp" else Y
+        if self.kind != "warp":
+            return Y
+        if self._fwd is None:  # built on first use (a model file stores the points, not the spline)
+            self._fwd = self._spline(self.src, self.dst, self.H)
+        return Y + self._fwd(X)
 
     def inverse(self, X: np.ndarray) -> np.ndarray:
         """Target-space points (M, q) -> source-space points (the warp's inverse is fitted the same way)."""
         X = np.atleast_2d(np.asarray(X, float))
-        Y = _apply(np.linalg.inv(self.H), X)
-        return Y + self._warps()[1](X) if self.kind == "warp" else Y
+        Hi = np.linalg.inv(self.H)
+        Y = _apply(Hi, X)
+        if self.kind != "warp":
+            return Y
+        if self._inv is None:
+            self._inv = self._spline(self.dst, self.src, Hi)
+        return Y + self._inv(X)
 
 
 def fit_latent_map(

@@ -21,7 +21,7 @@ import numpy as np
 
 from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 from lfdkit.latent import GPLVM
-from lfdkit.latent.correspondence import LatentMap, fit_latent_map, intrinsic_dimension
+from lfdkit.latent.correspondence import MAP_KINDS, LatentMap, fit_latent_map, intrinsic_dimension
 from lfdkit.latent.kernels import RBF
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.ops import arm_xyz, resample
@@ -130,8 +130,6 @@ class Hyperspace:
         if not 1 <= int(latent_dim) <= 8:
             raise InvalidArgument(f"latent_dim must be 1..8, got {latent_dim}")
         self.latent_dim = int(latent_dim)
-        from lfdkit.latent.correspondence import MAP_KINDS
-
         if map_kind not in MAP_KINDS or not warp_smoothing >= 0:
             raise InvalidArgument(f"need map_kind in {MAP_KINDS} and warp_smoothing >= 0, got {map_kind!r}, {warp_smoothing}")
         self.hyper, self.map_kind, self.warp_smoothing = hyper, map_kind, float(warp_smoothing)
