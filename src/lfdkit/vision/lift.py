@@ -8,9 +8,11 @@ default); or, as the paper's foreshortening, a bone of real length L and image l
 torso's depth) gets a depth offset of +-sqrt(L^2 - d^2) (``perspective=False``, scaled orthography).
 Each choice of the four arm bones' two solutions is one member of the front/back ambiguity set (Fig. 6). The legs take one
 sign each by a knee-flexion prior (``leg_depth``): the thigh forward of the hip, the shin bending back
-from it (a knee does not bend forward); the path search then also weighs a soft forearm prior
-(:func:`forearm_cost`: a wrist far behind its elbow is unlikely), our stand-in for the paper's pruning
-of candidates by the robot's joint limits.
+from it (a knee does not bend forward), or, with the camera's height and tilt known (:class:`Floor`),
+the thigh back when that puts a standing ankle on the floor; the path search also weighs a soft forearm
+prior (:func:`forearm_cost`: a wrist far behind its elbow is unlikely), which matters when no robot is
+given: with one, the paper's pruning by the robot's joint limits does that work
+(:mod:`lfdkit.systems.monocular`).
 """
 
 from __future__ import annotations
