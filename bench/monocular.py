@@ -12,7 +12,8 @@ path over the closed-form arm angle sets within the joint limits: angle sets per
 joint-limit violations, smoothness (mean joint step) of the path and of each frame's best candidate
 alone; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison, and
 for the walk the MPJPE when the suit is calibrated on another recording of the same subject (35_02);
-and the MPJPE with the floor cue (the camera's height and tilt known). Usage: ``python bench/monocular.py [--out FILE]``.
+and the MPJPE with the floor cue (the camera's height and tilt known). Two more clips (16_11 walk,
+veering left; 35_05 walk) with the headline figures only, to see how far these generalise. Usage: ``python bench/monocular.py [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -139,6 +140,35 @@ def main() -> None:
             }
         out["clips"][label] = row
         print(label, row, file=sys.stderr, flush=True)
+    # more clips, headline figures only: how far the two above generalise
+    out["more_clips"] = {}
+    for label, path in {"16_11_walk_veer_left": CMU / "bvh/16_11.bvh", "35_05_walk": CMU / "asfamc/35/35_05.amc"}.items():
+        m = resample(load_motion(path), 30.0)
+        m = trim(m, 0, min(a.frames, m.n_frames))
+        for dist in (4.0, 5.0, 6.0, 7.0):
+            r = SuitRenderer(m, camera=Camera(distance=dist), size=(320, 240), seed=0)
+            j2 = r.truth()["joints2d"]
+            if (j2 >= 4).all() and (j2[..., 0] < 316).all() and (j2[..., 1] < 236).all():
+                break
+        frames, _ = r.render()
+        truth = r.truth()
+        cam = truth_in_camera(truth)
+        body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])
+        fovy, robot = float(truth["fovy"]), robots["hoap2"]
+        res = track(frames, suit, body=body, fovy=fovy, robot=robot)
+        rf = track(frames, suit, body=body, fovy=fovy, robot=robot, floor=Floor.from_truth(truth))
+        q, qb = (robot_trajectory(res, robot, 30.0, which=w).positions for w in ("path", "best"))
+        w, h = (int(x) for x in truth["size"])
+        true2d = lift_sequence([j[None] for j in truth["joints2d"]], body, focal_px(fovy, h), (w / 2, h / 2), smooth=0.0)
+        out["more_clips"][label] = {
+            "frames": len(frames), "camera_distance_m": dist, "lost_frames": len(res["lost"]),
+            "mpjpe_m": round(mpjpe(res["poses3d"], cam), 4), "mpjpe_m_with_floor": round(mpjpe(rf["poses3d"], cam), 4),
+            "mpjpe_true_2d_m": round(mpjpe(true2d["poses3d"], cam), 4),
+            "fps_tracking_only": round(len(frames) / res["wall_s"], 1),
+            "hoap2_joint_limit_violations": robot.limit_violations(q),
+            "hoap2_smoothness_rad": _step(q), "hoap2_smoothness_rad_best_candidate": _step(qb),
+        }  # fmt: skip
+        print(label, out["more_clips"][label], file=sys.stderr, flush=True)
     emit(out, a.out)
 
 
