@@ -76,7 +76,8 @@ def test_candidates_beyond_the_joint_limits_are_pruned():
 
 def test_track_with_a_robot_gives_smooth_commands_within_limits():
     """A procedural wave filmed in the suit, tracked with HOAP-2's angles: every command within the
-    limits, the path smoother than each frame's best candidate alone, the trajectory's arms = the path."""
+    limits, the trajectory's arms = the path, the robot waves with the person's hand, and the path about
+    as smooth as each frame's best candidate alone and far smoother than a random in-limit choice."""
     from lfdkit.motion.ops import resample, trim
     from lfdkit.motion.synth import synth
     from lfdkit.systems.monocular import robot_trajectory, track
@@ -89,7 +90,8 @@ def test_track_with_a_robot_gives_smooth_commands_within_limits():
     except Exception as e:  # noqa: BLE001
         pytest.skip(f"no offscreen rendering here: {e}")
     robot = load_robot("hoap2")
-    res = track(frames, calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0]), robot=robot)
+    suit = calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0])
+    res = track(frames, suit, robot=robot)
     assert res["frames_beyond_limits"] == 0 and 0.5 < res["pruned_fraction"] < 1.0
     assert 1 <= res["commands_per_frame"] < 256
     traj, alone = robot_trajectory(res, robot), robot_trajectory(res, robot, which="best")
@@ -107,7 +109,6 @@ def test_track_with_a_robot_gives_smooth_commands_within_limits():
     # paper's beam is not exact: 1.5 % rougher here; 4 % / 50 % smoother on the CMU wave / walk, see the
     # benchmark), far smoother than choosing at random among the in-limit angle sets
     step = lambda q: np.linalg.norm(np.diff(q, axis=0), axis=1).sum()  # noqa: E731
-    suit = calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0])
     assert step(res["arm_commands"]) <= 1.02 * step(res["best_arm_commands"])
     assert step(res["arm_commands"]) < 0.8 * _random_path_step(frames, suit, robot)
 
