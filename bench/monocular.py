@@ -35,6 +35,39 @@ def _step(q: np.ndarray) -> float:
     return round(float(np.abs(np.diff(q, axis=0)).mean()), 5)
 
 
+def _film(path: Path, max_frames: int):
+    """A clip at 30 Hz (at most ``max_frames``) filmed in the suit at 320x240 by the nearest camera (4-7 m)
+    that keeps the whole body in view -> (distance, renderer, frames, truth, camera-frame joints, body)."""
+    from lfdkit.motion.io import load_motion
+    from lfdkit.motion.ops import resample, trim
+    from lfdkit.systems.monocular import truth_in_camera
+    from lfdkit.vision import Camera, SuitRenderer
+    from lfdkit.vision.lift import BodyProportions
+    from lfdkit.vision.render import TRACKED
+
+    m = resample(load_motion(path), 30.0)
+    m = trim(m, 0, min(max_frames, m.n_frames))
+    for dist in (4.0, 5.0, 6.0, 7.0):
+        r = SuitRenderer(m, camera=Camera(distance=dist), size=(320, 240), seed=0)
+        j2 = r.truth()["joints2d"]
+        if (j2 >= 4).all() and (j2[..., 0] < 316).all() and (j2[..., 1] < 236).all():
+            break
+    frames, _ = r.render()
+    truth = r.truth()
+    cam = truth_in_camera(truth)
+    return dist, r, frames, truth, cam, BodyProportions.from_points(cam, TRACKED + ["pelvis"])
+
+
+def _true_2d_mpjpe(truth: dict, cam: np.ndarray, body) -> float:
+    """MPJPE (m) of the lifting alone: the true 2-D joints lifted (3-D pose path, no smoothing)."""
+    from lfdkit.systems.monocular import lift_sequence, mpjpe
+    from lfdkit.vision.render import focal_px
+
+    w, h = (int(x) for x in truth["size"])
+    res = lift_sequence([j[None] for j in truth["joints2d"]], body, focal_px(float(truth["fovy"]), h), (w / 2, h / 2), smooth=0.0)
+    return round(mpjpe(res["poses3d"], cam), 4)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out")
@@ -42,14 +75,13 @@ def main() -> None:
     a = ap.parse_args()
     need(CMU)
     from lfdkit.motion.io import load_motion
-    from lfdkit.motion.ops import resample, trim
+    from lfdkit.motion.ops import resample
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
-    from lfdkit.systems.monocular import lift_sequence, mpjpe, robot_trajectory, to_motion, track, truth_in_camera
+    from lfdkit.systems.monocular import mpjpe, robot_trajectory, to_motion, track
     from lfdkit.vision import Camera, SuitRenderer, calibrate
-    from lfdkit.vision.lift import BodyProportions, Floor
-    from lfdkit.vision.render import TRACKED, focal_px
+    from lfdkit.vision.lift import Floor
 
     out = {"benchmark": "monocular", "machine": machine(), "size": "320x240",
            "goal": {"fps": 60, "mpjpe_m": 0.05, "joint_limit_violations": 0}, "paper_fps": 17, "clips": {}}  # fmt: skip
@@ -65,17 +97,7 @@ def main() -> None:
     out["calibration"] = {"recording": "synth exercise seed 0", "frames": ci,
                           "joint_offsets": {k: [round(x, 4) for x in v] for k, v in suit.offsets.items()}}  # fmt: skip
     for label, path in clips.items():
-        m = resample(load_motion(path), 30.0)
-        m = trim(m, 0, min(a.frames, m.n_frames))
-        for dist in (4.0, 5.0, 6.0, 7.0):  # frame the shot: the nearest camera that keeps the whole body in view
-            r = SuitRenderer(m, camera=Camera(distance=dist), size=(320, 240), seed=0)
-            j2 = r.truth()["joints2d"]
-            if (j2 >= 4).all() and (j2[..., 0] < 316).all() and (j2[..., 1] < 236).all():
-                break
-        frames, _ = r.render()
-        truth = r.truth()
-        cam = truth_in_camera(truth)
-        body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])
+        dist, r, frames, truth, cam, body = _film(path, a.frames)
         fovy = float(truth["fovy"])
         robot = robots["hoap2"]
         track(frames[:3], suit, body=body, fovy=fovy, robot=robot)  # warm-up (FFT plans, imports)
@@ -118,9 +140,7 @@ def main() -> None:
             kw = {"suit": suit, "body": body, "fovy": fovy, "robot": robot, **kw}
             rk = track(frames, kw.pop("suit"), **kw)
             row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
-        w, h = (int(x) for x in truth["size"])
-        true2d = lift_sequence([j[None] for j in truth["joints2d"]], body, focal_px(fovy, h), (w / 2, h / 2), smooth=0.0)
-        row["mpjpe_true_2d_m"] = round(mpjpe(true2d["poses3d"], cam), 4)  # the lifting alone
+        row["mpjpe_true_2d_m"] = _true_2d_mpjpe(truth, cam, body)  # the lifting alone
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
             mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4)
@@ -143,27 +163,15 @@ def main() -> None:
     # more clips, headline figures only: how far the two above generalise
     out["more_clips"] = {}
     for label, path in {"16_11_walk_veer_left": CMU / "bvh/16_11.bvh", "35_05_walk": CMU / "asfamc/35/35_05.amc"}.items():
-        m = resample(load_motion(path), 30.0)
-        m = trim(m, 0, min(a.frames, m.n_frames))
-        for dist in (4.0, 5.0, 6.0, 7.0):
-            r = SuitRenderer(m, camera=Camera(distance=dist), size=(320, 240), seed=0)
-            j2 = r.truth()["joints2d"]
-            if (j2 >= 4).all() and (j2[..., 0] < 316).all() and (j2[..., 1] < 236).all():
-                break
-        frames, _ = r.render()
-        truth = r.truth()
-        cam = truth_in_camera(truth)
-        body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])
+        dist, _, frames, truth, cam, body = _film(path, a.frames)
         fovy, robot = float(truth["fovy"]), robots["hoap2"]
         res = track(frames, suit, body=body, fovy=fovy, robot=robot)
         rf = track(frames, suit, body=body, fovy=fovy, robot=robot, floor=Floor.from_truth(truth))
         q, qb = (robot_trajectory(res, robot, 30.0, which=w).positions for w in ("path", "best"))
-        w, h = (int(x) for x in truth["size"])
-        true2d = lift_sequence([j[None] for j in truth["joints2d"]], body, focal_px(fovy, h), (w / 2, h / 2), smooth=0.0)
         out["more_clips"][label] = {
             "frames": len(frames), "camera_distance_m": dist, "lost_frames": len(res["lost"]),
             "mpjpe_m": round(mpjpe(res["poses3d"], cam), 4), "mpjpe_m_with_floor": round(mpjpe(rf["poses3d"], cam), 4),
-            "mpjpe_true_2d_m": round(mpjpe(true2d["poses3d"], cam), 4),
+            "mpjpe_true_2d_m": _true_2d_mpjpe(truth, cam, body),
             "fps_tracking_only": round(len(frames) / res["wall_s"], 1),
             "hoap2_joint_limit_violations": robot.limit_violations(q),
             "hoap2_smoothness_rad": _step(q), "hoap2_smoothness_rad_best_candidate": _step(qb),

@@ -151,8 +151,8 @@ def lift_sequence(
     names = TRACKED + ["pelvis"]
     unary = [forearm_cost(cands[t], names, body, forearm_prior) for t in ok]
     extra: dict[str, Any] = {}
+    arms = _arms(robot) if robot is not None else []
     if robot is not None and not ok:  # nothing tracked: the same keys, empty
-        arms = _arms(robot)
         none = np.full((len(cands), 4 * len(arms)), np.nan)
         extra = {"arm_joints": [j for a in arms for j in a.joints], "arm_commands": none, "best_arm_commands": none,
                  "commands_per_frame": 0.0, "pruned_fraction": 0.0, "frames_beyond_limits": 0}  # fmt: skip
@@ -162,7 +162,6 @@ def lift_sequence(
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
     elif ok:
-        arms = _arms(robot)
         nodes, pruned, beyond = [], [], 0
         sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
         every = candidate_commands(np.concatenate([cands[t] for t in ok]), arms, robot, limit_tolerance)
@@ -200,7 +199,7 @@ def lift_sequence(
         _fill_missing(best, missing, ok, body, peaks, focal, centre)
         if robot is not None:  # arm angles of the stand-ins, the set nearest the chosen one
             for key, P in (("arm_commands", poses), ("best_arm_commands", best)):
-                _refill_commands(extra[key], P, missing, robot, limit_tolerance)
+                _refill_commands(extra[key], P, missing, arms, robot, limit_tolerance)
     return {
         "poses3d": poses,
         "best3d": best,
@@ -258,10 +257,9 @@ def candidate_commands(
     return cmd, excess <= tol, excess
 
 
-def _refill_commands(Q: np.ndarray, P: np.ndarray, missing: np.ndarray, robot: Robot, tol: float) -> None:
+def _refill_commands(Q: np.ndarray, P: np.ndarray, missing: np.ndarray, arms: list, robot: Robot, tol: float) -> None:
     """Frames with arm joints out of view: the stand-in poses' angle sets, the one nearest the frame
     before (in place)."""
-    arms = _arms(robot)
     lo, hi = _arm_limits(arms)
     arm_joints = {TRACKED.index(f"{s}_{n}") for s in "lr" for n in ("shoulder", "elbow", "wrist")}
     for t in np.flatnonzero(missing[:, sorted(arm_joints)].any(axis=1)):
