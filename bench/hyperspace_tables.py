@@ -6,7 +6,9 @@ Protocols (the paper's two kinds of novel action, section IV-A):
   targets and speed);
 * ``held_out_kind``: each kind reproduced by a model trained on the four other kinds.
 Hyperparameters: ``paper`` (alpha = 1, gamma = 2, the default) and ``learned`` (ML-II), new-demonstrator only;
-and the ``warp`` map (the RANSAC homography plus a thin-plate-spline warp of its residuals) with the paper's.
+and the ``warp`` map (the RANSAC homography plus a thin-plate-spline warp of its residuals) with the paper's;
+back-constrained GPLVMs (lengthscale 2, ``_bc2``) with the warp and with the homography. Every configuration
+also reports mean and max over three new demonstrators (seeds 997-999, ``three_demonstrators``).
 Also the CMU 141_16 wave, and the three HRC scenarios over ``--hrc-seeds`` seeds with the paper model.
 Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--hrc-seeds 20] [--robots jaco nao] [--ik-start JSON] [--out FILE]``
 (``--robots jaco --ik-start "[0, 2.9, 1.5, 0, 1.0, 0]"`` measures the elbow-branch choice, docs/hyperspace.md).
@@ -60,48 +62,61 @@ def main() -> None:
             robot.mapping["arms"]["right"]["ik_start"] = json.loads(a.ik_start)
         acts = {k: paired_actions([synth(k, s) for s in range(1, a.seeds + 1)], robot) for k in ARM_ACTIONS}
         novel = {k: paired_actions([synth(k, 999)], robot)[0] for k in ARM_ACTIONS}
+        others = [paired_actions([synth(k, s)], robot)[0] for s in (997, 998) for k in ARM_ACTIONS]
         every = [x for k in ARM_ACTIONS for x in acts[k]]
         res: dict = {}
-        for hyper, kind in (("paper", "homography"), ("learned", "homography"), ("paper", "warp")):
+        configs = (("paper", "homography", None), ("learned", "homography", None), ("paper", "warp", None))
+        for hyper, kind, bc in (*configs, ("paper", "warp", 2.0), ("paper", "homography", 2.0)):
             t0 = time.perf_counter()
-            hs = Hyperspace(hyper=hyper, map_kind=kind).fit(every, robot)
+            hs = Hyperspace(hyper=hyper, map_kind=kind, back_constraint=bc).fit(every, robot)
             fit_s = time.perf_counter() - t0
             table = {k: _row(hs, robot, novel[k]) for k in ARM_ACTIONS}
             if CMU.exists():
                 table["cmu_141_16_wave"] = _row(
                     hs, robot, paired_actions([load_motion(CMU / "bvh/141_16.bvh")], robot)[0]
                 )
-            tag = f"new_demonstrator_{hyper}" + ("_warp" if kind == "warp" else "")
+            tag = f"new_demonstrator_{hyper}" + ("_warp" if kind == "warp" else "") + (f"_bc{bc:g}" if bc else "")
+            three = list(table.values())[: len(ARM_ACTIONS)] + [_row(hs, robot, x) for x in others]
             res[tag] = {
                 "fit_s": round(fit_s, 1),
                 "ransac_inlier_ratio": round(hs.map_.inlier_ratio, 3),
                 "intrinsic_dimension": {k: round(v, 2) for k, v in hs.intrinsic_dim_.items()},
                 "actions": table,
                 "max_error_traj_m": max(r["error_traj_m"] for k, r in table.items() if k in ARM_ACTIONS),
+                "three_demonstrators": {  # seeds 997-999, 15 reproductions
+                    f"{m}_{k}": round(float(f([r[k] for r in three])), 4)
+                    for k in ("error_traj_m", "error_latent")
+                    for m, f in (("mean", np.mean), ("max", np.max))
+                },
             }
             print(name, tag, res[tag], file=sys.stderr, flush=True)
-            if (hyper, kind) == ("paper", "homography"):
-                model = hs  # the HRC runs use the paper's model
+            if (hyper, kind, bc) == ("paper", "homography", None):
+                models = {"hrc": hs}  # the HRC runs use the paper's model, and the back-constrained warp one
+            if (hyper, kind, bc) == ("paper", "warp", 2.0):
+                models["hrc_warp_bc2"] = hs
         if not a.skip_held_out:
-            for kind in ("homography", "warp"):
+            for kind, bc in (("homography", None), ("warp", None), ("warp", 2.0)):
                 table = {}
                 for held in ARM_ACTIONS:
-                    hs = Hyperspace(map_kind=kind).fit([x for k in ARM_ACTIONS if k != held for x in acts[k]], robot)
+                    train = [x for k in ARM_ACTIONS if k != held for x in acts[k]]
+                    hs = Hyperspace(map_kind=kind, back_constraint=bc).fit(train, robot)
                     table[held] = _row(hs, robot, novel[held])
-                res["held_out_kind_paper" + ("_warp" if kind == "warp" else "")] = {"actions": table}
+                tag = "held_out_kind_paper" + ("_warp" if kind == "warp" else "") + (f"_bc{bc:g}" if bc else "")
+                res[tag] = {"actions": table}
                 print(name, "held out", kind, table, file=sys.stderr, flush=True)
-        hrc = {}
-        for scen in SCENARIOS:
-            runs = [run_scenario(model, robot, scen, seed=s)[0] for s in range(a.hrc_seeds)]
-            times = [r.time_to_close_s for r in runs if r.success]
-            hrc[scen] = {
-                "success": f"{sum(r.success for r in runs)}/{len(runs)}",
-                "detected_correctly": sum(r.detected == scen for r in runs),
-                "time_to_close_s_mean": round(float(np.mean(times)), 2) if times else None,
-                "close_error_max": round(max(r.close_error for r in runs), 4),
-            }
-        res["hrc"] = hrc
-        print(name, "hrc", hrc, file=sys.stderr, flush=True)
+        for key, model in models.items():
+            hrc = {}
+            for scen in SCENARIOS:
+                runs = [run_scenario(model, robot, scen, seed=s)[0] for s in range(a.hrc_seeds)]
+                times = [r.time_to_close_s for r in runs if r.success]
+                hrc[scen] = {
+                    "success": f"{sum(r.success for r in runs)}/{len(runs)}",
+                    "detected_correctly": sum(r.detected == scen for r in runs),
+                    "time_to_close_s_mean": round(float(np.mean(times)), 2) if times else None,
+                    "close_error_max": round(max(r.close_error for r in runs), 4),
+                }
+            res[key] = hrc
+            print(name, key, hrc, file=sys.stderr, flush=True)
         out["robots"][name] = res
     emit(out, a.out)
 

@@ -152,3 +152,28 @@ def test_cli_fit_imitate(tmp_path):
         )
         == 2
     )
+
+
+def test_back_constraint_projects_new_demonstrators_consistently(tmp_path):
+    """Back-constrained GPLVMs: a new person's arm and the robot's joints for it land closer together in
+    the robot latent (ERROR_Latent about halves on NAO); the option survives save/load."""
+    robot = load_robot("nao")
+    acts = paired_actions([synth(k, s) for k in ARM_ACTIONS for s in (1, 2)], robot)
+    novel = paired_actions([synth(k, s) for k in ARM_ACTIONS for s in (998, 999)], robot)
+
+    def latent_error(hs):
+        return np.mean([hs.errors(hs.reproduce(a.human), robot, a.ee_target, a.robot)["error_latent"] for a in novel])
+
+    free = Hyperspace(max_frames=300, grid_steps=5).fit(acts, robot)
+    bc = Hyperspace(max_frames=300, grid_steps=5, back_constraint=2.0).fit(acts, robot)
+    assert bc.human_model_.back_constraint == bc.robot_model_.back_constraint == 2.0
+    assert latent_error(bc) < 0.7 * latent_error(free)
+    bc.save(tmp_path / "bc.npz")
+    h2 = Hyperspace.load(tmp_path / "bc.npz")
+    assert h2.back_constraint == 2.0
+    np.testing.assert_allclose(h2.reproduce(novel[0].human)["joints"], bc.reproduce(novel[0].human)["joints"])
+    from lfdkit.cli import main
+
+    args = ["hyperspace", "fit", "--robot", "nao", "--builtin-actions", "1", "--out", str(tmp_path / "x.npz")]
+    assert main([*args, "--back-constraint", "0"]) == 2
+    assert not (tmp_path / "x.npz").exists()

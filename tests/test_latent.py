@@ -239,3 +239,30 @@ def test_sparse_gradient_and_fit(tmp_path):
     assert procrustes(Xt, sp.X_)[2] < 0.005
     sp.save(tmp_path / "s.npz")
     np.testing.assert_array_equal(SparseGPLVM.load(tmp_path / "s.npz").predict(Xt)[0], sp.predict(Xt)[0])
+
+
+def test_back_constrained_gradient_and_constraint(tmp_path):
+    rng = np.random.default_rng(3)
+    Y = rng.normal(size=(15, 4))
+    m = GPLVM(2, back_constraint=1.5)
+    m._init_spaces([Y])
+    lam, U = np.linalg.eigh(m._back_kernel(m.spaces_[0].Yn, m.spaces_[0].Yn))
+    keep = lam > 1e-8 * lam[-1]
+    m._bc_U, m._bc_s = U[:, keep], np.sqrt(lam[keep])
+    th = m._pack(rng.normal(size=(15, 2)))
+    th[-3:] += rng.normal(0, 0.3, 3)
+    _, g = m._objective(th.copy(), 15)
+    np.testing.assert_allclose(g, _fd(lambda t: m._objective(t, 15)[0], th.copy()), rtol=1e-5, atol=1e-5)
+    # the fitted latent points are the back-mapping of the observations, and projection starts there
+    _, Y = _gp_data(n=60)
+    m = GPLVM(2, back_constraint=1.0, max_iter=200).fit(Y)
+    np.testing.assert_allclose(m.project(Y, refine=False), m.X_, atol=1e-8)
+    rel = np.sqrt(np.mean((m.predict(m.X_, return_var=False) - Y) ** 2)) / Y.std()
+    assert rel < 0.2
+    m.save(tmp_path / "bc.npz")
+    m2 = GPLVM.load(tmp_path / "bc.npz")
+    assert m2.back_constraint == 1.0
+    np.testing.assert_array_equal(m2.project(Y[:5] + 0.01, refine=False), m.project(Y[:5] + 0.01, refine=False))
+    with pytest.raises(LfdError, match="back_constraint"):
+        GPLVM(2, back_constraint=0.0)
+

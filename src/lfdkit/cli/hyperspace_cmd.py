@@ -26,6 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--map", dest="map_kind", choices=("homography", "affine", "warp"), default="homography",
                    help="actor -> robot latent map: the paper's RANSAC homography, affine, or the homography plus a "
                    "thin-plate-spline warp of its residuals (lower ERROR_Traj, docs/hyperspace.md)")
+    q.add_argument("--back-constraint", type=float, metavar="L",
+                   help="back-constrained GPLVMs (latent = smooth function of the observations, RBF lengthscale L, "
+                   "e.g. 2): new demonstrations project consistently, ERROR_Latent about halves (docs/hyperspace.md)")
     q.add_argument("--ransac-threshold", type=float)
     q.add_argument("--ransac-trials", type=int, default=1000)
     q.add_argument("--grid-steps", type=int, default=6, help="INV-Tr values per joint")
@@ -65,6 +68,7 @@ def _fit(args: argparse.Namespace) -> int:
     hs = Hyperspace(
         hyper=args.hyper,
         map_kind=args.map_kind,
+        back_constraint=args.back_constraint,
         ransac_threshold=args.ransac_threshold,
         ransac_trials=args.ransac_trials,
         grid_steps=args.grid_steps,

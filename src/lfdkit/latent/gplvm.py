@@ -83,6 +83,12 @@ class SharedGPLVM:
         points and hyperparameters for ``refine_iter`` iterations. The model and its likelihood are
         the same; multiscale reaches better optima in a fraction of the evaluations at O(N^3) cost.
     min_points, refine_iter : multiscale settings
+    back_constraint : ``None`` (free latent points) or the lengthscale ``l`` of a back-constraint
+        (Lawrence & Quinonero-Candela 2006): the latent points are a kernel regression of space 0's
+        observations, ``x_n = sum_m a_m exp(-|y_n - y_m|^2 / (2 l^2 D))`` on the standardised data (D its
+        dimension), and the weights ``a`` are optimised instead of ``X``. Similar observations then get
+        similar latent points (a free GPLVM may place them apart), and :meth:`project` of space 0 starts from
+        the back-mapping. The fit is direct (no multiscale levels).
     n_restarts : the coarsest level (or the direct fit) starts from up to 3 noise levels
         (``noise_init`` x 1, 0.3, 0.1; default the first two) and keeps the best likelihood; GPLVM likelihoods have many
         local optima and the noise level decides which basin the optimiser falls into
@@ -103,7 +109,11 @@ class SharedGPLVM:
         min_points: int = 48,
         refine_iter: int = 50,
         n_restarts: int = 2,
+        back_constraint: float | None = None,
     ) -> None:
+        if back_constraint is not None and not float(back_constraint) > 0:
+            raise InvalidArgument(f"back_constraint must be a positive lengthscale or None, got {back_constraint!r}")
+        self.back_constraint = None if back_constraint is None else float(back_constraint)
         self.latent_dim = latent_dim
         self.kernel = kernel
         self.ard = ard
@@ -168,7 +178,14 @@ class SharedGPLVM:
         X = X - X.mean(0)
         return X / np.where(X.std(0) > 0, X.std(0), 1.0)
 
+    def _back_kernel(self, Yn: np.ndarray, Ytr: np.ndarray) -> np.ndarray:
+        """Back-constraint kernel between standardised observations (M, D) and the training ones (N, D)."""
+        d2 = np.sum(Yn**2, 1)[:, None] + np.sum(Ytr**2, 1)[None] - 2.0 * Yn @ Ytr.T
+        return np.exp(-np.maximum(d2, 0.0) / (2.0 * self.back_constraint**2 * Ytr.shape[1]))
+
     def _pack(self, X: np.ndarray) -> np.ndarray:
+        if getattr(self, "back_constraint", None) is not None:  # X -> the coefficients B giving it (least squares)
+            X = self._bc_U.T @ X / self._bc_s[:, None]
         parts = [X.ravel()]
         for s in self.spaces_:
             parts.append(s.kernel.log_params[s.kernel.free_mask])
@@ -177,8 +194,11 @@ class SharedGPLVM:
                 parts.append(s.log_w)
         return np.concatenate(parts)
 
+    def _n_latent_params(self, N: int) -> int:
+        return (self._bc_s.size if getattr(self, "back_constraint", None) is not None else N) * self.latent_dim
+
     def _bounds(self, N: int) -> list[tuple[float | None, float | None]]:
-        b: list[tuple[float | None, float | None]] = [(None, None)] * (N * self.latent_dim)
+        b: list[tuple[float | None, float | None]] = [(None, None)] * self._n_latent_params(N)
         for s in self.spaces_:
             b += [(-12.0, 12.0)] * int(s.kernel.free_mask.sum())
             b.append(_NOISE_BOUNDS)
@@ -188,8 +208,11 @@ class SharedGPLVM:
 
     def _unpack(self, theta: np.ndarray, N: int) -> np.ndarray:
         Q = self.latent_dim
-        X = theta[: N * Q].reshape(N, Q)
-        i = N * Q
+        i = self._n_latent_params(N)
+        X = theta[:i].reshape(-1, Q)
+        if getattr(self, "back_constraint", None) is not None:
+            self.A_ = self._bc_U @ (X / self._bc_s[:, None])  # x* = k_b(y*, Y) A
+            X = (self._bc_U * self._bc_s) @ X
         for s in self.spaces_:
             m = s.kernel.free_mask
             lp = s.kernel.log_params
@@ -219,6 +242,8 @@ class SharedGPLVM:
             g_rest.append([np.exp(s.log_noise) * np.trace(dK)])  # d/dlog noise
             if g_logw is not None:
                 g_rest.append(g_logw)
+        if getattr(self, "back_constraint", None) is not None:
+            gX = (self._bc_U * self._bc_s).T @ gX
         return total, np.concatenate([gX.ravel()] + [np.asarray(g, float) for g in g_rest])
 
     def fit(self, Ys: list[np.ndarray], X_init: np.ndarray | None = None) -> SharedGPLVM:
@@ -233,12 +258,19 @@ class SharedGPLVM:
         Ys = [np.asarray(Y, float) for Y in Ys]
         N = self.spaces_[0].Yn.shape[0]
         self.n_fev_ = 0
+        if self.back_constraint is not None:
+            # X = Kb A, parameterised on Kb's leading eigenvectors (X = U sqrt(lam) B, A = U B / sqrt(lam)):
+            # the same latent points, but well conditioned (a smooth Kb has eigenvalues down to 1e-16)
+            Yb = self.spaces_[0].Yn
+            lam, U = np.linalg.eigh(self._back_kernel(Yb, Yb))
+            keep = lam > 1e-8 * lam[-1]
+            self._bc_U, self._bc_s = U[:, keep], np.sqrt(lam[keep])
         if X_init is not None:
             X0 = np.asarray(X_init, float).copy()
             if X0.shape != (N, self.latent_dim):
                 raise DataError(f"X_init must have shape {(N, self.latent_dim)}, got {X0.shape}")
             self._optimize(X0, self.max_iter)
-        elif self.schedule == "direct" or N < 2 * self.min_points:
+        elif self.schedule == "direct" or N < 2 * self.min_points or self.back_constraint is not None:
             self._optimize_restarts()
         else:
             sizes = [N]
@@ -293,10 +325,10 @@ class SharedGPLVM:
             if best is None or self.log_likelihood_ > best[0]:
                 best = (
                     self.log_likelihood_,
-                    self.X_.copy(),
+                    (self.X_.copy(), getattr(self, "A_", None)),
                     [(s.kernel.copy(), s.log_noise, None if s.log_w is None else s.log_w.copy()) for s in self.spaces_],
                 )
-        _, self.X_, states = best
+        _, (self.X_, self.A_), states = best
         for s, (k, ln, lw) in zip(self.spaces_, states, strict=True):
             s.kernel, s.log_noise, s.log_w = k, ln, lw
         self._refresh()
@@ -410,12 +442,16 @@ class SharedGPLVM:
     ) -> np.ndarray:
         """Latent points for new observations of one space, shape (M, Q).
 
-        Initialised by the inverse GP when one was fitted (:meth:`fit_inverse`), else by the
-        nearest training point; then refined by maximising ``ln N(y | mu(x), sigma^2(x) I)`` per point.
+        Initialised by the back-constraint for space 0 of a back-constrained model, else by the inverse GP
+        when one was fitted (:meth:`fit_inverse`) or the nearest training point; then refined by maximising ``ln N(y | mu(x), sigma^2(x) I)`` per point.
         """
         Yw = self._normalize(Y, space)
         if X_init is not None:
             X0 = self._latent(X_init)
+        elif self.back_constraint is not None and space == 0:
+            s, _ = self._space(space)
+            Yn = Yw if s.log_w is None else Yw / np.exp(s.log_w)
+            X0 = self._back_kernel(Yn, s.Yn) @ self.A_
         else:
             s, c = self._space(space)
             Ytr = s.Yn if s.log_w is None else s.Yn * np.exp(s.log_w)
@@ -480,6 +516,8 @@ class SharedGPLVM:
     # ------------------------------------------------------------------ persistence
     def _state(self) -> tuple[dict[str, np.ndarray], dict]:
         arrays: dict[str, np.ndarray] = {"X": self.X_}
+        if self.back_constraint is not None:
+            arrays["A"] = self.A_
         meta_spaces = []
         for i, s in enumerate(self.spaces_):
             arrays[f"space{i}/Yn"] = s.Yn
@@ -510,6 +548,7 @@ class SharedGPLVM:
                     "min_points",
                     "refine_iter",
                     "n_restarts",
+                    "back_constraint",
                 )
             },
             "spaces": meta_spaces,
@@ -523,9 +562,12 @@ class SharedGPLVM:
         from lfdkit.latent.gp import GPRegression
 
         m = cls.__new__(cls)
+        m.back_constraint = None  # files from before back-constraints
         for k, v in meta["params"].items():
             setattr(m, k, v)
         m.X_ = arrays["X"]
+        if m.back_constraint is not None:
+            m.A_ = arrays["A"]
         m.spaces_ = []
         for i, ms in enumerate(meta["spaces"]):
             m.spaces_.append(
@@ -587,6 +629,7 @@ class GPLVM(SharedGPLVM):
         min_points: int = 48,
         refine_iter: int = 50,
         n_restarts: int = 2,
+        back_constraint: float | None = None,
     ) -> None:
         super().__init__(
             latent_dim,
@@ -601,6 +644,7 @@ class GPLVM(SharedGPLVM):
             min_points=min_points,
             refine_iter=refine_iter,
             n_restarts=n_restarts,
+            back_constraint=back_constraint,
         )
 
     def fit(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:  # type: ignore[override]

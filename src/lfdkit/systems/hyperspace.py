@@ -44,6 +44,7 @@ _PARAMS = (
     "normalize",
     "smooth",
     "seed",
+    "back_constraint",
 )
 
 
@@ -124,6 +125,7 @@ class Hyperspace:
         normalize: bool = True,
         smooth: float = 1.0,
         seed: int = 0,
+        back_constraint: float | None = None,
     ) -> None:
         if hyper not in ("learned", "paper"):
             raise InvalidArgument(f"hyper must be 'learned' or 'paper', got {hyper!r}")
@@ -138,14 +140,24 @@ class Hyperspace:
         self.max_frames = max_frames
         self.normalize = normalize
         self.smooth = float(smooth)
+        if back_constraint is not None and not float(back_constraint) > 0:
+            raise InvalidArgument(f"back_constraint must be a positive lengthscale or None, got {back_constraint!r}")
+        self.back_constraint = None if back_constraint is None else float(back_constraint)
 
     def _gplvm(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:
         if self.hyper == "paper":  # alpha = 1, gamma = 2: RBF variance 1, lengthscale 1/sqrt(2), both fixed
             kernel = RBF(self.latent_dim, 1.0, 1.0 / np.sqrt(2.0), ard=False, fixed=("variance", "lengthscale0"))
-            return GPLVM(self.latent_dim, kernel=kernel, max_iter=self.max_iter, seed=self.seed, n_restarts=1).fit(
-                Y, X_init
-            )
-        return GPLVM(self.latent_dim, max_iter=self.max_iter, seed=self.seed).fit(Y, X_init)
+            return GPLVM(
+                self.latent_dim,
+                kernel=kernel,
+                max_iter=self.max_iter,
+                seed=self.seed,
+                n_restarts=1,
+                back_constraint=self.back_constraint,
+            ).fit(Y, X_init)
+        return GPLVM(self.latent_dim, max_iter=self.max_iter, seed=self.seed, back_constraint=self.back_constraint).fit(
+            Y, X_init
+        )
 
     def _human(self, X: np.ndarray) -> np.ndarray:
         return normalized_arm(X) if self.normalize else X
@@ -336,7 +348,7 @@ class Hyperspace:
 
         a, meta = load_model(path, MODEL_KIND)
         try:
-            h = cls(**{k: meta[k] for k in _PARAMS if k != "warp_smoothing" or k in meta})  # files before the warp
+            h = cls(**{k: meta[k] for k in _PARAMS if k in meta or k not in ("warp_smoothing", "back_constraint")})
             for tag in ("human", "robot"):
                 sub = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith(f"{tag}/")}
                 setattr(h, f"{tag}_model_", GPLVM._from_state(sub, meta[f"{tag}_model"]))
