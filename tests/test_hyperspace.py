@@ -33,6 +33,21 @@ def test_training_actions_are_reproduced(trained):
     assert np.median(bad) > 1.5 * np.median(errs)
 
 
+def test_inv_tr_grid_keeps_only_configurations_on_the_manifold(trained):
+    """INV-Tr's grid pairs are those the robot GPLVM reproduces about as well as its own training poses;
+    the training pairs are always there."""
+    robot, acts, hs = trained
+    m, sp = hs.robot_model_, hs.robot_model_.spaces_[0]
+    n_train = len(m.X_)
+    assert len(hs.grid_q_) >= n_train and hs.grid_size_ == 5 ** len(hs.rcols_)
+    q_grid, x_grid = hs.grid_q_[:-n_train][:, hs.rcols_], hs.grid_x_[:-n_train]
+    err_train = np.linalg.norm((m.predict(m.X_, 0, return_var=False) - (sp.Yn * sp.std + sp.mean)) / sp.std, axis=1)
+    if len(q_grid):
+        err = np.linalg.norm((m.predict(x_grid, 0, return_var=False) - q_grid) / sp.std, axis=1)
+        assert err.max() <= 2.0 * np.percentile(err_train, 95)
+    np.testing.assert_array_equal(hs.grid_x_[-n_train:], m.X_)
+
+
 def test_inv_tr_stays_in_limits_and_round_trips(trained, tmp_path):
     robot, acts, hs = trained
     rng = np.random.default_rng(0)

@@ -82,6 +82,7 @@ def _fit(args: argparse.Namespace) -> int:
         "intrinsic_dimension": hs.intrinsic_dim_,
         "inv_tr_pairs": len(hs.grid_q_),
         "inv_tr_grid": hs.grid_size_,
+        "inv_tr_grid_kept": len(hs.grid_q_) - len(hs.robot_model_.X_),
     }
     write_report(
         args.report,

@@ -236,13 +236,16 @@ class Hyperspace:
         ]
         full = np.array(list(itertools.product(*axes)))
         grid = full[:, self.rcols_]
-        # keep configurations the robot GPLVM reproduces (they lie on the learned manifold), plus the
-        # training configurations themselves
-        X = self.robot_model_.project(grid, 0, refine=False)
-        rec = self.robot_model_.predict(X, 0, return_var=False)
-        err = np.linalg.norm((rec - grid) / self.robot_model_.spaces_[0].std, axis=1)
-        R_train = self.robot_model_.spaces_[0].Yn * self.robot_model_.spaces_[0].std + self.robot_model_.spaces_[0].mean
-        keep = err < np.percentile(err, 5)
+        # keep configurations the robot GPLVM reproduces as well as its own training poses (they lie on the
+        # learned manifold), plus the training configurations themselves. A grid point off the manifold is
+        # never a useful neighbour and may be a harmful one (it used to be kept by a percentile: at 6 steps
+        # per JACO joint the kept 5 % reproduced with a normalised error of ~19 against 0.03 for training poses)
+        m, sp = self.robot_model_, self.robot_model_.spaces_[0]
+        X = m.project(grid, 0, refine=False)
+        err = np.linalg.norm((m.predict(X, 0, return_var=False) - grid) / sp.std, axis=1)
+        R_train = sp.Yn * sp.std + sp.mean
+        err_train = np.linalg.norm((m.predict(m.X_, 0, return_var=False) - R_train) / sp.std, axis=1)
+        keep = err < 2.0 * np.percentile(err_train, 95)
         train_full = np.tile(self.rconst_, (len(R_train), 1))
         train_full[:, self.rcols_] = R_train
         self.grid_q_ = np.concatenate([full[keep], train_full])
@@ -256,7 +259,7 @@ class Hyperspace:
 
         if not hasattr(self, "_tree"):
             self._tree = cKDTree(self.grid_x_)
-        d, i = self._tree.query(np.atleast_2d(X), k=k)
+        d, i = self._tree.query(np.atleast_2d(X), k=[*range(1, int(k) + 1)])  # (M, k) also for k = 1
         w = 1.0 / np.maximum(d, 1e-9)
         q = np.sum(self.grid_q_[i] * w[..., None], 1) / w.sum(1, keepdims=True)
         return np.clip(q, self.lower_, self.upper_)
