@@ -265,4 +265,3 @@ def test_back_constrained_gradient_and_constraint(tmp_path):
     np.testing.assert_array_equal(m2.project(Y[:5] + 0.01, refine=False), m.project(Y[:5] + 0.01, refine=False))
     with pytest.raises(LfdError, match="back_constraint"):
         GPLVM(2, back_constraint=0.0)
-

@@ -86,7 +86,8 @@ class SharedGPLVM:
     back_constraint : ``None`` (free latent points) or the lengthscale ``l`` of a back-constraint
         (Lawrence & Quinonero-Candela 2006): the latent points are a kernel regression of space 0's
         observations, ``x_n = sum_m a_m exp(-|y_n - y_m|^2 / (2 l^2 D))`` on the standardised data (D its
-        dimension), and the weights ``a`` are optimised instead of ``X``. Similar observations then get
+        dimension), and the weights ``a`` are optimised instead of ``X`` (through the kernel matrix's leading
+        eigenvectors, for conditioning). Similar observations then get
         similar latent points (a free GPLVM may place them apart), and :meth:`project` of space 0 starts from
         the back-mapping. The fit is direct (no multiscale levels).
     n_restarts : the coarsest level (or the direct fit) starts from up to 3 noise levels
@@ -184,7 +185,7 @@ class SharedGPLVM:
         return np.exp(-np.maximum(d2, 0.0) / (2.0 * self.back_constraint**2 * Ytr.shape[1]))
 
     def _pack(self, X: np.ndarray) -> np.ndarray:
-        if getattr(self, "back_constraint", None) is not None:  # X -> the coefficients B giving it (least squares)
+        if self.back_constraint is not None:  # X -> the coefficients B giving it (least squares)
             X = self._bc_U.T @ X / self._bc_s[:, None]
         parts = [X.ravel()]
         for s in self.spaces_:
@@ -195,7 +196,7 @@ class SharedGPLVM:
         return np.concatenate(parts)
 
     def _n_latent_params(self, N: int) -> int:
-        return (self._bc_s.size if getattr(self, "back_constraint", None) is not None else N) * self.latent_dim
+        return (self._bc_s.size if self.back_constraint is not None else N) * self.latent_dim
 
     def _bounds(self, N: int) -> list[tuple[float | None, float | None]]:
         b: list[tuple[float | None, float | None]] = [(None, None)] * self._n_latent_params(N)
@@ -210,7 +211,7 @@ class SharedGPLVM:
         Q = self.latent_dim
         i = self._n_latent_params(N)
         X = theta[:i].reshape(-1, Q)
-        if getattr(self, "back_constraint", None) is not None:
+        if self.back_constraint is not None:
             self.A_ = self._bc_U @ (X / self._bc_s[:, None])  # x* = k_b(y*, Y) A
             X = (self._bc_U * self._bc_s) @ X
         for s in self.spaces_:
@@ -242,7 +243,7 @@ class SharedGPLVM:
             g_rest.append([np.exp(s.log_noise) * np.trace(dK)])  # d/dlog noise
             if g_logw is not None:
                 g_rest.append(g_logw)
-        if getattr(self, "back_constraint", None) is not None:
+        if self.back_constraint is not None:
             gX = (self._bc_U * self._bc_s).T @ gX
         return total, np.concatenate([gX.ravel()] + [np.asarray(g, float) for g in g_rest])
 
@@ -442,8 +443,9 @@ class SharedGPLVM:
     ) -> np.ndarray:
         """Latent points for new observations of one space, shape (M, Q).
 
-        Initialised by the back-constraint for space 0 of a back-constrained model, else by the inverse GP
-        when one was fitted (:meth:`fit_inverse`) or the nearest training point; then refined by maximising ``ln N(y | mu(x), sigma^2(x) I)`` per point.
+        Initialised by the back-mapping for space 0 of a back-constrained model, else by the inverse GP
+        when one was fitted (:meth:`fit_inverse`) or the nearest training point; then refined by
+        maximising ``ln N(y | mu(x), sigma^2(x) I)`` per point.
         """
         Yw = self._normalize(Y, space)
         if X_init is not None:

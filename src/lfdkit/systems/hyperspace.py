@@ -133,7 +133,9 @@ class Hyperspace:
             raise InvalidArgument(f"latent_dim must be 1..8, got {latent_dim}")
         self.latent_dim = int(latent_dim)
         if map_kind not in MAP_KINDS or not warp_smoothing >= 0:
-            raise InvalidArgument(f"need map_kind in {MAP_KINDS} and warp_smoothing >= 0, got {map_kind!r}, {warp_smoothing}")
+            raise InvalidArgument(
+                f"need map_kind in {MAP_KINDS} and warp_smoothing >= 0, got {map_kind!r}, {warp_smoothing}"
+            )
         self.hyper, self.map_kind, self.warp_smoothing = hyper, map_kind, float(warp_smoothing)
         self.ransac_threshold, self.ransac_trials = ransac_threshold, ransac_trials
         self.grid_steps, self.max_iter, self.seed = grid_steps, max_iter, seed
