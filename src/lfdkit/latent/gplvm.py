@@ -443,28 +443,28 @@ class SharedGPLVM:
     ) -> np.ndarray:
         """Latent points for new observations of one space, shape (M, Q).
 
-        Initialised by the back-mapping for space 0 of a back-constrained model, else by the inverse GP
-        when one was fitted (:meth:`fit_inverse`) or the nearest training point; then refined by
-        maximising ``ln N(y | mu(x), sigma^2(x) I)`` per point.
+        Each point starts from whichever explains its observation best (``ln N(y | mu(x), sigma^2(x) I)``)
+        of the nearest training point, the inverse GP when one was fitted (:meth:`fit_inverse`; alone it
+        averages across the branches of a multi-valued map) and, for space 0 of a back-constrained model,
+        the back-mapping (alone it extrapolates poorly far from the training data: measured on the real
+        CMU wave through a JACO hyperspace, ERROR_Traj 0.162 back-mapping only, 0.138 m the best start);
+        then it is refined by maximising that likelihood.
         """
         Yw = self._normalize(Y, space)
         if X_init is not None:
             X0 = self._latent(X_init)
-        elif self.back_constraint is not None and space == 0:
-            s, _ = self._space(space)
-            Yn = Yw if s.log_w is None else Yw / np.exp(s.log_w)
-            X0 = self._back_kernel(Yn, s.Yn) @ self.A_
         else:
             s, c = self._space(space)
             Ytr = s.Yn if s.log_w is None else s.Yn * np.exp(s.log_w)
             d = np.sum(Yw**2, 1)[:, None] + np.sum(Ytr**2, 1)[None] - 2 * Yw @ Ytr.T
-            X0 = self.X_[np.argmin(d, axis=1)]
+            starts = [self.X_[np.argmin(d, axis=1)]]
             if getattr(self, "inverse_", {}).get(space) is not None:
-                # per point, start from whichever of the inverse GP and the nearest training point
-                # explains the observation better (the inverse GP alone averages across branches)
-                Xi = self.inverse_[space].predict(np.atleast_2d(np.asarray(Y, float)))
-                better = self._point_nll(Yw, Xi, space) < self._point_nll(Yw, X0, space)
-                X0 = np.where(better[:, None], Xi, X0)
+                starts.append(self.inverse_[space].predict(np.atleast_2d(np.asarray(Y, float))))
+            if self.back_constraint is not None and space == 0:
+                Yn = Yw if s.log_w is None else Yw / np.exp(s.log_w)
+                starts.append(self._back_kernel(Yn, s.Yn) @ self.A_)
+            nll = np.array([self._point_nll(Yw, X, space) for X in starts])  # (starts, M)
+            X0 = np.stack(starts)[np.argmin(nll, axis=0), np.arange(len(Yw))]
         if not refine:
             return X0
         return self._refine(Yw, X0, space, max_iter)
