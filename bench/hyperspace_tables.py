@@ -7,8 +7,10 @@ Protocols (the paper's two kinds of novel action, section IV-A):
 * ``held_out_kind``: each kind reproduced by a model trained on the four other kinds.
 Hyperparameters: ``paper`` (alpha = 1, gamma = 2, the default) and ``learned`` (ML-II), new-demonstrator only;
 and the ``warp`` map (the RANSAC homography plus a thin-plate-spline warp of its residuals) with the paper's;
-back-constrained GPLVMs (lengthscale 2, ``_bc2``) with the warp and with the homography. Every configuration
-also reports mean and max over three new demonstrators (seeds 997-999, ``three_demonstrators``).
+back-constrained GPLVMs (lengthscale 2, ``_bc2``) with the warp and with the homography, and the warp + bc with
+3-frame smoothing (``_smooth3``). Every configuration
+also reports mean and max over three new demonstrators (seeds 997-999, ``three_demonstrators``), including the
+end effector's path length over the human wrist's (``path_length_ratio``: above 1 = jitter).
 Also the CMU 141_16 wave, and the three HRC scenarios over ``--hrc-seeds`` seeds with the paper model.
 Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--hrc-seeds 20] [--robots jaco nao] [--ik-start JSON] [--out FILE]``
 (``--robots jaco --ik-start "[0, 2.9, 1.5, 0, 1.0, 0]"`` measures the elbow-branch choice, docs/hyperspace.md).
@@ -65,10 +67,15 @@ def main() -> None:
         others = [paired_actions([synth(k, s)], robot)[0] for s in (997, 998) for k in ARM_ACTIONS]
         every = [x for k in ARM_ACTIONS for x in acts[k]]
         res: dict = {}
-        configs = (("paper", "homography", None), ("learned", "homography", None), ("paper", "warp", None))
-        for hyper, kind, bc in (*configs, ("paper", "warp", 2.0), ("paper", "homography", 2.0)):
+        configs = [
+            ("paper", "homography", None, 1.0),
+            ("learned", "homography", None, 1.0),
+            ("paper", "warp", None, 1.0),
+        ]
+        configs += [("paper", "warp", 2.0, 1.0), ("paper", "homography", 2.0, 1.0), ("paper", "warp", 2.0, 3.0)]
+        for hyper, kind, bc, smooth in configs:
             t0 = time.perf_counter()
-            hs = Hyperspace(hyper=hyper, map_kind=kind, back_constraint=bc).fit(every, robot)
+            hs = Hyperspace(hyper=hyper, map_kind=kind, back_constraint=bc, smooth=smooth).fit(every, robot)
             fit_s = time.perf_counter() - t0
             table = {k: _row(hs, robot, novel[k]) for k in ARM_ACTIONS}
             if CMU.exists():
@@ -76,6 +83,7 @@ def main() -> None:
                     hs, robot, paired_actions([load_motion(CMU / "bvh/141_16.bvh")], robot)[0]
                 )
             tag = f"new_demonstrator_{hyper}" + ("_warp" if kind == "warp" else "") + (f"_bc{bc:g}" if bc else "")
+            tag += f"_smooth{smooth:g}" if smooth != 1.0 else ""
             three = list(table.values())[: len(ARM_ACTIONS)] + [_row(hs, robot, x) for x in others]
             res[tag] = {
                 "fit_s": round(fit_s, 1),
@@ -85,14 +93,14 @@ def main() -> None:
                 "max_error_traj_m": max(r["error_traj_m"] for k, r in table.items() if k in ARM_ACTIONS),
                 "three_demonstrators": {  # seeds 997-999, 15 reproductions
                     f"{m}_{k}": round(float(f([r[k] for r in three])), 4)
-                    for k in ("error_traj_m", "error_latent")
+                    for k in ("error_traj_m", "error_latent", "path_length_ratio")
                     for m, f in (("mean", np.mean), ("max", np.max))
                 },
             }
             print(name, tag, res[tag], file=sys.stderr, flush=True)
-            if (hyper, kind, bc) == ("paper", "homography", None):
+            if (hyper, kind, bc, smooth) == ("paper", "homography", None, 1.0):
                 models = {"hrc": hs}  # the HRC runs use the paper's model, and the back-constrained warp one
-            if (hyper, kind, bc) == ("paper", "warp", 2.0):
+            if (hyper, kind, bc, smooth) == ("paper", "warp", 2.0, 1.0):
                 models["hrc_warp_bc2"] = hs
         if not a.skip_held_out:
             for kind, bc in (("homography", None), ("warp", None), ("warp", 2.0)):

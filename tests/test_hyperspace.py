@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfdkit.errors import DataError
+from lfdkit.errors import DataError, LfdError
 from lfdkit.motion.synth import ARM_ACTIONS, synth
 from lfdkit.robots import load_robot
 from lfdkit.systems.hyperspace import Hyperspace, paired_actions
@@ -148,7 +148,14 @@ def test_cli_fit_imitate(tmp_path):
     reader = imageio.get_reader(tmp_path / "v.mp4")
     assert reader.get_data(0).shape == (240, 640, 3)  # human | robot
     m = json.loads((tmp_path / "i.json").read_text())["metrics"]
-    assert {"frames", "error_traj_m", "error_latent", "ransac_inlier_ratio", "joint_limit_violations"} <= set(m)
+    assert {
+        "frames",
+        "error_traj_m",
+        "error_latent",
+        "path_length_ratio",
+        "ransac_inlier_ratio",
+        "joint_limit_violations",
+    } <= set(m)
     assert m["joint_limit_violations"] == 0 and m["error_traj_m"] < 0.3
     assert (
         main(
@@ -192,3 +199,18 @@ def test_back_constraint_projects_new_demonstrators_consistently(tmp_path):
     args = ["hyperspace", "fit", "--robot", "nao", "--builtin-actions", "1", "--out", str(tmp_path / "x.npz")]
     assert main([*args, "--back-constraint", "0"]) == 2
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_path_length_ratio_is_one_for_the_kinesthetic_pairing(trained):
+    """The robot's own paired joints follow the human wrist: its end-effector path is as long (ratio ~1);
+    a trajectory with frame-to-frame jitter added is measurably longer."""
+    robot, acts, hs = trained
+    a = acts[0]
+    out = hs.reproduce(a.human)
+    own = dict(out, joints=a.robot)
+    assert hs.errors(own, robot, a.ee_target, a.robot)["path_length_ratio"] == pytest.approx(1.0, abs=0.1)
+    rng = np.random.default_rng(0)
+    jitter = dict(out, joints=a.robot + rng.normal(0, 0.05, a.robot.shape))
+    assert hs.errors(jitter, robot, a.ee_target, a.robot)["path_length_ratio"] > 1.5
+    with pytest.raises(LfdError, match="smooth"):
+        Hyperspace(smooth=-1)

@@ -29,6 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--back-constraint", type=float, metavar="L",
                    help="back-constrained GPLVMs (latent = smooth function of the observations, RBF lengthscale L, "
                    "e.g. 2): new demonstrations project consistently, ERROR_Latent about halves (docs/hyperspace.md)")
+    q.add_argument("--smooth", type=float, default=1.0, metavar="SIGMA",
+                   help="Gaussian smoothing (frames) of the mapped latent path and the joints at reproduction "
+                   "(default 1; 3 with --back-constraint shortens the jittery end-effector path, docs/hyperspace.md)")
     q.add_argument("--ransac-threshold", type=float)
     q.add_argument("--ransac-trials", type=int, default=1000)
     q.add_argument("--grid-steps", type=int, default=6, help="INV-Tr values per joint")
@@ -69,6 +72,7 @@ def _fit(args: argparse.Namespace) -> int:
         hyper=args.hyper,
         map_kind=args.map_kind,
         back_constraint=args.back_constraint,
+        smooth=args.smooth,
         ransac_threshold=args.ransac_threshold,
         ransac_trials=args.ransac_trials,
         grid_steps=args.grid_steps,

@@ -141,6 +141,8 @@ class Hyperspace:
         self.grid_steps, self.max_iter, self.seed = grid_steps, max_iter, seed
         self.max_frames = max_frames
         self.normalize = normalize
+        if not float(smooth) >= 0:
+            raise InvalidArgument(f"smooth must be >= 0 frames, got {smooth!r}")
         self.smooth = float(smooth)
         if back_constraint is not None and not float(back_constraint) > 0:
             raise InvalidArgument(f"back_constraint must be a positive lengthscale or None, got {back_constraint!r}")
@@ -302,16 +304,20 @@ class Hyperspace:
     def errors(
         self, out: dict[str, np.ndarray], robot: Robot, ee_target: np.ndarray, robot_joints: np.ndarray
     ) -> dict[str, float]:
-        """ERROR_Traj (mean end-effector distance to the shoulder-aligned, scaled human wrist, metres) and
-        ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own)."""
+        """ERROR_Traj (mean end-effector distance to the shoulder-aligned, scaled human wrist, metres),
+        ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own) and
+        ``path_length_ratio``: the end effector's path length over the human wrist's (1 = as long; above 1
+        = jitter or detours, which ERROR_Traj averages away)."""
         arm = robot.mapping["arms"][self.side_]
         ee = robot.fk(self.full_joints(out["joints"], robot), [arm["end_effector"]])[:, 0]
         err_traj = float(np.mean(np.linalg.norm(ee - ee_target, axis=1)))
+        human_path = float(np.linalg.norm(np.diff(ee_target, axis=0), axis=1).sum())
+        ratio = float(np.linalg.norm(np.diff(ee, axis=0), axis=1).sum()) / max(human_path, 1e-9)
         own = self.robot_model_.project(np.asarray(robot_joints)[:, self.rcols_], 0, max_iter=50)
         S = np.cov(self.robot_model_.X_.T)
         d = out["robot_latent"] - own
         maha = np.sqrt(np.einsum("ti,ij,tj->t", d, np.linalg.inv(S), d))
-        return {"error_traj_m": err_traj, "error_latent": float(maha.mean())}
+        return {"error_traj_m": err_traj, "error_latent": float(maha.mean()), "path_length_ratio": ratio}
 
     # ------------------------------------------------------------------ files
     def save(self, path) -> None:
