@@ -108,6 +108,9 @@ class Hyperspace:
         in :meth:`reproduce` (0: frame by frame, as the paper; 1 lowers ERROR_Traj by about 10 %)
     normalize : express the human arm relative to its shoulder in units of the person's arm length, so
         demonstrators of different sizes share one latent space (``False``: the paper's raw 9-D vector)
+    back_constraint : ``None`` (the paper) or the lengthscale of back-constrained GPLVMs for both agents
+        (:class:`lfdkit.latent.GPLVM`): new demonstrations project consistently into both latent spaces
+        (2.0 with the warp map: ERROR_Latent about halves, docs/hyperspace.md)
     """
 
     def __init__(
