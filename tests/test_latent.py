@@ -246,9 +246,7 @@ def test_back_constrained_gradient_and_constraint(tmp_path):
     Y = rng.normal(size=(15, 4))
     m = GPLVM(2, back_constraint=1.5)
     m._init_spaces([Y])
-    lam, U = np.linalg.eigh(m._back_kernel(m.spaces_[0].Yn, m.spaces_[0].Yn))
-    keep = lam > 1e-8 * lam[-1]
-    m._bc_U, m._bc_s = U[:, keep], np.sqrt(lam[keep])
+    m._init_back_constraint()
     th = m._pack(rng.normal(size=(15, 2)))
     th[-3:] += rng.normal(0, 0.3, 3)
     _, g = m._objective(th.copy(), 15)

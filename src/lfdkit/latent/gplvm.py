@@ -28,7 +28,7 @@ from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 from lfdkit.latent._linalg import cho_solve, gp_objective, single_blas_thread
 from lfdkit.latent.kernels import RBF, Kernel, Sum, kernel_from_dict, make_kernel
 
-__all__ = ["GPLVM", "SharedGPLVM", "check_observations"]
+__all__ = ["GPLVM", "SharedGPLVM", "check_observations", "check_back_constraint"]
 
 _NOISE_BOUNDS = (np.log(1e-6), np.log(10.0))
 
@@ -50,6 +50,13 @@ def check_observations(Y: np.ndarray, name: str = "Y", min_rows: int = 2) -> np.
             f"{name} has zero-variance column(s) {const.tolist()[:10]}: drop constant columns before fitting"
         )
     return Y
+
+
+def check_back_constraint(value: float | None) -> float | None:
+    """A back-constraint lengthscale: ``None`` or a positive number (else :class:`InvalidArgument`)."""
+    if value is not None and not float(value) > 0:
+        raise InvalidArgument(f"back_constraint must be a positive lengthscale or None, got {value!r}")
+    return None if value is None else float(value)
 
 
 @dataclass
@@ -112,9 +119,7 @@ class SharedGPLVM:
         n_restarts: int = 2,
         back_constraint: float | None = None,
     ) -> None:
-        if back_constraint is not None and not float(back_constraint) > 0:
-            raise InvalidArgument(f"back_constraint must be a positive lengthscale or None, got {back_constraint!r}")
-        self.back_constraint = None if back_constraint is None else float(back_constraint)
+        self.back_constraint = check_back_constraint(back_constraint)
         self.latent_dim = latent_dim
         self.kernel = kernel
         self.ard = ard
@@ -180,9 +185,22 @@ class SharedGPLVM:
         return X / np.where(X.std(0) > 0, X.std(0), 1.0)
 
     def _back_kernel(self, Yn: np.ndarray, Ytr: np.ndarray) -> np.ndarray:
-        """Back-constraint kernel between standardised observations (M, D) and the training ones (N, D)."""
+        """Back-constraint kernel between standardised observations (M, D) and the training ones (N, D).
+
+        Mathematically ``RBF(D, 1, back_constraint * sqrt(D)).K``; kept in this form because the benchmark's
+        figures were measured with it and the back-constrained fit is sensitive to rounding: with RBF.K (which
+        scales before taking distances) the JACO hyperspace's mean ERROR_Traj moved 0.042 -> 0.061 m."""
         d2 = np.sum(Yn**2, 1)[:, None] + np.sum(Ytr**2, 1)[None] - 2.0 * Yn @ Ytr.T
         return np.exp(-np.maximum(d2, 0.0) / (2.0 * self.back_constraint**2 * Ytr.shape[1]))
+
+    def _init_back_constraint(self) -> None:
+        """X = Kb A, parameterised on Kb's leading eigenvectors (X = U sqrt(lam) B, A = U B / sqrt(lam)): the
+        same latent points, but well conditioned (a smooth Kb has eigenvalues down to 1e-16)."""
+        Yb = self.spaces_[0].Yn
+        lam, U = np.linalg.eigh(self._back_kernel(Yb, Yb))
+        keep = lam > 1e-8 * lam[-1]
+        self._bc_U, self._bc_s = U[:, keep], np.sqrt(lam[keep])
+        self._bc_Us = self._bc_U * self._bc_s
 
     def _pack(self, X: np.ndarray) -> np.ndarray:
         if self.back_constraint is not None:  # X -> the coefficients B giving it (least squares)
@@ -212,8 +230,7 @@ class SharedGPLVM:
         i = self._n_latent_params(N)
         X = theta[:i].reshape(-1, Q)
         if self.back_constraint is not None:
-            self.A_ = self._bc_U @ (X / self._bc_s[:, None])  # x* = k_b(y*, Y) A
-            X = (self._bc_U * self._bc_s) @ X
+            X = self._bc_Us @ X
         for s in self.spaces_:
             m = s.kernel.free_mask
             lp = s.kernel.log_params
@@ -244,7 +261,7 @@ class SharedGPLVM:
             if g_logw is not None:
                 g_rest.append(g_logw)
         if self.back_constraint is not None:
-            gX = (self._bc_U * self._bc_s).T @ gX
+            gX = self._bc_Us.T @ gX
         return total, np.concatenate([gX.ravel()] + [np.asarray(g, float) for g in g_rest])
 
     def fit(self, Ys: list[np.ndarray], X_init: np.ndarray | None = None) -> SharedGPLVM:
@@ -260,12 +277,7 @@ class SharedGPLVM:
         N = self.spaces_[0].Yn.shape[0]
         self.n_fev_ = 0
         if self.back_constraint is not None:
-            # X = Kb A, parameterised on Kb's leading eigenvectors (X = U sqrt(lam) B, A = U B / sqrt(lam)):
-            # the same latent points, but well conditioned (a smooth Kb has eigenvalues down to 1e-16)
-            Yb = self.spaces_[0].Yn
-            lam, U = np.linalg.eigh(self._back_kernel(Yb, Yb))
-            keep = lam > 1e-8 * lam[-1]
-            self._bc_U, self._bc_s = U[:, keep], np.sqrt(lam[keep])
+            self._init_back_constraint()
         if X_init is not None:
             X0 = np.asarray(X_init, float).copy()
             if X0.shape != (N, self.latent_dim):
@@ -353,6 +365,10 @@ class SharedGPLVM:
                 },
             )
         self.X_ = self._unpack(res.x, N).copy()
+        if self.back_constraint is not None:  # the weights of x* = k_b(y*, Y) A
+            self.A_ = self._bc_U @ (
+                res.x[: self._n_latent_params(N)].reshape(-1, self.latent_dim) / self._bc_s[:, None]
+            )
         self.n_iter_ = int(res.nit)
         self.n_fev_ = getattr(self, "n_fev_", 0) + int(res.nfev)
         self.converged_ = bool(res.success)

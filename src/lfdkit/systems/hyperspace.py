@@ -22,6 +22,7 @@ import numpy as np
 from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 from lfdkit.latent import GPLVM
 from lfdkit.latent.correspondence import MAP_KINDS, LatentMap, fit_latent_map, intrinsic_dimension
+from lfdkit.latent.gplvm import check_back_constraint
 from lfdkit.latent.kernels import RBF
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.ops import arm_xyz, resample
@@ -147,9 +148,7 @@ class Hyperspace:
         if not float(smooth) >= 0:
             raise InvalidArgument(f"smooth must be >= 0 frames, got {smooth!r}")
         self.smooth = float(smooth)
-        if back_constraint is not None and not float(back_constraint) > 0:
-            raise InvalidArgument(f"back_constraint must be a positive lengthscale or None, got {back_constraint!r}")
-        self.back_constraint = None if back_constraint is None else float(back_constraint)
+        self.back_constraint = check_back_constraint(back_constraint)  # checked before any fitting
 
     def _gplvm(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:
         if self.hyper == "paper":  # alpha = 1, gamma = 2: RBF variance 1, lengthscale 1/sqrt(2), both fixed
