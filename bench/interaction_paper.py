@@ -10,7 +10,11 @@ deformation energy and latency.
   seed-0 hand-over alone), per mesh topology: height error of the adapted controlled hand against the
   real partner's at the moment of contact; the range around 0 where it stays <= ``--meet-tol``.
 * Temporal: the hand-over and the real hand-shake at 0.5x-2x speed.
-Usage: ``python bench/interaction_paper.py [--out FILE]`` (about 3 minutes).
+* Identifiability (what the demonstrations allow): procedural selection with 1, 2, 3, 5 people per
+  interaction; the observed hand before contact, hand-over vs hand-shake of one person against two people's
+  hand-overs; the real segments' whole-segment DTW nearest demonstration of the other pair; the real
+  recordings with both partners of a pair as demonstrations.
+Usage: ``python bench/interaction_paper.py [--out FILE]`` (about 4 minutes).
 """
 
 from __future__ import annotations
@@ -47,6 +51,95 @@ def _contiguous(offsets: list[float], ok: list[bool]) -> list[float] | None:
     while hi < len(ok) - 1 and ok[hi + 1]:
         hi += 1
     return [round(offsets[lo], 2), round(offsets[hi], 2)]
+
+
+def _diagonal(model, runs: list[tuple[int, np.ndarray, slice | None]]) -> list[float]:
+    """Per interaction the fraction of its frames the model's selector picks it (no robot in the loop):
+    ``runs`` of (interaction index, pair-frame markers, scored frames or None = the gesture frames)."""
+    from lfdkit.systems.interaction import replay
+
+    hit: dict[int, list[float]] = {}
+    for i, O, sl in runs:
+        lab = replay(model, O)["labels"]
+        if sl is None:
+            sl = np.linalg.norm(O[:, 6] - O[0, 6], axis=1) > 0.05  # the gesture, not the rest poses
+        hit.setdefault(i, []).append(float(np.mean(lab[sl] == i)))
+    return [round(float(np.mean(hit[i])), 3) for i in sorted(hit)]
+
+
+def _identifiability(pair) -> dict:
+    """What the demonstrations allow: more demonstrations per interaction, and how far apart the
+    interactions are for the observed agent compared with how far apart two people are."""
+    from dtaidistance import dtw_ndim
+
+    from lfdkit.motion.synth import synth
+    from lfdkit.systems.interaction import MARKERS, InteractionModel, demo_from_pair, posture_features, prepare_observed
+
+    out: dict = {}
+    demo = {}
+
+    def d(k: str, seed: int):
+        if (k, seed) not in demo:
+            demo[(k, seed)] = demo_from_pair(*synth(k, seed), k)
+        return demo[(k, seed)]
+
+    val = [(i, d(k, s).observed, None) for i, k in enumerate(PROC) for s in range(1, 6)]  # in the pair frame
+    per = {}
+    for people in ([0], [0, 6], [0, 6, 7], [0, 6, 7, 8, 9]):
+        model = InteractionModel().fit([d(k, s) for s in people for k in PROC])
+        diag = _diagonal(model, val)
+        per[str(len(people))] = {"diagonal": diag, "mean": round(float(np.mean(diag)), 3)}
+    out["procedural_people_per_interaction"] = per
+    # the observed agent's gesture hand (arm-length units) before the hands meet: hand-over vs hand-shake
+    # of the same person, and the hand-over of two different people
+    feat = lambda x: posture_features(x.observed, MARKERS, ["r_hand"])  # noqa: E731
+    rows = []
+    for s in range(1, 6):
+        ho, hs, other = feat(d("handover", s)), feat(d("handshake", s)), feat(d("handover", s % 5 + 1))
+        tc = int(round(synth("handover", s)[0].source["synth"]["t_contact_s"] * 30.0))
+        O = d("handover", s).observed
+        active = np.linalg.norm(O[:, 6] - O[0, 6], axis=1) > 0.05
+        n = min(tc, len(hs), len(other))
+        rows.append([float(np.linalg.norm(ho[:n] - hs[:n], axis=1).mean()),
+                     float(np.linalg.norm(ho[:n] - other[:n], axis=1).mean()),
+                     float((tc - np.argmax(active)) / active.sum())])  # fmt: skip
+    r = np.array(rows)
+    out["procedural_before_contact"] = {
+        "handover_vs_handshake_same_person": round(float(r[:, 0].mean()), 3),
+        "handover_vs_handover_other_person": round(float(r[:, 1].mean()), 3),
+        "share_of_gesture_frames": round(float(r[:, 2].mean()), 3),
+    }
+    if pair is not None:
+        ann = _annotation()
+        seg = {}
+        for k in REAL:
+            for p in (1, 2):
+                s, e = ann[(k[0], p)]
+                seg[(k, p)] = np.ascontiguousarray(
+                    posture_features(demo_from_pair(*pair(k, p), k).observed, MARKERS, ["r_elbow", "r_hand"])[s:e]
+                )
+        # offline and whole-segment (more than any online selector has): DTW per frame pair, pair 2 x pair 1
+        D = np.array([[dtw_ndim.distance(seg[(k, 2)], seg[(k1, 1)]) / (len(seg[(k, 2)]) + len(seg[(k1, 1)]))
+                       for k1 in REAL] for k in REAL])  # fmt: skip
+        out["real_whole_segment_dtw"] = {
+            "rows_pair2_cols_pair1": D.round(4).tolist(),
+            "nearest_pair1_demo_of_pair2": [REAL[int(i)] for i in D.argmin(1)],
+            "nearest_pair2_demo_of_pair1": [REAL[int(i)] for i in D.argmin(0)],
+        }
+        both = {}
+        for tr, va in ((1, 2), (2, 1)):
+            demos = [demo_from_pair(*pair(k, tr), k) for k in REAL]
+            demos += [demo_from_pair(*pair(k, tr)[::-1], k) for k in REAL]  # each partner as the observed agent
+            model = InteractionModel().fit(demos)
+            runs = []
+            for i, k in enumerate(REAL):
+                s, e = ann[(k[0], va)]
+                runs.append((i, prepare_observed(model, *pair(k, va))[0], slice(s, e)))
+            diag = _diagonal(model, runs)
+            both[f"train_pair{tr}_validate_pair{va}"] = {"diagonal": diag, "mean": round(float(np.mean(diag)), 3)}
+        out["real_both_partners_as_demonstrations"] = both
+    print("identifiability", out, file=sys.stderr, flush=True)
+    return out
 
 
 def main() -> None:
@@ -132,6 +225,8 @@ def main() -> None:
                                    "paper_hmm_diagonal_mean": round(float(np.diag(paper_hmm).mean()), 3),
                                    "euclidean_diagonal_mean": round(float(np.diag(euc).mean()), 3)}  # fmt: skip
     print("procedural", out["procedural_selection"], file=sys.stderr, flush=True)
+
+    out["identifiability"] = _identifiability(pair if INTERACTION.exists() else None)
 
     # ------------------------------------------------------------ spatial generalisation
     ho = InteractionModel().fit([demo_from_pair(*synth("handover", 0), "handover")])

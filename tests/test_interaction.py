@@ -194,7 +194,9 @@ def test_model_round_trip_and_bad_input(handover_model, tmp_path):
     from lfdkit.latent.modelio import load_model, save_model
 
     a, meta = load_model(tmp_path / "m.npz", "InteractionModel")
-    save_model(tmp_path / "old.npz", "InteractionModel", {k: v for k, v in a.items() if not k.startswith("phase_hmm/")}, meta)
+    save_model(
+        tmp_path / "old.npz", "InteractionModel", {k: v for k, v in a.items() if not k.startswith("phase_hmm/")}, meta
+    )
     with pytest.raises(ModelFileError, match="older lfdkit"):
         InteractionModel.load(tmp_path / "old.npz")
     from lfdkit.motion.ops import trim
@@ -209,8 +211,32 @@ def test_model_round_trip_and_bad_input(handover_model, tmp_path):
         from lfdkit.systems.interaction import Responder
 
         Responder(handover_model).step(np.zeros((6, 3)))
-    with pytest.raises(DataError, match="one demonstration per interaction"):
-        InteractionModel().fit([handover_model.demos_[0], handover_model.demos_[0]])
+
+
+def test_several_demonstrations_per_interaction(handover_model, tmp_path):
+    """Two people's demonstrations of one interaction: the selectors sum over them, the responder follows
+    the chosen interaction's most probable demonstration, and the model file keeps the grouping."""
+    from lfdkit.systems.interaction import Responder, prepare_observed, replay
+
+    extra = [demo_from_pair(*synth(k, 6), k) for k in ("handover", "handshake")]
+    model = InteractionModel().fit(handover_model.demos_ + extra)
+    assert model.labels_ == ["handover", "handshake", "high_five", "handover", "handshake"]
+    assert model.interactions_ == ["handover", "handshake", "high_five"] and model.n_interactions == 3
+    np.testing.assert_array_equal(model.demo_class_, [0, 1, 2, 0, 1])
+    np.testing.assert_allclose(model.by_interaction([0.1, 0.2, 0.3, 0.15, 0.25]), [0.25, 0.45, 0.3])
+    # the interaction with the larger sum wins even when another one has the single largest demonstration
+    assert model.choose([0.3, 0.0, 0.4, 0.3, 0.0]) == (0, 0)
+    s = Responder(model).step(model.demos_[3].observed[0])
+    assert s["posterior"].shape == (3,) and abs(s["posterior"].sum() - 1) < 1e-9
+    O, _ = prepare_observed(model, *synth("high_five", 3))
+    rp = replay(model, O)
+    active = np.linalg.norm(O[:, 6] - O[0, 6], axis=1) > 0.05
+    assert np.mean(rp["labels"][active] == 2) > 0.8  # indices into interactions_, not demonstrations
+    assert all(model.demo_class_[d] == c for d, c in zip(rp["demos"], rp["labels"], strict=True))
+    model.save(tmp_path / "m2.npz")
+    back = InteractionModel.load(tmp_path / "m2.npz")
+    assert back.interactions_ == model.interactions_ and back.labels_ == model.labels_
+    np.testing.assert_array_equal(replay(back, O)["labels"], rp["labels"])
 
 
 def test_real_pairs_cross_validate(interaction_dir):
@@ -272,6 +298,13 @@ def test_cli_fit_and_run(tmp_path):
     )
     f = json.loads((tmp_path / "f.json").read_text())["metrics"]
     assert f["interactions"] == ["handover", "handshake", "high_five"] and f["key_poses"] >= 2
+    # another person's hand-shake as a second demonstration of the same interaction
+    fit2 = ["interact", "fit", "--pair", str(tmp_path / "o.npz"), str(tmp_path / "p.npz"), "--label", "handshake",
+            "--builtin", "0", "--out", str(tmp_path / "m2.npz"), "--report", str(tmp_path / "f2.json")]  # fmt: skip
+    assert main(fit2) == 0
+    f2 = json.loads((tmp_path / "f2.json").read_text())["metrics"]
+    assert f2["interactions"] == ["handshake", "handover", "high_five"]
+    assert f2["demonstrations"] == ["handshake", "handover", "handshake", "high_five"]
     args = ["interact", "run", "--model", str(tmp_path / "m.npz"), "--observed", str(tmp_path / "o.npz"),
             "--partner", str(tmp_path / "p.npz"), "--truth-label", "handshake", "--robot", "nao",
             "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json"), "--plot", str(tmp_path / "h.png")]  # fmt: skip

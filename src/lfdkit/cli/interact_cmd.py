@@ -16,7 +16,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--pair", nargs=2, action="append", default=[], metavar=("OBSERVED", "CONTROLLED"),
                    help="one demonstration: the observed agent's file and the controlled agent's (any format)")  # fmt: skip
     q.add_argument(
-        "--label", action="append", default=[], help="interaction name per --pair (default: the folder name)"
+        "--label",
+        action="append",
+        default=[],
+        help="interaction name per --pair (default: the folder name); pairs may share one",
     )
     q.add_argument("--builtin", type=int, metavar="SEED", help="add the procedural hand-over, hand-shake and high-five")
     q.add_argument("--topology", choices=("correlation", "delaunay", "full"), default="correlation")
@@ -24,8 +27,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--g-dim", type=float, default=0.95, help="global posture space: dims (int) or variance fraction")
     q.add_argument("--l-dim", type=int, default=4)
     q.add_argument("--k", type=int, help="key poses (default: chosen by BIC)")
-    q.add_argument("--selector", choices=("phase", "paper"), default="phase",
-                   help="HMM that picks the interaction: ordered phases (ours) or one state per interaction (paper)")
+    q.add_argument(
+        "--selector",
+        choices=("phase", "paper"),
+        default="phase",
+        help="HMM that picks the interaction: ordered phases (ours) or one state per interaction (paper)",
+    )
     q.add_argument("--phase-len", type=int, default=15, help="phase HMM: frames per phase")
     q.add_argument("--fps", type=float, default=30.0)
     q.add_argument("--asf")
@@ -76,7 +83,8 @@ def _fit(args: argparse.Namespace) -> int:
     model.fit(demos)
     model.save(args.out)
     metrics = {
-        "interactions": model.labels_,
+        "interactions": model.interactions_,
+        "demonstrations": model.labels_,
         "frames": [len(d.observed) for d in demos],
         "global_dim": model.G_.dim,
         "global_variance_explained": model.G_.explained_,
@@ -87,7 +95,8 @@ def _fit(args: argparse.Namespace) -> int:
     }
     write_report(args.report, "interaction", {"pairs": args.pair, "builtin": args.builtin}, metrics)
     print(
-        f"fitted {len(demos)} interactions ({', '.join(model.labels_)}): G {model.G_.dim}-D, "
+        f"fitted {model.n_interactions} interactions ({', '.join(model.interactions_)}) from {len(demos)} "
+        f"demonstrations: G {model.G_.dim}-D, "
         f"{model.keys_.k} key poses; wrote {args.out}"
     )
     return 0

@@ -192,6 +192,9 @@ class InteractionModel:
 
     # ------------------------------------------------------------------ fitting
     def fit(self, demos: list[Demo], markers: list[str] | None = None) -> InteractionModel:
+        """Learn from demonstrations (one or more per interaction label: the paper uses one; each
+        demonstration keeps its own phases, key-pose state, local posture space and meshes, and the
+        selectors sum the probabilities of an interaction's demonstrations)."""
         if not demos:
             raise DataError("no demonstrations")
         self.markers_ = list(markers or MARKERS)
@@ -199,8 +202,7 @@ class InteractionModel:
         if len(shapes) != 1:
             raise DataError(f"demonstrations disagree on the marker set: shapes {sorted(shapes)}")
         self.labels_ = [d.label for d in demos]
-        if len(set(self.labels_)) != len(self.labels_):
-            raise DataError(f"one demonstration per interaction label, got {self.labels_}")
+        self._index_interactions()
         use = list(self.features) if self.features else None
         missing = [n for n in use or [] if n not in self.markers_]
         if missing:
@@ -259,9 +261,24 @@ class InteractionModel:
     def _use(self) -> list[str] | None:
         return list(self.features) if self.features else None
 
+    def _index_interactions(self) -> None:
+        """``interactions_``: the distinct labels in order of first appearance; ``demo_class_`` (n_demos,):
+        each demonstration's index into them (several demonstrations may show one interaction)."""
+        self.interactions_ = list(dict.fromkeys(self.labels_))
+        self.demo_class_ = np.array([self.interactions_.index(lab) for lab in self.labels_], dtype=int)
+
     @property
     def n_interactions(self) -> int:
-        return len(self.labels_)
+        return len(self.interactions_)
+
+    def by_interaction(self, p_demo: np.ndarray) -> np.ndarray:
+        """Per-demonstration probabilities (n_demos,) -> per-interaction sums (n_interactions,)."""
+        return np.bincount(self.demo_class_, np.asarray(p_demo, float), minlength=self.n_interactions)
+
+    def choose(self, p_demo: np.ndarray) -> tuple[int, int]:
+        """(interaction, demonstration): the most probable interaction, and its most probable demonstration."""
+        c = int(np.argmax(self.by_interaction(p_demo)))
+        return c, int(np.argmax(np.where(self.demo_class_ == c, p_demo, -1.0)))
 
     def frame_for(self, observed: Motion, partner: Motion | None = None, frames: int = 10) -> PairFrame:
         """The pair frame of a new recording: toward the partner when given, else along the observed
@@ -336,6 +353,7 @@ class InteractionModel:
         try:
             m = cls(**meta["params"])
             m.labels_, m.markers_, m.facing_sign_ = meta["labels"], meta["markers"], float(meta["facing_sign"])
+            m._index_interactions()
             m.G_ = PostureSpace.from_state({k[2:]: v for k, v in a.items() if k.startswith("G/")})
             m.keys_ = KeyPoses(
                 a["keys/means"], a["keys/prec_chol"], a["keys/log_weights"], {int(k): v for k, v in meta["bic"].items()}
@@ -414,7 +432,8 @@ class Responder:
 
     Returns a dict: ``label`` (the model's selector), ``phase_label`` (the phase HMM's; the paper's HMM's
     for comparison: :meth:`paper_label`, outside the step's time budget),
-    ``baseline_label`` (Euclidean), ``posterior`` (P(interaction), the selector's), ``frame`` (matched demonstration
+    ``baseline_label`` (Euclidean), ``posterior`` (P(interaction), the selector's, (n_interactions,)),
+    ``demo`` (the demonstration followed: the chosen interaction's most probable one), ``frame`` (its matched
     frame), ``controlled`` (adapted controlled markers (Nc, 3)), ``energy_before``/``energy_after``,
     and with a robot ``q`` (robot joints (n,)), ``ee_target`` (3,), ``ik_error_m``.
     """
@@ -488,10 +507,10 @@ class Responder:
     def paper_label(self) -> str:
         """The paper's HMM's choice for the current window of key poses (for comparisons; with
         ``selector="phase"`` the step itself does not compute it: 0.2 ms of a 3 ms budget)."""
-        return self.model.labels_[int(np.argmax(self._paper_posterior()))]
+        return self.model.interactions_[self.model.choose(self._paper_posterior())[0]]
 
     def _paper_posterior(self) -> np.ndarray:
-        """The paper's HMM posterior over the window's key poses (derived from the window's features)."""
+        """The paper's HMM posterior per demonstration over the window's key poses (from the window's features)."""
         m = self.model
         return m.hmm_.posterior(m.keys_.assign(m.G_.transform(np.array(self._feats))))
 
@@ -507,8 +526,8 @@ class Responder:
         z = m.G_.transform(feat)
         self._z.append(z[0])
         post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
-        post = post_phase if m.selector == "phase" else self._paper_posterior()
-        i = int(np.argmax(post))
+        post_demo = post_phase if m.selector == "phase" else self._paper_posterior()
+        c, i = m.choose(post_demo)  # interaction c, followed through its demonstration i
         t = self._match_frame(i)
         self._last = (i, t)
         demo = m.demos_[i]
@@ -519,10 +538,11 @@ class Responder:
             demo.observed[t], demo.controlled[t], pose, edges, m.seg_w_[i][seg], weight_scale=m.weight_scale
         )
         out = {
-            "label": m.labels_[i],
-            "posterior": post,
-            "phase_label": m.labels_[int(np.argmax(post_phase))],
+            "label": m.interactions_[c],
+            "posterior": m.by_interaction(post_demo),
+            "phase_label": m.interactions_[m.choose(post_phase)[0]],
             "baseline_label": m.labels_[m.euclid_.select(z[0])],
+            "demo": i,
             "frame": t,
             "controlled": X,
             "energy_before": e0,
@@ -548,13 +568,14 @@ def replay(
     """Run a :class:`Responder` over an observed trajectory (T, No, 3) in the pair frame.
 
     Returns per-frame arrays: ``labels`` (T,) interaction index (the model's selector), ``phase`` /
-    ``paper`` (T,) each HMM's, ``baseline`` (T,) Euclidean, ``frames`` (T,),
+    ``paper`` (T,) each HMM's, ``baseline`` (T,) Euclidean (indices into ``model.interactions_``), ``demos``
+    (T,) the demonstration followed, ``frames`` (T,) its matched frame,
     ``controlled`` (T, Nc, 3), ``energy_before``/``energy_after`` (T,), ``latency_ms`` (T,), and with a
     robot ``q`` (T, n), ``ee`` (T, 3) end effector, ``ee_target`` (T, 3).
     """
     r = Responder(model, robot, side=side, topology=topology, fps=fps, velocity_weight=velocity_weight)
     T = len(observed)
-    lab = {n: i for i, n in enumerate(model.labels_)}
+    lab = {n: i for i, n in enumerate(model.interactions_)}
     out: dict[str, list] = {
         k: []
         for k in (
@@ -562,6 +583,7 @@ def replay(
             "phase",
             "paper",
             "baseline",
+            "demos",
             "frames",
             "controlled",
             "energy_before",
@@ -579,8 +601,8 @@ def replay(
         out["baseline"].append(lab[s["baseline_label"]])
         out["phase"].append(lab[s["phase_label"]])
         out["paper"].append(lab[r.paper_label()])  # after the timing: not part of the step
-        for k in ("frames", "controlled", "energy_before", "energy_after"):
-            out[k].append(s["frame" if k == "frames" else k])
+        for k in ("demos", "frames", "controlled", "energy_before", "energy_after"):
+            out[k].append(s[{"frames": "frame", "demos": "demo"}.get(k, k)])
         if robot is not None:
             out["q"].append(s["q"])
             out["ee_target"].append(s["ee_target"])
@@ -655,8 +677,10 @@ def evaluate_run(
     """
     from lfdkit.robots.trajectory import JointTrajectory
 
-    if truth_label is not None and truth_label not in model.labels_:
-        raise InvalidArgument(f"--truth-label {truth_label!r} is not one of the model's interactions {model.labels_}")
+    if truth_label is not None and truth_label not in model.interactions_:
+        raise InvalidArgument(
+            f"--truth-label {truth_label!r} is not one of the model's interactions {model.interactions_}"
+        )
     O, P = prepare_observed(model, observed, partner, offset=offset, speed=speed)
     rep = replay(model, O, robot=robot, side=side, topology=topology)
     sl = _segment(segment, len(O))
@@ -664,7 +688,7 @@ def evaluate_run(
     hand = model.markers_.index(f"{side[0]}_hand")
     metrics: dict[str, Any] = {"frames": int(len(O))}
     if truth_label is not None:
-        k = model.labels_.index(truth_label)
+        k = model.interactions_.index(truth_label)
         metrics["selection_accuracy"] = float(np.mean(rep["labels"][sl] == k))
         metrics["baseline_accuracy"] = float(np.mean(rep["baseline"][sl] == k))
         metrics["phase_hmm_accuracy"] = float(np.mean(rep["phase"][sl] == k))
@@ -679,7 +703,7 @@ def evaluate_run(
         latency_ms_p99=float(np.percentile(lat, 99)),
         joint_limit_violations=int(robot.limit_violations(rep["q"])),
         interactions_selected={
-            model.labels_[i]: int(n)
+            model.interactions_[i]: int(n)
             for i, n in enumerate(np.bincount(rep["labels"][sl], minlength=model.n_interactions))
         },
     )
@@ -688,7 +712,7 @@ def evaluate_run(
         robot.joints,
         30.0,
         robot.name,
-        meta={"system": "interaction", "labels": [model.labels_[i] for i in rep["labels"]]},
+        meta={"system": "interaction", "labels": [model.interactions_[i] for i in rep["labels"]]},
     )
     return {
         "metrics": metrics,

@@ -70,8 +70,7 @@ def plot_hand_heights(res: dict, out: str | Path) -> Path:
     """Gesture-hand heights over time (Fig. 8): observed agent, real partner, the matched demonstration
     frame's controlled hand, the adapted controlled hand, and the robot's end effector (robot frame)."""
     rep, h, model = res["replay"], res["hand"], res["model"]
-    labels = rep["labels"]
-    demo_h = np.array([model.demos_[i].controlled[t, h, 2] for i, t in zip(labels, rep["frames"], strict=True)])
+    demo_h = np.array([model.demos_[i].controlled[t, h, 2] for i, t in zip(rep["demos"], rep["frames"], strict=True)])
     fig, ax = plt.subplots(figsize=(7, 3.2))
     ax.plot(res["observed"][:, h, 2], label="observed hand", color="0.5")
     if res["partner"] is not None:
