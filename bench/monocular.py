@@ -7,10 +7,10 @@ from the subject's mean position, further (5-7 m) when the body would leave the 
 toward the camera). Reports end-to-end fps
 (video frames to HOAP-2 commands), MPJPE after pelvis alignment (path search and each frame's best
 candidate alone) and its ablation (no joint offsets, no smoothing, no leg depth, no forearm prior,
-8 sampled 2-D candidates), PCK 2-D (within 5 % of the image height), and per robot (HOAP-2, NAO) the
+8 sampled 2-D candidates, elbows at the map peaks, one path over both arms, both of these), PCK 2-D (within 5 % of the image height), and per robot (HOAP-2, NAO) the
 path over the closed-form arm angle sets within the joint limits: angle sets per frame after pruning,
 joint-limit violations, smoothness (mean joint step) of the path and of each frame's best candidate
-alone; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison, and
+alone (and of the true poses' arm angles), the arm angles' error against the true poses' angles; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison, and
 for the walk the MPJPE when the suit is calibrated on another recording of the same subject (35_02);
 and the MPJPE with the floor cue (the camera's height and tilt known). Two more clips (16_11 walk,
 veering left; 35_05 walk) with the headline figures only, to see how far these generalise. Usage: ``python bench/monocular.py [--out FILE]``.
@@ -33,6 +33,26 @@ def _step(q: np.ndarray) -> float:
     """Mean absolute joint step, rad per frame (NaN rows of lost frames left out)."""
     q = q[np.isfinite(q).all(axis=1)]
     return round(float(np.abs(np.diff(q, axis=0)).mean()), 5)
+
+
+def _true_arm_commands(cam: np.ndarray, robot) -> np.ndarray:
+    """The robot's arm angles (T, 8) for the true 3-D poses: the same closed form and joint limits, the
+    smoothest path over their angle sets (the reference for ``arm_angle_error_rad``)."""
+    from lfdkit.systems.monocular import _arm_limits, _arms, candidate_commands
+    from lfdkit.vision.lift import smoothest_path
+
+    arms = _arms(robot)
+    lo, hi = _arm_limits(arms)
+    cmd, valid, _ = candidate_commands(cam, arms, robot)
+    nodes = [np.clip(c[v] if v.any() else c, lo, hi) for c, v in zip(cmd, valid, strict=True)]
+    choice, _ = smoothest_path(nodes, 10)
+    return np.array([n[i] for n, i in zip(nodes, choice, strict=True)])
+
+
+def _angle_error(q: np.ndarray, ref: np.ndarray) -> float:
+    """Mean absolute difference (rad) of tracked arm commands from the reference (frames with both)."""
+    ok = np.isfinite(q).all(axis=1) & np.isfinite(ref).all(axis=1)
+    return round(float(np.abs(q[ok] - ref[ok]).mean()), 4)
 
 
 def _film(path: Path, max_frames: int):
@@ -127,6 +147,9 @@ def main() -> None:
                 "smoothness_rad_best_candidate": _step(qb),
                 "arm_smoothness_rad": _step(rk["arm_commands"]),
                 "arm_smoothness_rad_best_candidate": _step(rk["best_arm_commands"]),
+                "arm_smoothness_rad_truth": _step(ref := _true_arm_commands(cam, rb)),
+                "arm_angle_error_rad": _angle_error(rk["arm_commands"], ref),
+                "arm_angle_error_rad_best_candidate": _angle_error(rk["best_arm_commands"], ref),
             }
         # the 3-D pose path (no robot angles), retargeted by IK: the previous pipeline
         r3 = track(frames, suit, body=body, fovy=fovy)
@@ -134,12 +157,16 @@ def main() -> None:
         row["pose_space_path_ik"] = {"mpjpe_m": round(mpjpe(r3["poses3d"], cam), 4), "hoap2_smoothness_rad": _step(q3)}
         ablation = {"no_joint_offsets": dict(suit=no_offsets), "no_smoothing": dict(smooth=0.0),
                     "no_leg_depth": dict(leg_depth=False), "no_forearm_prior": dict(forearm_prior=0.0),
-                    "sampled_candidates_8": dict(candidates=8), "scaled_orthographic": dict(perspective=False)}  # fmt: skip
-        row["ablation_mpjpe_m"] = {}
+                    "sampled_candidates_8": dict(candidates=8), "scaled_orthographic": dict(perspective=False),
+                    "no_elbow_axes": dict(elbow_axes=None), "joint_arm_paths": dict(separate_arms=False),
+                    "paper_path_peaks_only": dict(elbow_axes=None, separate_arms=False)}  # fmt: skip
+        row["ablation_mpjpe_m"], row["ablation_arm_angle_error_rad"] = {}, {}
+        ref = _true_arm_commands(cam, robot)
         for k, kw in ablation.items():
             kw = {"suit": suit, "body": body, "fovy": fovy, "robot": robot, **kw}
             rk = track(frames, kw.pop("suit"), **kw)
             row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
+            row["ablation_arm_angle_error_rad"][k] = _angle_error(rk["arm_commands"], ref)
         row["mpjpe_true_2d_m"] = _true_2d_mpjpe(truth, cam, body)  # the lifting alone
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(

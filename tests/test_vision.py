@@ -107,6 +107,7 @@ def test_kinematic_priors_keep_joints_on_the_body(rendered):
     k = TRACKED.index("l_ankle")
     plain = Detector(suit, gate_patches=False, reach=0.0)
     guarded = Detector(suit)
+
     def ankle(det, img):
         return joint_positions(det.joint_maps(det.part_maps(img)), TRACKED)[k]
 
@@ -244,9 +245,21 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(tmp_path / "v3.mp4"),
                  "--truth", str(tmp_path / "t3.npz"), "--size", "160x120", "--calib-out", str(cal3),
                  "--calib-frames", "3"]) == 0  # fmt: skip
-    three = [x for k in range(3) for x in ("--frame", str(cal3 / f"frame_{k:02d}.png"), "--labels", str(cal3 / f"labels_{k:02d}.png"))]
-    assert main(["video", "calibrate", *three, "--joints", str(cal3 / "joints.json"), "--out", str(tmp_path / "s3.json")]) == 0
-    assert main(["video", "calibrate", *three[:4], "--joints", str(cal3 / "joints.json"), "--out", str(tmp_path / "x.json")]) == 2
+    three = [
+        x
+        for k in range(3)
+        for x in ("--frame", str(cal3 / f"frame_{k:02d}.png"), "--labels", str(cal3 / f"labels_{k:02d}.png"))
+    ]
+    assert (
+        main(["video", "calibrate", *three, "--joints", str(cal3 / "joints.json"), "--out", str(tmp_path / "s3.json")])
+        == 0
+    )
+    assert (
+        main(
+            ["video", "calibrate", *three[:4], "--joints", str(cal3 / "joints.json"), "--out", str(tmp_path / "x.json")]
+        )
+        == 2
+    )
     args = ["video", "imitate", str(v), "--suit", str(tmp_path / "suit.json"), "--robot", "nao", "--truth", str(tr),
             "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json")]  # fmt: skip
     assert main(args + ["--overlay", str(tmp_path / "o.mp4")]) == 0
@@ -355,7 +368,10 @@ def test_floor_cue_puts_a_standing_leg_behind_the_hip():
     floor = Floor.from_camera(1.0, 0.0)
     assert abs(float(floor.height(P[TRACKED.index("r_ankle")])) - 0.08) < 1e-9
     k, a = TRACKED.index("r_knee"), TRACKED.index("r_ankle")
-    plain, cued = lift(uv, TRACKED, body, 290.0, (160.0, 120.0))[0], lift(uv, TRACKED, body, 290.0, (160.0, 120.0), floor=floor)[0]
+    plain, cued = (
+        lift(uv, TRACKED, body, 290.0, (160.0, 120.0))[0],
+        lift(uv, TRACKED, body, 290.0, (160.0, 120.0), floor=floor)[0],
+    )
     assert plain[k, 2] - plain[TRACKED.index("r_hip"), 2] > 0.05  # the prior: in front
     assert np.linalg.norm(cued[k] - P[k]) < 0.02 and np.linalg.norm(cued[a] - P[a]) < 0.02
     lk = TRACKED.index("l_knee")
@@ -375,3 +391,98 @@ def test_floor_geometry_and_arguments():
                 dict(up=np.ones(3), camera_height_m=1.0, tolerance_m=-0.1)):  # fmt: skip
         with pytest.raises(InvalidArgument):
             Floor(**bad)
+
+
+def test_bent_elbow_sits_where_the_limb_axes_cross():
+    """The elbow's joint map peaks in the inner corner of a bend; where the arm is bent, the crossing of the
+    upper arm's and the forearm's axes is nearer the joint (procedural wave, raised right arm at 320x240)."""
+    m = resample(synth("wave", 1), 30.0)
+    r = SuitRenderer(m, size=(320, 240), seed=0)
+    idx = list(range(36, 110, 12))
+    try:
+        frames, labels = r.render([0, 6] + idx, labels=True)
+    except Exception as e:  # noqa: BLE001
+        pytest.skip(f"no offscreen rendering here: {e}")
+    truth = r.truth()["joints2d"]
+    det = Detector(calibrate(frames[:2], labels[:2]))
+    e = TRACKED.index("r_elbow")
+    peak, cross = [], []
+    for i, f in zip(idx, frames[2:], strict=True):
+        parts = det.part_maps(f)
+        maps = det.joint_maps(parts)
+        bent = det.bent_elbows(parts, maps)
+        assert "l_elbow" not in bent  # the hanging left arm is straight: its peak is kept
+        if "r_elbow" in bent:
+            peak.append(np.linalg.norm(joint_positions(maps, TRACKED)[e] - truth[i, e]))
+            cross.append(np.linalg.norm(bent["r_elbow"] - truth[i, e]))
+    assert len(cross) >= 5  # measured: every one of the 7 frames
+    assert np.mean(cross) < 0.6 * np.mean(peak) and np.mean(cross) < 2.0  # measured 1.1 vs 3.0 px
+    assert Detector(det.suit, elbow_axes=None).bent_elbows(parts, maps) == {}
+
+
+def test_separate_arm_paths_keep_one_arm_out_of_the_others_choice():
+    """With one path per arm, noise on the right wrist cannot change the left arm's chosen commands."""
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.monocular import lift_sequence
+    from lfdkit.vision.lift import BodyProportions
+    from lfdkit.vision.render import focal_px
+
+    m = resample(synth("wave", 1), 30.0)
+    r = SuitRenderer(m, size=(320, 240), seed=0)
+    t = r.truth()
+    j2 = t["joints2d"][::3]
+    noisy = j2.copy()
+    rng = np.random.default_rng(0)
+    noisy[:, TRACKED.index("r_wrist")] += rng.normal(0, 4.0, (len(j2), 2))
+    robot = load_robot("hoap2")
+    kw = dict(body=BodyProportions(), focal=focal_px(float(t["fovy"]), 240), centre=(160, 120), robot=robot, smooth=0.0)
+    a = lift_sequence([p[None] for p in j2], **kw)
+    b = lift_sequence([p[None] for p in noisy], **kw)
+    n = len(a["arm_joints"]) // 2
+    np.testing.assert_array_equal(a["arm_commands"][:, :n], b["arm_commands"][:, :n])
+    np.testing.assert_array_equal(a["poses3d"][:, TRACKED.index("l_wrist")], b["poses3d"][:, TRACKED.index("l_wrist")])
+    assert not np.allclose(a["arm_commands"][:, n:], b["arm_commands"][:, n:])
+    assert a["commands_per_frame"] >= 1 and 0 <= a["pruned_fraction"] < 1
+    joint = lift_sequence([p[None] for p in j2], separate_arms=False, **kw)
+    assert set(joint) == set(a)  # the same report either way
+
+
+def test_cmu_wave_bent_elbow_and_separate_arm_paths(cmu_dir):
+    """The real CMU wave (141_16), filmed in the suit: placing the raised right arm's elbow at its limbs'
+    crossing lowers the right elbow's 3-D error, and with one path per arm it leaves the hanging left arm's
+    commands exactly as they were (searched jointly, they changed in 38 of 75 frames)."""
+    from lfdkit.motion.io import load_motion
+    from lfdkit.motion.ops import trim
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.monocular import track, truth_in_camera
+    from lfdkit.vision import Camera
+    from lfdkit.vision.lift import BodyProportions
+
+    m = trim(resample(load_motion(cmu_dir / "bvh" / "141_16.bvh"), 30.0), 0, 75)
+    r = SuitRenderer(m, camera=Camera(distance=4.0), size=(320, 240), seed=0)
+    ex = resample(synth("exercise", 0), 30.0)
+    rc = SuitRenderer(ex, size=(320, 240), seed=1)
+    ci = [int(i) for i in np.linspace(0, ex.n_frames - 1, 12)]
+    try:
+        frames, _ = r.render()
+        cf, cl = rc.render(ci, labels=True)
+    except Exception as e:  # noqa: BLE001
+        pytest.skip(f"no offscreen rendering here: {e}")
+    suit = calibrate(cf, cl, joints2d=rc.truth()["joints2d"][ci])
+    truth = r.truth()
+    cam = truth_in_camera(truth)
+    kw = dict(
+        body=BodyProportions.from_points(cam, TRACKED + ["pelvis"]),
+        fovy=float(truth["fovy"]),
+        robot=load_robot("hoap2"),
+    )
+    new, old = track(frames, suit, **kw), track(frames, suit, elbow_axes=None, **kw)
+    n = len(new["arm_joints"]) // 2
+    np.testing.assert_array_equal(new["arm_commands"][:, :n], old["arm_commands"][:, :n])
+    e = TRACKED.index("r_elbow")
+
+    def err(res):
+        P, C = res["poses3d"] - res["poses3d"][:, -1:], cam - cam[:, -1:]
+        return float(np.linalg.norm(P[:, e] - C[:, e], axis=1).mean())
+
+    assert err(new) < 0.6 * err(old)  # measured 0.055 vs 0.138 m

@@ -44,6 +44,8 @@ def track(
     robot: Robot | None = None,
     limit_tolerance: float = 0.1,
     floor: Floor | None = None,
+    elbow_axes: float | None = 60.0,
+    separate_arms: bool = True,
     seed: int = 0,
 ) -> dict[str, Any]:
     """Track a suit video: ``frames`` iterable of (H, W, 3) images.
@@ -54,6 +56,9 @@ def track(
     the smoothest path over all candidates (``paths`` kept) with the ``forearm_prior`` weight: over the
     ``robot``'s arm commands when given (see :func:`lift_sequence`), else over the 3-D poses. ``floor``
     (the camera's height and tilt, :class:`lfdkit.vision.lift.Floor`) lets a standing leg be behind the hip.
+    An arm bent by at least ``elbow_axes`` degrees in the image has its elbow where the upper arm's and the
+    forearm's axes cross (:meth:`lfdkit.vision.detect.Detector.bent_elbows`; None: the map peak always).
+    ``separate_arms``: one path per arm with a robot (see :func:`lift_sequence`).
 
     Returns ``poses3d`` (T, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis along the smoothest path,
     ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice; with a robot
@@ -69,7 +74,7 @@ def track(
             f"{candidates}, {paths}, {smooth}, {forearm_prior}, {limit_tolerance}"
         )
     body = body or BodyProportions()
-    det = Detector(suit)
+    det = Detector(suit, elbow_axes=elbow_axes)
     w, h = suit.size
     focal = focal_px(fovy, h)
     rng = np.random.default_rng(seed)
@@ -78,16 +83,21 @@ def track(
     t0 = time.perf_counter()
     idx = [TRACKED.index(n) for n in _NEED]
     for t, frame in enumerate(frames):
-        maps = det.joint_maps(det.part_maps(frame))
+        parts = det.part_maps(frame)
+        maps = det.joint_maps(parts)
         c2 = sample_candidates(maps, TRACKED, candidates, rng)
         if np.isnan(c2[0, idx]).any():
             lost.append(t)
             samples.append(None)
             continue
-        samples.append(apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED))
+        c2 = apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED)
+        for name, x in det.bent_elbows(parts, maps).items():  # the crossing is the joint: no offset
+            e = TRACKED.index(name)
+            c2[:, e] += x - c2[0, e]  # sampled candidates keep their spread around it
+        samples.append(c2)
     out = lift_sequence(samples, body, focal, (w / 2, h / 2), paths=paths, smooth=smooth, leg_depth=leg_depth,
                         forearm_prior=forearm_prior, perspective=perspective, robot=robot,
-                        limit_tolerance=limit_tolerance, floor=floor)  # fmt: skip
+                        limit_tolerance=limit_tolerance, floor=floor, separate_arms=separate_arms)  # fmt: skip
     out.update(lost=lost, wall_s=time.perf_counter() - t0)
     return out
 
@@ -106,6 +116,7 @@ def lift_sequence(
     robot: Robot | None = None,
     limit_tolerance: float = 0.1,
     floor: Floor | None = None,
+    separate_arms: bool = True,
 ) -> dict[str, Any]:
     """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
     lost) -> the peaks smoothed over time -> 3-D ambiguity sets -> the smoothest path. The second half of
@@ -120,7 +131,9 @@ def lift_sequence(
     commands its cost, as the paper. Also returns ``arm_joints`` (names), ``arm_commands`` (T, A) rad along
     the path and ``best_arm_commands`` for each frame's best candidate alone (lowest prior cost),
     ``commands_per_frame`` (after pruning), ``pruned_fraction`` (angle sets outside the limits) and
-    ``frames_beyond_limits`` (frames where no set was within them: the nearest, clipped, is used)."""
+    ``frames_beyond_limits`` (frames where no set was within them: the nearest, clipped, is used).
+    ``separate_arms`` (with a robot): one path per arm (:func:`_arm_paths`), else one over both arms'
+    combined commands (the paper's formulation; the sum of their steps vs the step of the concatenation)."""
     from scipy.ndimage import gaussian_filter1d
 
     samples = [None if c is None else np.array(c, float) for c in samples]
@@ -161,6 +174,27 @@ def lift_sequence(
         for k, t in enumerate(ok):
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
+    elif ok and separate_arms:
+        sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
+        every = candidate_commands(np.concatenate([cands[t] for t in ok]), arms, robot, limit_tolerance)[0]
+        un = [[forearm_cost(cands[t], names, body, forearm_prior, side) for t in ok] for side in "lr"]
+        arm = _arm_paths(np.split(every, sizes), un, arms, limit_tolerance, paths)
+        n = len(arms[0].joints)
+        chosen = np.full((len(cands), 2 * n), np.nan)
+        alone = np.full_like(chosen, np.nan)
+        for k, t in enumerate(ok):
+            (kl, ql), (kr, qr) = arm["path"][0][k], arm["path"][1][k]
+            poses[t], chosen[t] = cands[t][_combined(kl, kr)], np.r_[ql, qr]
+            (bl, al), (br, ar) = arm["alone"][0][k], arm["alone"][1][k]
+            best[t], alone[t] = cands[t][_combined(bl, br)], np.r_[al, ar]
+        extra = {
+            "arm_joints": [j for a in arms for j in a.joints],
+            "arm_commands": chosen,
+            "best_arm_commands": alone,
+            "commands_per_frame": arm["commands_per_frame"],
+            "pruned_fraction": arm["pruned_fraction"],
+            "frames_beyond_limits": arm["frames_beyond_limits"],
+        }
     elif ok:
         nodes, pruned, beyond = [], [], 0
         sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
@@ -210,12 +244,72 @@ def lift_sequence(
     }
 
 
+def _combined(k_left: int, k_right: int) -> int:
+    """The candidate with the left arm's 2-D sample and signs of ``k_left`` and the right arm's signs of
+    ``k_right`` (:func:`lfdkit.vision.lift.lift` orders a sample's 16 candidates l_elbow, l_wrist, r_elbow,
+    r_wrist, most significant first)."""
+    return 16 * (k_left // 16) + 4 * ((k_left % 16) // 4) + k_right % 4
+
+
+def _arm_paths(
+    cmds: list[np.ndarray], unary: list[list[np.ndarray]], arms: list, tol: float, paths: int
+) -> dict[str, Any]:
+    """One smoothest path per arm over its own angle sets: the two arms' front/back choices and angle sets
+    are independent, so each arm's path is searched alone (16 nodes per frame instead of 256; the path
+    cost is the sum of the two arms' command steps). ``cmds``: per frame (K, 16, 2n) from
+    :func:`candidate_commands`; ``unary``: per side (left, right) per frame (K,) the prior cost.
+
+    Measured on the CMU wave: with the paths searched jointly, placing the raised right arm's elbow better
+    (:meth:`lfdkit.vision.detect.Detector.bent_elbows`) flipped the hanging left arm's signs (its MPJPE
+    0.05 -> 0.10 m on some settings); searched per arm, each arm's choice only depends on its own joints.
+
+    Returns ``path`` and ``alone``: per side per frame (candidate index, commands (n,)) along the path /
+    each frame's lowest-prior set alone; ``commands_per_frame`` (left x right sets within the limits),
+    ``pruned_fraction``, ``frames_beyond_limits`` (frames where an arm had no set within the limits)."""
+    lo, hi = _arm_limits(arms)
+    n = len(lo) // 2
+    out: dict[str, Any] = {"path": [], "alone": []}
+    counts, kept = np.ones(len(cmds)), np.ones(len(cmds))
+    beyond = np.zeros(len(cmds), bool)
+    for s in range(2):
+        sl = slice(s * n, (s + 1) * n)
+        nodes = []
+        for t, cmd in enumerate(cmds):
+            K = np.arange(len(cmd))
+            rep = K[K % 4 == 0] if s == 0 else K[(K % 16) // 4 == 0]  # one candidate per sample x this arm's signs
+            sets = np.arange(0, 16, 4) if s == 0 else np.arange(4)  # one set per this arm's angle set
+            q = cmd[np.ix_(rep, sets)][..., sl]  # (R, 4, n)
+            excess = np.max(np.maximum(lo[sl] - q, 0) + np.maximum(q - hi[sl], 0), axis=2)
+            excess = np.where(np.isfinite(excess), excess, np.inf)  # a joint out of view: no angles
+            valid = excess <= tol
+            kept[t] *= valid.mean()
+            if not valid.any():  # no angle set within the limits: the least-violating ones, clipped
+                valid = excess <= excess.min() + 1e-9
+                beyond[t] = True
+            counts[t] *= valid.sum()
+            k_of = np.repeat(rep, q.shape[1])[valid.ravel()]
+            c = np.clip(q.reshape(-1, n)[valid.ravel()], lo[sl], hi[sl])
+            nodes.append((c, k_of, unary[s][t][k_of]))
+        choice, _ = smoothest_path([c for c, _, _ in nodes], paths, [u for _, _, u in nodes])
+        out["path"].append([(int(k[i]), c[i]) for (c, k, _), i in zip(nodes, choice, strict=True)])
+        b = [int(np.argmin(u)) for _, _, u in nodes]  # the lowest prior cost, first on ties
+        out["alone"].append([(int(k[i]), c[i]) for (c, k, _), i in zip(nodes, b, strict=True)])
+    out.update(
+        commands_per_frame=float(counts.mean()),
+        pruned_fraction=float(1.0 - kept.mean()),
+        frames_beyond_limits=int(beyond.sum()),
+    )
+    return out
+
+
 def _arms(robot: Robot) -> list:
     from lfdkit.errors import InvalidArgument
     from lfdkit.robots.arm_angles import ArmAngles
 
     if robot.kind != "humanoid" or not {"left", "right"} <= set(robot.mapping.get("arms", {})):
-        raise InvalidArgument(f"imitating a person from video needs a humanoid with two arms; {robot.name!r} is not one")
+        raise InvalidArgument(
+            f"imitating a person from video needs a humanoid with two arms; {robot.name!r} is not one"
+        )
     return [ArmAngles(robot, side) for side in ("left", "right")]
 
 

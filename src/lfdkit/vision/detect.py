@@ -24,6 +24,10 @@ LIMB_TO = {
 }  # fmt: skip
 #: the limbs a joint patch sits between (its map is multiplied by their joint map: a hidden patch or a
 #: look-alike colour elsewhere, such as the magenta hand next to the magenta ankle patch, no longer decides)
+#: degrees over which :meth:`Detector.bent_elbows` blends from the map peak to the axes' crossing
+BLEND_DEG = 15.0
+#: elbow -> (upper arm, forearm): a bent elbow sits where the two limbs' axes cross
+ELBOW_LIMBS = {"l_elbow": ("l_upper_arm", "l_forearm"), "r_elbow": ("r_upper_arm", "r_forearm")}
 PATCH_NEIGHBOURS = {
     "l_knee": ("l_thigh", "l_shin"),
     "r_knee": ("r_thigh", "r_shin"),
@@ -31,7 +35,7 @@ PATCH_NEIGHBOURS = {
     "r_ankle": ("r_shin", "r_foot"),
 }
 
-__all__ = ["Detector", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets"]
+__all__ = ["Detector", "ELBOW_LIMBS", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets"]
 
 
 class Detector:
@@ -40,7 +44,9 @@ class Detector:
     ``sigma`` : blur of the part maps before their product (full-resolution pixels); ``prior`` : pixel
     prior of each part against the background; ``downsample`` : the maps are computed on the frame
     averaged over ``downsample`` x ``downsample`` pixel blocks (2: four times fewer pixels for the
-    posteriors and the FFTs; :func:`joint_positions` maps peaks back to full-resolution pixels).
+    posteriors and the FFTs; :func:`joint_positions` maps peaks back to full-resolution pixels);
+    ``elbow_axes``: the bend (degrees) from which :meth:`bent_elbows` places an elbow at its limbs' axes'
+    crossing (None: never); ``elbow_max_move``: how far (full-resolution pixels) from its map peak it may be.
     """
 
     def __init__(
@@ -53,9 +59,12 @@ class Detector:
         gate_patches: bool = True,
         shoulder_prior: float = 0.35,
         reach: float = 1.5,
+        elbow_axes: float | None = 60.0,
+        elbow_max_move: float = 6.0,
     ) -> None:
         self.suit, self.sigma, self.k, self.gate_patches = suit, sigma, max(1, int(downsample)), gate_patches
         self.shoulder_prior, self.reach = shoulder_prior, reach
+        self.elbow_axes, self.elbow_max_move = elbow_axes, elbow_max_move
         self.index = {n: i + 1 for i, n in enumerate(suit.labels)}
         inv = np.linalg.inv(suit.covs)
         logc = -0.5 * np.log(np.linalg.det(suit.covs))
@@ -155,6 +164,43 @@ class Detector:
         out["_out_of_view"] = self._out_of_view(B, out, torso[1]) if torso is not None else []
         return out
 
+    def bent_elbows(self, parts: np.ndarray, maps: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Elbow -> its position (2,) in full-resolution pixels, for each arm bent by at least
+        ``elbow_axes`` degrees in the image: where the principal axes of the upper arm's and the forearm's
+        pixels cross (``parts`` from :meth:`part_maps`, ``maps`` its :meth:`joint_maps`).
+
+        The elbow's joint map is the product of the two limbs' blurred maps, which peaks in the inner
+        corner of a bend, not at the joint (measured on the CMU wave's raised right arm, bent 60-180
+        degrees: the peak 4.3 px from the true elbow, the axes' crossing 2.8 px (median); below 60
+        degrees the crossing is ill-conditioned and the peak is kept). A crossing more than
+        ``elbow_max_move`` pixels from the peak is not trusted either."""
+        if self.elbow_axes is None:
+            return {}
+        torso = _torso(maps)
+        if torso is None:
+            return {}
+        s, k = torso[1], self.k
+        out = {}
+        for elbow, (upper, fore) in ELBOW_LIMBS.items():
+            sh, el = _peak(maps[elbow.replace("elbow", "shoulder")]), _peak(maps[elbow])
+            if sh is None or el is None or elbow in maps.get("_out_of_view", ()):
+                continue
+            a = _limb_axis(parts[self.index[upper]], sh, self.reach * REACH[elbow][1] * s)
+            b = _limb_axis(parts[self.index[fore]], el, self.reach * REACH[elbow.replace("elbow", "wrist")][1] * s)
+            if a is None or b is None:
+                continue
+            (p, u), (q, v) = a, b
+            bend = float(np.degrees(np.arccos(min(1.0, abs(float(u @ v))))))
+            w = min(max((bend - self.elbow_axes + BLEND_DEG) / BLEND_DEG, 0.0), 1.0)
+            if w == 0.0:
+                continue
+            st = np.linalg.solve(np.column_stack([u, -v]), q - p)  # p + st[0] u = q + st[1] v
+            x = p + st[0] * u
+            w *= min(max(2.0 - np.linalg.norm(x - el) * k / self.elbow_max_move, 0.0), 1.0)
+            if w > 0.0:
+                out[elbow] = (el + w * (x - el) + 0.5) * k - 0.5
+        return out
+
     def _out_of_view(self, blurred: np.ndarray, out: dict[str, np.ndarray], s: float) -> list[str]:
         """Limb joints past the frame's edge: the part leading to the joint (:data:`LIMB_TO`) ends at the
         edge (its pixel farthest from the parent joint lies on the border), so the limb goes on out of the
@@ -220,6 +266,23 @@ def _torso(out: dict[str, np.ndarray]) -> tuple[np.ndarray, float] | None:
         return None
     s = float(np.linalg.norm(neck - 0.5 * (lh + rh)))
     return (neck, s) if s >= 1.0 else None
+
+
+def _limb_axis(m: np.ndarray, centre: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """The principal axis of a part's pixels (posterior > 0.5) within ``radius`` of ``centre`` (map pixels):
+    (a point on it (2,), its unit direction (2,)), or None with fewer than 5 pixels or no clear direction."""
+    ys, xs = np.nonzero(m > 0.5)
+    near = (xs - centre[0]) ** 2 + (ys - centre[1]) ** 2 <= radius * radius
+    if near.sum() < 5:
+        return None
+    X = np.column_stack([xs[near], ys[near]]).astype(float)
+    w = m[ys[near], xs[near]].astype(float)
+    mu = w @ X / w.sum()
+    C = ((X - mu).T * w) @ (X - mu) / w.sum()
+    ev, V = np.linalg.eigh(C)
+    if ev[1] < 1.5 * max(ev[0], 1e-9):  # a blob, not a limb: no axis to speak of
+        return None
+    return mu, V[:, 1]
 
 
 def _peak(m: np.ndarray) -> np.ndarray | None:

@@ -24,7 +24,16 @@ import numpy as np
 
 from lfdkit.errors import InvalidArgument
 
-__all__ = ["BodyProportions", "Floor", "BONES", "sample_candidates", "camera_rays", "lift", "forearm_cost", "smoothest_path"]
+__all__ = [
+    "BodyProportions",
+    "Floor",
+    "BONES",
+    "sample_candidates",
+    "camera_rays",
+    "lift",
+    "forearm_cost",
+    "smoothest_path",
+]
 
 #: (parent, child) bones of the tracked skeleton, in lifting order (the torso first)
 BONES = [
@@ -100,9 +109,13 @@ class Floor:
         self.up = np.asarray(self.up, float)
         n = float(np.linalg.norm(self.up)) if self.up.shape == (3,) else 0.0
         if not (n > 0 and np.isfinite(self.camera_height_m) and self.camera_height_m > 0):
-            raise InvalidArgument(f"a floor needs an up direction (3,) and a camera height > 0, got {self.up}, {self.camera_height_m}")
+            raise InvalidArgument(
+                f"a floor needs an up direction (3,) and a camera height > 0, got {self.up}, {self.camera_height_m}"
+            )
         if not (self.ankle_height_m >= 0 and self.tolerance_m >= 0):
-            raise InvalidArgument(f"need ankle_height_m >= 0 and tolerance_m >= 0, got {self.ankle_height_m}, {self.tolerance_m}")
+            raise InvalidArgument(
+                f"need ankle_height_m >= 0 and tolerance_m >= 0, got {self.ankle_height_m}, {self.tolerance_m}"
+            )
         self.up = self.up / n
 
     @classmethod
@@ -114,7 +127,9 @@ class Floor:
     @classmethod
     def from_truth(cls, truth: dict, **kw) -> Floor:
         """The renderer's camera (``cam_R`` columns right/up/back in the world, ``cam_pos``; world z up)."""
-        return cls(np.asarray(truth["cam_R"]).T @ np.array([0.0, 0.0, 1.0]), float(np.asarray(truth["cam_pos"])[2]), **kw)
+        return cls(
+            np.asarray(truth["cam_R"]).T @ np.array([0.0, 0.0, 1.0]), float(np.asarray(truth["cam_pos"])[2]), **kw
+        )
 
     def height(self, P: np.ndarray) -> np.ndarray:
         """Camera-coordinate points (..., 3) -> their height above the floor (...), metres."""
@@ -268,14 +283,17 @@ def _lift_perspective(
     return out
 
 
-def forearm_cost(cands: np.ndarray, names: list[str], body: BodyProportions, weight: float = 0.2) -> np.ndarray:
+def forearm_cost(
+    cands: np.ndarray, names: list[str], body: BodyProportions, weight: float = 0.2, sides: str = "lr"
+) -> np.ndarray:
     """Soft anatomical prior per candidate (K, J', 3) -> (K,) metres-equivalent: ``weight`` x how far each
-    wrist lies behind its elbow (relative to the body's facing, in forearm lengths). Measured on the CMU
-    wave and walk: the true wrist is never behind the elbow by more than 0.2 forearm lengths."""
+    wrist (of ``sides``: ``"l"``, ``"r"`` or both) lies behind its elbow (relative to the body's facing, in
+    forearm lengths). Measured on the CMU wave and walk: the true wrist is never behind the elbow by more
+    than 0.2 forearm lengths."""
     j = {n: k for k, n in enumerate(names)}
     f = np.where(cands[:, j["l_hip"], 0] >= cands[:, j["r_hip"], 0], 1.0, -1.0)
     cost = np.zeros(len(cands))
-    for side in "lr":
+    for side in sides:
         e, w = j[f"{side}_elbow"], j[f"{side}_wrist"]
         ahead = f * (cands[:, w, 2] - cands[:, e, 2]) / body.length(f"{side}_elbow", f"{side}_wrist")
         cost += np.maximum(-ahead, 0.0)
