@@ -112,7 +112,7 @@ def test_kinematic_priors_keep_joints_on_the_body(rendered):
         return joint_positions(det.joint_maps(det.part_maps(img)), TRACKED)[k]
 
     assert np.linalg.norm(ankle(plain, frame) - ankle(plain, frames[1])) > 40  # jumped to the look-alike
-    np.testing.assert_allclose(ankle(guarded, frame), ankle(guarded, frames[1]))  # not moved by it
+    np.testing.assert_allclose(ankle(guarded, frame), ankle(guarded, frames[1]), atol=0.05)  # not moved by it
     # the shoulder prior pulls the shoulders toward the neck: never further from the truth on this wave
     for name in ("l_shoulder", "r_shoulder"):
         j = TRACKED.index(name)
@@ -450,7 +450,7 @@ def test_separate_arm_paths_keep_one_arm_out_of_the_others_choice():
 def test_cmu_wave_bent_elbow_and_separate_arm_paths(cmu_dir):
     """The real CMU wave (141_16), filmed in the suit: placing the raised right arm's elbow at its limbs'
     crossing lowers the right elbow's 3-D error, and with one path per arm it leaves the hanging left arm's
-    commands exactly as they were (searched jointly, they changed in 38 of 75 frames)."""
+    commands exactly as they were (searched jointly, they changed in all 75 frames)."""
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import trim
     from lfdkit.robots import load_robot
@@ -485,4 +485,16 @@ def test_cmu_wave_bent_elbow_and_separate_arm_paths(cmu_dir):
         P, C = res["poses3d"] - res["poses3d"][:, -1:], cam - cam[:, -1:]
         return float(np.linalg.norm(P[:, e] - C[:, e], axis=1).mean())
 
-    assert err(new) < 0.6 * err(old)  # measured 0.055 vs 0.138 m
+    assert err(new) < 0.6 * err(old)  # measured 0.054 vs 0.141 m
+
+
+def test_map_peak_finds_the_peak_between_pixels():
+    from lfdkit.vision.detect import map_peak
+
+    yy, xx = np.mgrid[0:30, 0:40]
+    m = np.exp(-((xx - 10.3) ** 2 + (yy - 7.6) ** 2) / (2 * 1.5**2))
+    x, y = map_peak(m / m.sum())
+    assert abs(x - 10.3) < 0.15 and abs(y - 7.6) < 0.15  # the plain maximum is (10, 8)
+    edge = np.zeros((5, 5))
+    edge[0, 0] = 1.0
+    assert map_peak(edge) == (0.0, 0.0)  # at the border: the window is cut, not wrapped

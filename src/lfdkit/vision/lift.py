@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lfdkit.errors import InvalidArgument
+from lfdkit.vision.detect import map_peak
 
 __all__ = [
     "BodyProportions",
@@ -137,9 +138,9 @@ class Floor:
 
 
 def sample_candidates(maps: dict[str, np.ndarray], names: list[str], n: int, rng: np.random.Generator) -> np.ndarray:
-    """N 2-D poses (N, J, 2) full-resolution pixels: candidate 0 is every map's peak, the rest sampled from
-    the maps (with replacement, by inverting the cumulative sum). Joints with empty maps or out of view
-    are NaN."""
+    """N 2-D poses (N, J, 2) full-resolution pixels: candidate 0 is every map's peak (to a fraction of a
+    pixel: :func:`lfdkit.vision.detect.map_peak`), the rest sampled from the maps (with replacement, by
+    inverting the cumulative sum). Joints with empty maps or out of view are NaN."""
     sc = maps.get("_scale", 1)
     gone = set(maps.get("_out_of_view", ()))
     out = np.full((n, len(names), 2), np.nan)
@@ -148,17 +149,14 @@ def sample_candidates(maps: dict[str, np.ndarray], names: list[str], n: int, rng
             continue
         m = maps[name]
         h, w = m.shape
-        if n == 1:  # the peaks alone: no cumulative sum
-            if not m.max() > 0:
-                continue
-            idx = np.array([np.argmax(m)])
-        else:
+        if not m.max() > 0:
+            continue
+        if n > 1:
             c = np.cumsum(m.ravel())
-            if c[-1] <= 0:
-                continue
             draws = np.minimum(np.searchsorted(c, rng.random(n - 1) * c[-1]), c.size - 1)
-            idx = np.r_[np.argmax(m), draws]
-        out[:, k, 0], out[:, k, 1] = (idx % w + 0.5) * sc - 0.5, (idx // w + 0.5) * sc - 0.5
+            out[1:, k, 0], out[1:, k, 1] = (draws % w + 0.5) * sc - 0.5, (draws // w + 0.5) * sc - 0.5
+        x, y = map_peak(m)
+        out[0, k] = ((x + 0.5) * sc - 0.5, (y + 0.5) * sc - 0.5)
     return out
 
 
