@@ -7,7 +7,7 @@ from the subject's mean position, further (5-7 m) when the body would leave the 
 toward the camera). Reports end-to-end fps
 (video frames to HOAP-2 commands), MPJPE after pelvis alignment (path search and each frame's best
 candidate alone) and its ablation (no joint offsets, no smoothing, no leg depth, no forearm prior,
-8 sampled 2-D candidates, elbows at the map peaks, one path over both arms, both of these), PCK 2-D (within 5 % of the image height), and per robot (HOAP-2, NAO) the
+8 sampled 2-D candidates, no ankle levelling, elbows at the map peaks, one path over both arms, both of these), PCK 2-D (within 5 % of the image height), and per robot (HOAP-2, NAO) the
 path over the closed-form arm angle sets within the joint limits: angle sets per frame after pruning,
 joint-limit violations, smoothness (mean joint step) of the path and of each frame's best candidate
 alone (and of the true poses' arm angles), the arm angles' error against the true poses' angles; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison, and
@@ -158,6 +158,7 @@ def main() -> None:
         ablation = {"no_joint_offsets": dict(suit=no_offsets), "no_smoothing": dict(smooth=0.0),
                     "no_leg_depth": dict(leg_depth=False), "no_forearm_prior": dict(forearm_prior=0.0),
                     "sampled_candidates_8": dict(candidates=8), "scaled_orthographic": dict(perspective=False),
+                    "no_level_ankles": dict(level_ankles=None),
                     "no_elbow_axes": dict(elbow_axes=None), "joint_arm_paths": dict(separate_arms=False),
                     "paper_path_peaks_only": dict(elbow_axes=None, separate_arms=False)}  # fmt: skip
         row["ablation_mpjpe_m"], row["ablation_arm_angle_error_rad"] = {}, {}

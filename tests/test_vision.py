@@ -279,6 +279,8 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert main(args + ["--limit-tolerance", "-1"]) == 2
     assert main(args + ["--camera-height", "-1"]) == 2
     assert main(args + ["--camera-height", "1.0", "--camera-pitch", "0.7"]) == 0  # the renderer's camera
+    assert main(args + ["--level-ankles", "-0.1"]) == 2
+    assert main(args + ["--no-level-ankles", "--elbow-peaks", "--joint-arm-path"]) == 0  # the paper's choices
     jaco = list(args)
     jaco[jaco.index("nao")] = "jaco"  # an arm robot: refused clearly, not a traceback
     assert main(jaco) == 2
@@ -354,7 +356,8 @@ def test_frames_without_the_person_are_reported_lost(rendered):
 def test_floor_cue_puts_a_standing_leg_behind_the_hip():
     """A person 4 m from a level camera 1 m up, the right leg a step behind (knee 8 cm, ankle 20 cm
     behind the hip, the foot on the floor). The thigh-forward prior puts that knee in front; with the
-    floor known the ankle's height tells the thigh is back. The other leg, under the body, is not moved."""
+    floor known the ankle's height tells the thigh is back; without it, levelling the two ankles does
+    (the default). The other leg, under the body, is not moved by the floor cue."""
     from lfdkit.vision.lift import BodyProportions, Floor, lift
 
     X = {"head": (0, 0.6, 0), "neck": (0, 0.45, 0), "l_shoulder": (0.18, 0.43, 0), "r_shoulder": (-0.18, 0.43, 0),
@@ -369,9 +372,11 @@ def test_floor_cue_puts_a_standing_leg_behind_the_hip():
     assert abs(float(floor.height(P[TRACKED.index("r_ankle")])) - 0.08) < 1e-9
     k, a = TRACKED.index("r_knee"), TRACKED.index("r_ankle")
     plain, cued = (
-        lift(uv, TRACKED, body, 290.0, (160.0, 120.0))[0],
+        lift(uv, TRACKED, body, 290.0, (160.0, 120.0), level_ankles=None)[0],
         lift(uv, TRACKED, body, 290.0, (160.0, 120.0), floor=floor)[0],
     )
+    level = lift(uv, TRACKED, body, 290.0, (160.0, 120.0))[0]  # the default: level ankles, no floor
+    assert np.linalg.norm(level[k] - P[k]) < 0.02 and np.linalg.norm(level[a] - P[a]) < 0.02  # so does this
     assert plain[k, 2] - plain[TRACKED.index("r_hip"), 2] > 0.05  # the prior: in front
     assert np.linalg.norm(cued[k] - P[k]) < 0.02 and np.linalg.norm(cued[a] - P[a]) < 0.02
     lk = TRACKED.index("l_knee")
@@ -500,3 +505,41 @@ def test_map_peak_finds_the_peak_between_pixels():
     edge = np.zeros((5, 5))
     edge[0, 0] = 1.0
     assert map_peak(edge) == (0.0, 0.0)  # at the border: the window is cut, not wrapped
+
+
+def test_level_ankles_put_a_standing_leg_behind_the_hip():
+    """A person standing with the right leg a step back: the knee-flexion prior puts that thigh forward;
+    levelling the two ankles (both on the floor) puts it back, with no camera height known."""
+    from lfdkit.vision.lift import BodyProportions, camera_rays, lift
+    from lfdkit.vision.render import focal_px
+
+    names = TRACKED
+    body = BodyProportions()
+    j = {n: k for k, n in enumerate(names + ["pelvis"])}
+    L = body.length
+    P = np.zeros((len(names) + 1, 3))  # a body 4 m in front of a camera 1 m above the hips, facing it
+    P[j["pelvis"]] = [0, 0, -4.0]
+    P[j["neck"]] = P[j["pelvis"]] + [0, body.torso_m, 0]
+    P[j["head"]] = P[j["neck"]] + [0, L("neck", "head"), 0]
+    for s, x in (("l", 1.0), ("r", -1.0)):  # facing the camera: the left side on the image's right
+        P[j[f"{s}_hip"]] = P[j["pelvis"]] + [x * L("pelvis", f"{s}_hip"), 0, 0]
+        P[j[f"{s}_shoulder"]] = P[j["neck"]] + [x * L("neck", f"{s}_shoulder"), 0, 0]
+        P[j[f"{s}_elbow"]] = P[j[f"{s}_shoulder"]] + [0, -L(f"{s}_shoulder", f"{s}_elbow"), 0]
+        P[j[f"{s}_wrist"]] = P[j[f"{s}_elbow"]] + [0, -L(f"{s}_elbow", f"{s}_wrist"), 0]
+        back = 0.35 if s == "r" else 0.0  # the right thigh and shin lean back (away from the camera)
+        t = np.array([0, -np.cos(back), -np.sin(back)])
+        P[j[f"{s}_knee"]] = P[j[f"{s}_hip"]] + L(f"{s}_hip", f"{s}_knee") * t
+        P[j[f"{s}_ankle"]] = P[j[f"{s}_knee"]] + L(f"{s}_knee", f"{s}_ankle") * np.array([0, -1.0, 0])
+    P[:, 1] -= 1.0  # the camera 1 m above the hips
+    f = focal_px(45.0, 240)
+    uv = np.stack([P[:-1, 0] / -P[:-1, 2] * f + 160, -P[:-1, 1] / -P[:-1, 2] * f + 120], axis=1)
+    assert np.allclose(camera_rays(uv, f, (160, 120)) * -P[:-1, 2:3], P[:-1])
+    k = j["r_knee"]
+    prior = lift(uv, names, body, f, (160, 120), level_ankles=None)[0]
+    level = lift(uv, names, body, f, (160, 120))[0]
+    assert prior[k, 2] > P[j["r_hip"], 2] + 0.05  # the prior alone: the thigh forward
+    # levelled: both legs where they are (the straight left leg too: on its pixel's ray the prior took the
+    # second solution, 0.25 m nearer the camera, because "forward" wins a tie)
+    for n in ("l_knee", "l_ankle", "r_knee", "r_ankle"):
+        assert np.linalg.norm(level[j[n]] - P[j[n]]) < 0.03, n
+    assert np.linalg.norm(prior[j["r_ankle"]] - P[j["r_ankle"]]) > 0.15

@@ -21,14 +21,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--noise", type=float, default=0.01)
     q.add_argument("--blur", type=float, default=0.0)
     q.add_argument("--seed", type=int, default=0)
-    q.add_argument("--calib-out", help="also write frame.png, labels.png and joints.json (the input of `video calibrate`)")
-    q.add_argument("--calib-frames", type=int, default=1,
-                   help="frames spread over the clip for --calib-out (N > 1: frame_00.png, labels_00.png, ...)")
+    q.add_argument(
+        "--calib-out", help="also write frame.png, labels.png and joints.json (the input of `video calibrate`)"
+    )
+    q.add_argument(
+        "--calib-frames",
+        type=int,
+        default=1,
+        help="frames spread over the clip for --calib-out (N > 1: frame_00.png, labels_00.png, ...)",
+    )
     q.set_defaults(func=_render)
     q = s.add_parser("calibrate", help="fit the suit's colours (and joint offsets) from labelled frames")
     q.add_argument("--frame", required=True, action="append", help="image (.png); repeat for several frames")
-    q.add_argument("--labels", required=True, action="append",
-                   help="label image (.png, value k = part k, 0 = background), one per --frame")
+    q.add_argument(
+        "--labels",
+        required=True,
+        action="append",
+        help="label image (.png, value k = part k, 0 = background), one per --frame",
+    )
     q.add_argument("--joints", help="joints.json: the joints clicked in those frames (calibrates the joint offsets)")
     q.add_argument("--out", required=True, help="suit.json")
     q.set_defaults(func=_calibrate)
@@ -40,16 +50,36 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--out", required=True)
     q.add_argument("--truth", help="ground truth .npz from `video render` (for mpjpe_m, pck_2d; sets the camera)")
     q.add_argument("--fovy", type=float, default=45.0, help="camera vertical field of view (deg) without --truth")
-    q.add_argument("--candidates", type=int, default=1,
-                   help="2-D poses per frame: the map peaks + N-1 samples (measured: sampling raised MPJPE on the CMU clips)")
+    q.add_argument(
+        "--candidates",
+        type=int,
+        default=1,
+        help="2-D poses per frame: the map peaks + N-1 samples (measured: sampling raised MPJPE on the CMU clips)",
+    )
     q.add_argument("--smooth", type=float, default=1.0, help="temporal smoothing of the 2-D joints (frames, 0 = off)")
     q.add_argument("--paths", type=int, default=10, help="partial paths kept by the smoothest-path search")
-    q.add_argument("--limit-tolerance", type=float, default=0.1,
-                   help="rad by which a robot angle set may exceed a joint limit before it is pruned (then clipped)")
-    q.add_argument("--camera-height", type=float,
-                   help="camera height above the floor (m): lets a standing leg be behind the hip (the floor cue)")
+    q.add_argument(
+        "--limit-tolerance",
+        type=float,
+        default=0.1,
+        help="rad by which a robot angle set may exceed a joint limit before it is pruned (then clipped)",
+    )
+    q.add_argument(
+        "--camera-height",
+        type=float,
+        help="camera height above the floor (m): lets a standing leg be behind the hip (the floor cue)",
+    )
     q.add_argument("--camera-pitch", type=float, default=0.0, help="camera tilt down (deg), with --camera-height")
     q.add_argument("--ankle-height", type=float, default=0.08, help="a standing ankle joint above the floor (m)")
+    q.add_argument("--level-ankles", type=float, default=0.02, metavar="M",
+                   help="without --camera-height: a leg goes behind the hip when that levels the ankles by > M metres")  # fmt: skip
+    q.add_argument(
+        "--no-level-ankles", action="store_true", help="keep every thigh forward of the hip (the prior alone)"
+    )
+    q.add_argument(
+        "--elbow-peaks", action="store_true", help="elbows at their joint-map peaks, also where the arm is bent"
+    )
+    q.add_argument("--joint-arm-path", action="store_true", help="one smoothest path over both arms (the paper's)")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it, the robot beside it (.mp4)")
     q.add_argument("--report")
@@ -124,7 +154,9 @@ def _read_joints(path: str, n_frames: int):
         d = json.loads(Path(path).read_text())
         names, J = list(d["joints"]), np.array(d["frames"], float)
     except (ValueError, KeyError, TypeError) as e:
-        raise FormatError(f"{path}: not a joints file ({{'joints': [...], 'frames': [[[x, y], ...], ...]}}; {e})") from None
+        raise FormatError(
+            f"{path}: not a joints file ({{'joints': [...], 'frames': [[[x, y], ...], ...]}}; {e})"
+        ) from None
     if J.shape != (n_frames, len(names), 2):
         raise FormatError(f"{path}: {J.shape} joints for {n_frames} frame(s) x {len(names)} joints x 2")
     return names, J
@@ -137,7 +169,9 @@ def _calibrate(args: argparse.Namespace) -> int:
     from lfdkit.vision import calibrate
 
     if len(args.frame) != len(args.labels):
-        raise InvalidArgument(f"{len(args.frame)} --frame for {len(args.labels)} --labels: give one label image per frame")
+        raise InvalidArgument(
+            f"{len(args.frame)} --frame for {len(args.labels)} --labels: give one label image per frame"
+        )
     frames, labels = [], []
     for f, lab in zip(args.frame, args.labels, strict=True):
         img, lab_img = _read_image(f)[..., :3], _read_image(lab)
@@ -202,7 +236,9 @@ def _imitate(args: argparse.Namespace) -> int:
     if args.camera_height is not None:
         floor = Floor.from_camera(args.camera_height, args.camera_pitch, ankle_height_m=args.ankle_height)
     res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths, smooth=args.smooth,
-                robot=robot, limit_tolerance=args.limit_tolerance, floor=floor, seed=args.seed)  # fmt: skip
+                robot=robot, limit_tolerance=args.limit_tolerance, floor=floor, seed=args.seed,
+                level_ankles=None if args.no_level_ankles else args.level_ankles,
+                elbow_axes=None if args.elbow_peaks else 60.0, separate_arms=not args.joint_arm_path)  # fmt: skip
     traj = robot_trajectory(res, robot, 30.0)
     traj.meta.update(system="monocular", lost_frames=res["lost"])
     traj.save(args.out)

@@ -46,6 +46,7 @@ def track(
     floor: Floor | None = None,
     elbow_axes: float | None = 60.0,
     separate_arms: bool = True,
+    level_ankles: float | None = 0.02,
     seed: int = 0,
 ) -> dict[str, Any]:
     """Track a suit video: ``frames`` iterable of (H, W, 3) images.
@@ -58,7 +59,8 @@ def track(
     (the camera's height and tilt, :class:`lfdkit.vision.lift.Floor`) lets a standing leg be behind the hip.
     An arm bent by at least ``elbow_axes`` degrees in the image has its elbow where the upper arm's and the
     forearm's axes cross (:meth:`lfdkit.vision.detect.Detector.bent_elbows`; None: the map peak always).
-    ``separate_arms``: one path per arm with a robot (see :func:`lift_sequence`).
+    ``separate_arms``: one path per arm with a robot (see :func:`lift_sequence`); ``level_ankles``: without
+    a floor, a leg goes behind the hip when that levels the two ankles (see :func:`lfdkit.vision.lift.lift`).
 
     Returns ``poses3d`` (T, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis along the smoothest path,
     ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice; with a robot
@@ -73,6 +75,10 @@ def track(
             f"need candidates >= 1, paths >= 1, smooth >= 0, forearm_prior >= 0, limit_tolerance >= 0; got "
             f"{candidates}, {paths}, {smooth}, {forearm_prior}, {limit_tolerance}"
         )
+    if elbow_axes is not None and not 0 <= elbow_axes <= 180:
+        raise InvalidArgument(f"elbow_axes is a bend in degrees (0-180) or None, got {elbow_axes}")
+    if level_ankles is not None and not level_ankles >= 0:
+        raise InvalidArgument(f"level_ankles is a height tolerance in metres (>= 0) or None, got {level_ankles}")
     body = body or BodyProportions()
     det = Detector(suit, elbow_axes=elbow_axes)
     w, h = suit.size
@@ -97,7 +103,7 @@ def track(
         samples.append(c2)
     out = lift_sequence(samples, body, focal, (w / 2, h / 2), paths=paths, smooth=smooth, leg_depth=leg_depth,
                         forearm_prior=forearm_prior, perspective=perspective, robot=robot,
-                        limit_tolerance=limit_tolerance, floor=floor, separate_arms=separate_arms)  # fmt: skip
+                        limit_tolerance=limit_tolerance, floor=floor, separate_arms=separate_arms, level_ankles=level_ankles)  # fmt: skip
     out.update(lost=lost, wall_s=time.perf_counter() - t0)
     return out
 
@@ -117,6 +123,7 @@ def lift_sequence(
     limit_tolerance: float = 0.1,
     floor: Floor | None = None,
     separate_arms: bool = True,
+    level_ankles: float | None = 0.02,
 ) -> dict[str, Any]:
     """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
     lost) -> the peaks smoothed over time -> 3-D ambiguity sets -> the smoothest path. The second half of
@@ -133,7 +140,8 @@ def lift_sequence(
     ``commands_per_frame`` (after pruning), ``pruned_fraction`` (angle sets outside the limits) and
     ``frames_beyond_limits`` (frames where no set was within them: the nearest, clipped, is used).
     ``separate_arms`` (with a robot): one path per arm (:func:`_arm_paths`), else one over both arms'
-    combined commands (the paper's formulation; the sum of their steps vs the step of the concatenation)."""
+    combined commands (the paper's formulation; the sum of their steps vs the step of the concatenation).
+    ``level_ankles``: see :func:`lfdkit.vision.lift.lift`."""
     from scipy.ndimage import gaussian_filter1d
 
     samples = [None if c is None else np.array(c, float) for c in samples]
@@ -157,7 +165,7 @@ def lift_sequence(
         for t in ok:
             samples[t][0] = peaks[t]
     cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth,
-                                                         perspective=perspective, floor=floor)
+                                                         perspective=perspective, floor=floor, level_ankles=level_ankles)
                                                    for p in c]) for c in samples]  # fmt: skip
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)

@@ -170,6 +170,7 @@ def lift(
     leg_depth: bool = True,
     perspective: bool = True,
     floor: Floor | None = None,
+    level_ankles: float | None = 0.02,
 ) -> np.ndarray:
     """One 2-D pose (J, 2) -> its front/back ambiguity set (S, J', 3) in camera coordinates (x right, y up,
     z toward the camera, metres), J' = the names plus ``pelvis`` (mid-hips) last; S = 2^4 arm-sign choices.
@@ -178,12 +179,14 @@ def lift(
     parent (the two intersections are the two signs; the nearest point of the ray when the bone looks
     too long) instead of by scaled-orthographic foreshortening at the torso's depth. ``floor`` (perspective
     only): a leg whose thigh-back solution puts the ankle nearer a standing ankle's height takes it
-    (:class:`Floor`)."""
+    (:class:`Floor`). Without a floor, ``level_ankles`` (metres, perspective only; None: off): a leg takes
+    its thigh-back solution when that brings the two ankles nearer one height along the torso's axis by
+    more than this per leg moved back (both feet of a standing person are on the floor)."""
     plane = _torso_plane(pose2d, names, body, focal, centre)
     if plane is None:
         return np.full((1, len(names) + 1, 3), np.nan)
     if perspective:
-        return _lift_perspective(*plane, body, leg_depth, floor)
+        return _lift_perspective(*plane, body, leg_depth, floor, level_ankles)
     _, P, j = plane
     dz = {}
     for a, b in BONES:
@@ -247,11 +250,12 @@ def _torso_plane(
 
 def _lift_perspective(
     rays: np.ndarray, P: np.ndarray, j: dict[str, int], body: BodyProportions, leg_depth: bool,
-    floor: Floor | None = None,
+    floor: Floor | None = None, level_ankles: float | None = None,
 ) -> np.ndarray:  # fmt: skip
     P = P.copy()
     if leg_depth:
         f = 1.0 if P[j["l_hip"], 0] >= P[j["r_hip"], 0] else -1.0  # facing the camera: +z is forward
+        options = {}
         for side in "lr":
             hip, knee, ankle = (f"{side}_{n}" for n in ("hip", "knee", "ankle"))
             Lt, Ls = body.length(hip, knee), body.length(knee, ankle)
@@ -262,11 +266,22 @@ def _lift_perspective(
                 a_near, a_far = _on_ray(kn, rays[j[ankle]], Ls)
                 fwd, back = (a_near, a_far) if f > 0 else (a_far, a_near)
                 legs.append((kn, fwd if f * (fwd[2] - kn[2]) / Ls <= slope_t + 1e-9 else back))  # knee bends back
-            pick = 0
-            if floor is not None:  # the thigh back only when its ankle stands clearly nearer the floor
+            options[side] = legs
+        picks = {"l": 0, "r": 0}
+        if floor is not None:  # the thigh back only when its ankle stands clearly nearer the floor
+            for side, legs in options.items():
                 off = [abs(float(floor.height(a)) - floor.ankle_height_m) for _, a in legs]
-                pick = int(off[1] + floor.tolerance_m < off[0])
-            P[j[knee]], P[j[ankle]] = legs[pick]
+                picks[side] = int(off[1] + floor.tolerance_m < off[0])
+        elif level_ankles is not None:  # the thigh back only when it clearly levels the two ankles
+            up = P[j["neck"]] - P[j["pelvis"]]
+            up /= np.linalg.norm(up)
+            best = abs(float((options["l"][0][1] - options["r"][0][1]) @ up))
+            for a, b in ((0, 1), (1, 0), (1, 1)):
+                d = abs(float((options["l"][a][1] - options["r"][b][1]) @ up)) + level_ankles * (a + b)
+                if d < best:
+                    best, picks = d, {"l": a, "r": b}
+        for side, legs in options.items():
+            P[j[f"{side}_knee"]], P[j[f"{side}_ankle"]] = legs[picks[side]]
     arm = {}  # side -> (2 elbows, 2 x 2 wrists): sign + = nearer the camera
     for side in "lr":
         sh, el, wr = (f"{side}_{n}" for n in ("shoulder", "elbow", "wrist"))
