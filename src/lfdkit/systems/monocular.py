@@ -268,8 +268,8 @@ def _arm_paths(
     :func:`candidate_commands`; ``unary``: per side (left, right) per frame (K,) the prior cost.
 
     Measured on the CMU wave: with the paths searched jointly, placing the raised right arm's elbow better
-    (:meth:`lfdkit.vision.detect.Detector.bent_elbows`) flipped the hanging left arm's signs (its MPJPE
-    0.05 -> 0.10 m on some settings); searched per arm, each arm's choice only depends on its own joints.
+    (:meth:`lfdkit.vision.detect.Detector.bent_elbows`) changed the hanging left arm's commands in every
+    frame (MPJPE 0.068 vs 0.051 m searched per arm, where each arm's choice depends on its own joints only).
 
     Returns ``path`` and ``alone``: per side per frame (candidate index, commands (n,)) along the path /
     each frame's lowest-prior set alone; ``commands_per_frame`` (left x right sets within the limits),

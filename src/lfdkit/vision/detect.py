@@ -22,12 +22,12 @@ LIMB_TO = {
     "l_elbow": "l_upper_arm", "r_elbow": "r_upper_arm", "l_wrist": "l_forearm", "r_wrist": "r_forearm",
     "l_knee": "l_thigh", "r_knee": "r_thigh", "l_ankle": "l_shin", "r_ankle": "r_shin",
 }  # fmt: skip
-#: the limbs a joint patch sits between (its map is multiplied by their joint map: a hidden patch or a
-#: look-alike colour elsewhere, such as the magenta hand next to the magenta ankle patch, no longer decides)
 #: degrees over which :meth:`Detector.bent_elbows` blends from the map peak to the axes' crossing
 BLEND_DEG = 15.0
 #: elbow -> (upper arm, forearm): a bent elbow sits where the two limbs' axes cross
 ELBOW_LIMBS = {"l_elbow": ("l_upper_arm", "l_forearm"), "r_elbow": ("r_upper_arm", "r_forearm")}
+#: the limbs a joint patch sits between (its map is multiplied by their joint map: a hidden patch or a
+#: look-alike colour elsewhere, such as the magenta hand next to the magenta ankle patch, no longer decides)
 PATCH_NEIGHBOURS = {
     "l_knee": ("l_thigh", "l_shin"),
     "r_knee": ("r_thigh", "r_shin"),
@@ -46,7 +46,8 @@ class Detector:
     averaged over ``downsample`` x ``downsample`` pixel blocks (2: four times fewer pixels for the
     posteriors and the FFTs; :func:`joint_positions` maps peaks back to full-resolution pixels);
     ``elbow_axes``: the bend (degrees) from which :meth:`bent_elbows` places an elbow at its limbs' axes'
-    crossing (None: never); ``elbow_max_move``: how far (full-resolution pixels) from its map peak it may be.
+    crossing (None: never); ``elbow_max_move``: how far (full-resolution pixels) from its map peak the
+    crossing is trusted fully (not at all beyond twice that).
     """
 
     def __init__(
@@ -165,15 +166,16 @@ class Detector:
         return out
 
     def bent_elbows(self, parts: np.ndarray, maps: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Elbow -> its position (2,) in full-resolution pixels, for each arm bent by at least
-        ``elbow_axes`` degrees in the image: where the principal axes of the upper arm's and the forearm's
-        pixels cross (``parts`` from :meth:`part_maps`, ``maps`` its :meth:`joint_maps`).
+        """Elbow -> its position (2,) in full-resolution pixels, for each arm bent in the image: where the
+        principal axes of the upper arm's and the forearm's pixels cross (``parts`` from :meth:`part_maps`,
+        ``maps`` its :meth:`joint_maps`), fully from a bend of ``elbow_axes`` degrees, blended with the map
+        peak over the :data:`BLEND_DEG` below it (so the elbow does not jump between the two), and
+        fading back to the peak as the crossing lies ``elbow_max_move`` to twice that pixels from it.
+        Arms bent less keep their peak: there the crossing is ill-conditioned.
 
         The elbow's joint map is the product of the two limbs' blurred maps, which peaks in the inner
         corner of a bend, not at the joint (measured on the CMU wave's raised right arm, bent 60-180
-        degrees: the peak 4.3 px from the true elbow, the axes' crossing 2.8 px (median); below 60
-        degrees the crossing is ill-conditioned and the peak is kept). A crossing more than
-        ``elbow_max_move`` pixels from the peak is not trusted either."""
+        degrees: the peak 4.3 px from the true elbow, the axes' crossing 2.8 px (median))."""
         if self.elbow_axes is None:
             return {}
         torso = _torso(maps)
