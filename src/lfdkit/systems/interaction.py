@@ -528,6 +528,7 @@ class Responder:
         post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
         post_demo = post_phase if m.selector == "phase" else self._paper_posterior()
         c, i = m.choose(post_demo)  # interaction c, followed through its demonstration i
+        c_phase = c if m.selector == "phase" else m.choose(post_phase)[0]
         t = self._match_frame(i)
         self._last = (i, t)
         demo = m.demos_[i]
@@ -540,7 +541,7 @@ class Responder:
         out = {
             "label": m.interactions_[c],
             "posterior": m.by_interaction(post_demo),
-            "phase_label": m.interactions_[m.choose(post_phase)[0]],
+            "phase_label": m.interactions_[c_phase],
             "baseline_label": m.labels_[m.euclid_.select(z[0])],
             "demo": i,
             "frame": t,
