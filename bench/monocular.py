@@ -11,7 +11,8 @@ candidate alone) and its ablation (no joint offsets, no smoothing, no leg depth,
 path over the closed-form arm angle sets within the joint limits: angle sets per frame after pruning,
 joint-limit violations, smoothness (mean joint step) of the path and of each frame's best candidate
 alone (and of the true poses' arm angles), the arm angles' error against the true poses' angles; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison, and
-for the walk the MPJPE when the suit is calibrated on another recording of the same subject (35_02);
+for the walk the MPJPE when the suit is calibrated on another recording of the same subject (35_02), and for
+both the MPJPE when it is calibrated on 3 labelled frames of the clip itself (the paper's protocol);
 and the MPJPE with the floor cue (the camera's height and tilt known). Two more clips (16_11 walk,
 veering left; 35_05 walk) with the headline figures only, to see how far these generalise. Usage: ``python bench/monocular.py [--out FILE]``.
 """
@@ -186,6 +187,14 @@ def main() -> None:
                 "recording": same_subject[label].name,
                 "mpjpe_m": round(mpjpe(track(frames, own, body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4),
             }
+        # the paper's protocol: the user labels frames of the performer's own video (3 frames, its start, middle
+        # and end); scored over all frames and over the frames not labelled
+        oi = [0, len(frames) // 2, len(frames) - 1]
+        of, ol = r.render(oi, labels=True)
+        po = track(frames, calibrate(of, ol, joints2d=truth["joints2d"][oi]), body=body, fovy=fovy, robot=robot)["poses3d"]
+        rest = np.setdiff1d(np.arange(len(frames)), oi)
+        row["mpjpe_m_calibrated_on_own_frames"] = {"frames": oi, "mpjpe_m": round(mpjpe(po, cam), 4),
+                                                   "mpjpe_m_unlabelled_frames": round(mpjpe(po[rest], cam[rest]), 4)}  # fmt: skip
         out["clips"][label] = row
         print(label, row, file=sys.stderr, flush=True)
     # more clips, headline figures only: how far the two above generalise
