@@ -53,6 +53,12 @@ def _contiguous(offsets: list[float], ok: list[bool]) -> list[float] | None:
     return [round(offsets[lo], 2), round(offsets[hi], 2)]
 
 
+def _gesture_frames(O: np.ndarray) -> np.ndarray:
+    """Frames (T,) of a procedural recording's gesture, not its rest poses: the gesture hand (marker 6) more
+    than 5 cm from where it started."""
+    return np.linalg.norm(O[:, 6] - O[0, 6], axis=1) > 0.05
+
+
 def _diagonal(model, runs: list[tuple[int, np.ndarray, slice | None]]) -> list[float]:
     """Per interaction the fraction of its frames the model's selector picks it (no robot in the loop):
     ``runs`` of (interaction index, pair-frame markers, scored frames or None = the gesture frames)."""
@@ -62,7 +68,7 @@ def _diagonal(model, runs: list[tuple[int, np.ndarray, slice | None]]) -> list[f
     for i, O, sl in runs:
         lab = replay(model, O)["labels"]
         if sl is None:
-            sl = np.linalg.norm(O[:, 6] - O[0, 6], axis=1) > 0.05  # the gesture, not the rest poses
+            sl = _gesture_frames(O)
         hit.setdefault(i, []).append(float(np.mean(lab[sl] == i)))
     return [round(float(np.mean(hit[i])), 3) for i in sorted(hit)]
 
@@ -98,7 +104,7 @@ def _identifiability(pair) -> dict:
         ho, hs, other = feat(d("handover", s)), feat(d("handshake", s)), feat(d("handover", s % 5 + 1))
         tc = int(round(synth("handover", s)[0].source["synth"]["t_contact_s"] * 30.0))
         O = d("handover", s).observed
-        active = np.linalg.norm(O[:, 6] - O[0, 6], axis=1) > 0.05
+        active = _gesture_frames(O)
         n = min(tc, len(hs), len(other))
         rows.append([float(np.linalg.norm(ho[:n] - hs[:n], axis=1).mean()),
                      float(np.linalg.norm(ho[:n] - other[:n], axis=1).mean()),
@@ -216,7 +222,7 @@ def main() -> None:
             obs, par = synth(k, seed)
             r = evaluate_run(model, obs, robots["jaco"], partner=par)
             O = r["observed"]
-            active = np.linalg.norm(O[:, 6] - O[0, 6], axis=1) > 0.05  # the gesture, not the rest poses
+            active = _gesture_frames(O)
             for mat, key in ((hmm, "phase"), (paper_hmm, "paper"), (euc, "baseline")):
                 mat[:, i] += np.bincount(r["replay"][key][active], minlength=3) / active.sum() / 5
     out["procedural_selection"] = {"classes": list(PROC), "hmm": hmm.round(3).tolist(),

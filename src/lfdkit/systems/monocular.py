@@ -207,16 +207,12 @@ def lift_sequence(
         nodes, pruned, beyond = [], [], 0
         sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
         every = candidate_commands(np.concatenate([cands[t] for t in ok]), arms, robot, limit_tolerance)
-        for k, (cmd, valid, excess) in enumerate(zip(*(np.split(x, sizes) for x in every), strict=True)):
-            pruned.append(1.0 - valid.mean())
-            if not valid.any():  # no angle set within the limits: the least-violating ones, clipped
-                valid = excess <= excess.min() + 1e-9
-                beyond += 1
-            K, B = valid.shape
-            pose_of = np.repeat(np.arange(K), B)[valid.ravel()]
-            cmd = cmd.reshape(K * B, -1)[valid.ravel()]
-            cmd = np.clip(cmd, *_arm_limits(arms))
-            nodes.append((cmd, pose_of, unary[k][pose_of]))
+        lo, hi = _arm_limits(arms)
+        for k, (cmd, _, excess) in enumerate(zip(*(np.split(x, sizes) for x in every), strict=True)):
+            c, pose_of, kept, none_in = _within_limits(cmd, np.arange(len(cmd)), excess, limit_tolerance, lo, hi)
+            pruned.append(1.0 - kept)
+            beyond += none_in
+            nodes.append((c, pose_of, unary[k][pose_of]))
         choice, _ = smoothest_path([c for c, _, _ in nodes], paths, [u for _, _, u in nodes])
         n_arm = nodes[0][0].shape[1]
         chosen = np.full((len(cands), n_arm), np.nan)
@@ -250,6 +246,27 @@ def lift_sequence(
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
         **extra,
     }
+
+
+def _limit_excess(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Angle sets (..., n) rad -> their largest excess over the limits (...); inf where a joint has no
+    angle (out of view)."""
+    excess = np.max(np.maximum(lo - q, 0) + np.maximum(q - hi, 0), axis=-1)
+    return np.where(np.isfinite(excess), excess, np.inf)
+
+
+def _within_limits(
+    q: np.ndarray, cand: np.ndarray, excess: np.ndarray, tol: float, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, float, bool]:
+    """One frame's angle sets (R, B, n) of candidates ``cand`` (R,) with their excess (R, B) -> the sets
+    within the limits widened by ``tol``, clipped (M, n), the candidate of each (M,), the fraction kept, and
+    whether none was within them (then the least-violating ones are used, clipped)."""
+    valid = excess <= tol
+    kept = float(valid.mean())
+    beyond = not valid.any()
+    if beyond:
+        valid = excess <= excess.min() + 1e-9
+    return np.clip(q[valid], lo, hi), np.repeat(cand, q.shape[1])[valid.ravel()], kept, beyond
 
 
 def _combined(k_left: int, k_right: int) -> int:
@@ -287,16 +304,10 @@ def _arm_paths(
             rep = K[K % 4 == 0] if s == 0 else K[(K % 16) // 4 == 0]  # one candidate per sample x this arm's signs
             sets = np.arange(0, 16, 4) if s == 0 else np.arange(4)  # one set per this arm's angle set
             q = cmd[np.ix_(rep, sets)][..., sl]  # (R, 4, n)
-            excess = np.max(np.maximum(lo[sl] - q, 0) + np.maximum(q - hi[sl], 0), axis=2)
-            excess = np.where(np.isfinite(excess), excess, np.inf)  # a joint out of view: no angles
-            valid = excess <= tol
-            kept[t] *= valid.mean()
-            if not valid.any():  # no angle set within the limits: the least-violating ones, clipped
-                valid = excess <= excess.min() + 1e-9
-                beyond[t] = True
-            counts[t] *= valid.sum()
-            k_of = np.repeat(rep, q.shape[1])[valid.ravel()]
-            c = np.clip(q.reshape(-1, n)[valid.ravel()], lo[sl], hi[sl])
+            c, k_of, frac, none_in = _within_limits(q, rep, _limit_excess(q, lo[sl], hi[sl]), tol, lo[sl], hi[sl])
+            kept[t] *= frac
+            beyond[t] |= none_in
+            counts[t] *= len(c)
             nodes.append((c, k_of, unary[s][t][k_of]))
         choice, _ = smoothest_path([c for c, _, _ in nodes], paths, [u for _, _, u in nodes])
         out["path"].append([(int(k[i]), c[i]) for (c, k, _), i in zip(nodes, choice, strict=True)])
@@ -354,8 +365,7 @@ def candidate_commands(
     ql, qr = per_side
     cmd = np.concatenate([np.repeat(ql, 4, axis=1), np.tile(qr, (1, 4, 1))], axis=2)  # (K, 16, 8)
     lo, hi = _arm_limits(arms)
-    excess = np.max(np.maximum(lo - cmd, 0) + np.maximum(cmd - hi, 0), axis=2)
-    excess = np.where(np.isfinite(excess), excess, np.inf)  # a joint out of view: no angles
+    excess = _limit_excess(cmd, lo, hi)
     return cmd, excess <= tol, excess
 
 
