@@ -10,7 +10,10 @@ and the ``warp`` map (the RANSAC homography plus a thin-plate-spline warp of its
 back-constrained GPLVMs (lengthscale 2, ``_bc2``) with the warp and with the homography, and the warp + bc with
 3-frame smoothing (``_smooth3``). Every configuration
 also reports mean and max over three new demonstrators (seeds 997-999, ``three_demonstrators``), including the
-end effector's path length over the human wrist's (``path_length_ratio``: above 1 = jitter).
+end effector's path length over the human wrist's (``path_length_ratio``: above 1 = jitter) and
+``error_traj_floor_m``, the ERROR_Traj of the robot's own paired joints through its latent space and INV-Tr
+(what a perfect map would give); per configuration ``map_residual_latent``, ERROR_Latent on the map's own
+training correspondences.
 Also the CMU 141_16 wave, and the three HRC scenarios over ``--hrc-seeds`` seeds with the paper model.
 Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--hrc-seeds 20] [--robots jaco nao] [--ik-start JSON] [--out FILE]``
 (``--robots jaco --ik-start "[0, 2.9, 1.5, 0, 1.0, 0]"`` measures the elbow-branch choice, docs/hyperspace.md).
@@ -88,12 +91,13 @@ def main() -> None:
             res[tag] = {
                 "fit_s": round(fit_s, 1),
                 "ransac_inlier_ratio": round(hs.map_.inlier_ratio, 3),
+                "map_residual_latent": round(hs.map_residual(), 4),  # ERROR_Latent on the training pairs
                 "intrinsic_dimension": {k: round(v, 2) for k, v in hs.intrinsic_dim_.items()},
                 "actions": table,
                 "max_error_traj_m": max(r["error_traj_m"] for k, r in table.items() if k in ARM_ACTIONS),
                 "three_demonstrators": {  # seeds 997-999, 15 reproductions
                     f"{m}_{k}": round(float(f([r[k] for r in three])), 4)
-                    for k in ("error_traj_m", "error_latent", "path_length_ratio")
+                    for k in ("error_traj_m", "error_latent", "path_length_ratio", "error_traj_floor_m")
                     for m, f in (("mean", np.mean), ("max", np.max))
                 },
             }

@@ -87,6 +87,7 @@ def _fit(args: argparse.Namespace) -> int:
         "inv_tr_pairs": len(hs.grid_q_),
         "inv_tr_grid": hs.grid_size_,
         "inv_tr_grid_kept": len(hs.grid_q_) - len(hs.robot_model_.X_),
+        "map_residual_latent": hs.map_residual(),
     }
     write_report(
         args.report,

@@ -277,17 +277,18 @@ class Hyperspace:
         if human_arm.shape[1] != 9:
             raise DataError(f"human arm observations must be (T, 9), got {human_arm.shape}")
         xa = self.human_model_.project(self._human(human_arm)[:, self.hcols_], 0, max_iter=50)
-        xr = self.map_.apply(xa)
+        xr, q = self.decode(self.map_.apply(xa))
+        return {"human_latent": xa, "robot_latent": xr, "joints": q}
+
+    def decode(self, xr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A robot-latent trajectory (T, Q) -> (the trajectory after ``smooth``, its INV-Tr joints (T, k))."""
         if self.smooth > 0 and len(xr) > 1:
             from scipy.ndimage import gaussian_filter1d
 
             xr = gaussian_filter1d(xr, self.smooth, axis=0, mode="nearest")
-            q = np.clip(
-                gaussian_filter1d(self.inv_tr(xr), self.smooth, axis=0, mode="nearest"), self.lower_, self.upper_
-            )
-        else:
-            q = self.inv_tr(xr)
-        return {"human_latent": xa, "robot_latent": xr, "joints": q}
+            q = gaussian_filter1d(self.inv_tr(xr), self.smooth, axis=0, mode="nearest")
+            return xr, np.clip(q, self.lower_, self.upper_)
+        return xr, self.inv_tr(xr)
 
     def map_inverse(self, X_robot: np.ndarray) -> np.ndarray:
         """Robot latent points (M, Q) -> actor latent points through the inverse of T."""
@@ -307,19 +308,38 @@ class Hyperspace:
         self, out: dict[str, np.ndarray], robot: Robot, ee_target: np.ndarray, robot_joints: np.ndarray
     ) -> dict[str, float]:
         """ERROR_Traj (mean end-effector distance to the shoulder-aligned, scaled human wrist, metres),
-        ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own) and
+        ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own),
         ``path_length_ratio``: the end effector's path length over the human wrist's (1 = as long; above 1
-        = jitter or detours, which ERROR_Traj averages away)."""
+        = jitter or detours, which ERROR_Traj averages away) and ``error_traj_floor_m``: the ERROR_Traj of
+        the robot's own paired joints ``robot_joints`` projected into its latent space and decoded by INV-Tr
+        (smoothed as :meth:`reproduce`), i.e. what a perfect actor -> robot map would give: the latent space's
+        and INV-Tr's share of the error."""
         arm = robot.mapping["arms"][self.side_]
-        ee = robot.fk(self.full_joints(out["joints"], robot), [arm["end_effector"]])[:, 0]
+        ee_of = lambda q: robot.fk(self.full_joints(q, robot), [arm["end_effector"]])[:, 0]  # noqa: E731
+        ee = ee_of(out["joints"])
         err_traj = float(np.mean(np.linalg.norm(ee - ee_target, axis=1)))
         human_path = float(np.linalg.norm(np.diff(ee_target, axis=0), axis=1).sum())
         ratio = float(np.linalg.norm(np.diff(ee, axis=0), axis=1).sum()) / max(human_path, 1e-9)
         own = self.robot_model_.project(np.asarray(robot_joints)[:, self.rcols_], 0, max_iter=50)
-        S = np.cov(self.robot_model_.X_.T)
-        d = out["robot_latent"] - own
-        maha = np.sqrt(np.einsum("ti,ij,tj->t", d, np.linalg.inv(S), d))
-        return {"error_traj_m": err_traj, "error_latent": float(maha.mean()), "path_length_ratio": ratio}
+        floor = float(np.mean(np.linalg.norm(ee_of(self.decode(own)[1]) - ee_target, axis=1)))
+        return {
+            "error_traj_m": err_traj,
+            "error_latent": float(self.mahalanobis(out["robot_latent"], own).mean()),
+            "path_length_ratio": ratio,
+            "error_traj_floor_m": floor,
+        }
+
+    def mahalanobis(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        """Distances (M,) between robot-latent points A and B (M, Q) under the covariance of the robot's
+        training latent points (ERROR_Latent's metric, in units of the latent spread)."""
+        d = np.atleast_2d(A) - np.atleast_2d(B)
+        return np.sqrt(np.einsum("ti,ij,tj->t", d, np.linalg.inv(np.cov(self.robot_model_.X_.T)), d))
+
+    def map_residual(self) -> float:
+        """Mean :meth:`mahalanobis` distance between the map of the actor's training latent points and the
+        robot's latent points of the same frames: ERROR_Latent on the map's own training correspondences (a
+        new demonstration's ERROR_Latent is rarely below it)."""
+        return float(self.mahalanobis(self.map_.apply(self.human_model_.X_), self.robot_model_.X_).mean())
 
     # ------------------------------------------------------------------ files
     def save(self, path) -> None:
