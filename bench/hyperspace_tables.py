@@ -11,8 +11,8 @@ back-constrained GPLVMs (lengthscale 2, ``_bc2``) with the warp and with the hom
 3-frame smoothing (``_smooth3``). Every configuration
 also reports mean and max over three new demonstrators (seeds 997-999, ``three_demonstrators``), including the
 end effector's path length over the human wrist's (``path_length_ratio``: above 1 = jitter) and
-``error_traj_floor_m``, the ERROR_Traj of the robot's own paired joints through its latent space and INV-Tr
-(what a perfect map would give); per configuration ``map_residual_latent``, ERROR_Latent on the map's own
+``error_traj_own_joints_m``, the ERROR_Traj of the robot's own paired joints through its latent space and INV-Tr
+(how well the latent space holds the motion, whatever the map); per configuration ``map_residual_latent``, ERROR_Latent on the map's own
 training correspondences.
 Also the CMU 141_16 wave, and the three HRC scenarios over ``--hrc-seeds`` seeds with the paper model.
 Usage: ``python bench/hyperspace_tables.py [--seeds 6] [--hrc-seeds 20] [--robots jaco nao] [--ik-start JSON] [--out FILE]``
@@ -97,7 +97,7 @@ def main() -> None:
                 "max_error_traj_m": max(r["error_traj_m"] for k, r in table.items() if k in ARM_ACTIONS),
                 "three_demonstrators": {  # seeds 997-999, 15 reproductions
                     f"{m}_{k}": round(float(f([r[k] for r in three])), 4)
-                    for k in ("error_traj_m", "error_latent", "path_length_ratio", "error_traj_floor_m")
+                    for k in ("error_traj_m", "error_latent", "path_length_ratio", "error_traj_own_joints_m")
                     for m, f in (("mean", np.mean), ("max", np.max))
                 },
             }

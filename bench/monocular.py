@@ -13,7 +13,9 @@ joint-limit violations, smoothness (mean joint step) of the path and of each fra
 alone (and of the true poses' arm angles), the arm angles' error against the true poses' angles; plus the 3-D pose path retargeted by IK (the pipeline before robot angles) for comparison, and
 for the walk the MPJPE when the suit is calibrated on another recording of the same subject (35_02), and for
 both the MPJPE when it is calibrated on 3 labelled frames of the clip itself (the paper's protocol);
-and the MPJPE with the floor cue (the camera's height and tilt known). Two more clips (16_11 walk,
+and the MPJPE with the floor cue (the camera's height and tilt known); the detected joints' mean 2-D error
+(px) and the MPJPE of the true 2-D joints plus white noise of 0.5-2 px, lifted the same way (how exact the
+2-D joints must be for the paper's foreshortening lift to reach the goal). Two more clips (16_11 walk,
 veering left; 35_05 walk) with the headline figures only, to see how far these generalise. Usage: ``python bench/monocular.py [--out FILE]``.
 """
 
@@ -87,6 +89,25 @@ def _true_2d_mpjpe(truth: dict, cam: np.ndarray, body) -> float:
     w, h = (int(x) for x in truth["size"])
     res = lift_sequence([j[None] for j in truth["joints2d"]], body, focal_px(float(truth["fovy"]), h), (w / 2, h / 2), smooth=0.0)
     return round(mpjpe(res["poses3d"], cam), 4)
+
+
+def _lifting_sensitivity(truth: dict, cam: np.ndarray, body, sigmas=(0.0, 0.5, 1.0, 2.0), seeds: int = 4) -> dict:
+    """MPJPE (m) of the true 2-D joints with white pixel noise of each std (px, per coordinate) lifted as the
+    detected ones are (smoothed over 1 frame, 3-D pose path), mean over ``seeds`` draws: how exact the 2-D
+    joints must be for the foreshortening lift to reach a given MPJPE at this resolution."""
+    from lfdkit.systems.monocular import lift_sequence, mpjpe
+    from lfdkit.vision.render import focal_px
+
+    w, h = (int(x) for x in truth["size"])
+    f, J = focal_px(float(truth["fovy"]), h), truth["joints2d"]
+    out = {}
+    for s in sigmas:
+        errs = []
+        for seed in range(seeds if s > 0 else 1):
+            Jn = J + np.random.default_rng(seed).normal(0.0, s, J.shape)
+            errs.append(mpjpe(lift_sequence([j[None] for j in Jn], body, f, (w / 2, h / 2))["poses3d"], cam))
+        out[f"{s:g}px"] = round(float(np.mean(errs)), 4)
+    return out
 
 
 def main() -> None:
@@ -170,6 +191,9 @@ def main() -> None:
             row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
             row["ablation_arm_angle_error_rad"][k] = _angle_error(rk["arm_commands"], ref)
         row["mpjpe_true_2d_m"] = _true_2d_mpjpe(truth, cam, body)  # the lifting alone
+        e2d = np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2)
+        row["joint_error_2d_px"] = round(float(np.nanmean(e2d)), 2)  # the detected joints (HOAP-2 run)
+        row["mpjpe_m_true_2d_plus_noise"] = _lifting_sensitivity(truth, cam, body)
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
             mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4)

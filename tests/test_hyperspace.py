@@ -158,7 +158,7 @@ def test_cli_fit_imitate(tmp_path):
         "joint_limit_violations",
     } <= set(m)
     assert m["joint_limit_violations"] == 0 and m["error_traj_m"] < 0.3
-    assert 0 < m["error_traj_floor_m"] < 0.3  # the robot's own joints through its latent space
+    assert 0 < m["error_traj_own_joints_m"] < 0.3  # the robot's own joints through its latent space
     assert (
         main(
             [
@@ -218,12 +218,12 @@ def test_path_length_ratio_is_one_for_the_kinesthetic_pairing(trained):
         Hyperspace(smooth=-1)
 
 
-def test_floor_and_map_residual_measure_the_latent_space_not_the_map(trained):
-    """``error_traj_floor_m`` is the robot's own joints through its latent space and INV-Tr: a perfect map's
-    ERROR_Traj. It is computed by hand here; it is below ERROR_Traj on every training demonstration, lower
-    there than on another person's demonstrations of the same kinds, and does not depend on the mapped
-    trajectory. ``map_residual`` is ERROR_Latent's metric on the
-    map's training correspondences: 0 for an exact map, and it grows when the map is perturbed."""
+def test_own_joints_error_and_map_residual_measure_the_latent_space_not_the_map(trained):
+    """``error_traj_own_joints_m`` is the robot's own joints through its latent space and INV-Tr (computed
+    by hand here): below ERROR_Traj on every training demonstration, lower there than on another person's
+    demonstrations of the same kinds, independent of the mapped trajectory. ``map_residual`` is
+    ERROR_Latent's metric on the map's training correspondences: 0 for an exact map, larger when the map
+    is perturbed."""
     robot, acts, hs = trained
     a = acts[0]
     out = hs.reproduce(a.human)
@@ -231,14 +231,14 @@ def test_floor_and_map_residual_measure_the_latent_space_not_the_map(trained):
     own = hs.robot_model_.project(a.robot[:, hs.rcols_], 0, max_iter=50)
     q = hs.decode(own)[1]
     ee = robot.fk(hs.full_joints(q, robot), [robot.mapping["arms"]["right"]["end_effector"]])[:, 0]
-    assert e["error_traj_floor_m"] == pytest.approx(np.linalg.norm(ee - a.ee_target, axis=1).mean(), rel=1e-9)
+    assert e["error_traj_own_joints_m"] == pytest.approx(np.linalg.norm(ee - a.ee_target, axis=1).mean(), rel=1e-9)
     train = [hs.errors(hs.reproduce(x.human), robot, x.ee_target, x.robot) for x in acts]
-    assert all(r["error_traj_floor_m"] < r["error_traj_m"] for r in train)  # the map adds error on top
+    assert all(r["error_traj_own_joints_m"] < r["error_traj_m"] for r in train)  # the map adds error on top
     new = paired_actions([synth(k, 999) for k in ARM_ACTIONS[1:3]], robot)
-    f_new = [hs.errors(hs.reproduce(x.human), robot, x.ee_target, x.robot)["error_traj_floor_m"] for x in new]
-    assert np.mean(f_new) > 1.5 * np.mean([r["error_traj_floor_m"] for r in train[2:6]])  # same kinds
-    wrong = dict(out, joints=np.tile(a.robot[0], (len(a.robot), 1)))  # another trajectory: same floor
-    assert hs.errors(wrong, robot, a.ee_target, a.robot)["error_traj_floor_m"] == e["error_traj_floor_m"]
+    f_new = [hs.errors(hs.reproduce(x.human), robot, x.ee_target, x.robot)["error_traj_own_joints_m"] for x in new]
+    assert np.mean(f_new) > 1.5 * np.mean([r["error_traj_own_joints_m"] for r in train[2:6]])  # same kinds
+    wrong = dict(out, joints=np.tile(a.robot[0], (len(a.robot), 1)))  # another mapped trajectory: the same
+    assert hs.errors(wrong, robot, a.ee_target, a.robot)["error_traj_own_joints_m"] == e["error_traj_own_joints_m"]
     r0 = hs.map_residual()
     assert 0 < r0 < 1.0
     assert hs.mahalanobis(hs.robot_model_.X_, hs.robot_model_.X_).max() == 0

@@ -310,10 +310,11 @@ class Hyperspace:
         """ERROR_Traj (mean end-effector distance to the shoulder-aligned, scaled human wrist, metres),
         ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own),
         ``path_length_ratio``: the end effector's path length over the human wrist's (1 = as long; above 1
-        = jitter or detours, which ERROR_Traj averages away) and ``error_traj_floor_m``: the ERROR_Traj of
+        = jitter or detours, which ERROR_Traj averages away) and ``error_traj_own_joints_m``: the ERROR_Traj of
         the robot's own paired joints ``robot_joints`` projected into its latent space and decoded by INV-Tr
-        (smoothed as :meth:`reproduce`), i.e. what a perfect actor -> robot map would give: the latent space's
-        and INV-Tr's share of the error."""
+        (smoothed as :meth:`reproduce`): how well the latent space and INV-Tr hold this motion, whatever the
+        map. Not a bound: where the robot's own joints project onto another demonstration's track, the
+        mapped actor path can decode better (NAO's push_forward, docs/hyperspace.md)."""
         arm = robot.mapping["arms"][self.side_]
         ee_of = lambda q: robot.fk(self.full_joints(q, robot), [arm["end_effector"]])[:, 0]  # noqa: E731
         ee = ee_of(out["joints"])
@@ -321,12 +322,12 @@ class Hyperspace:
         human_path = float(np.linalg.norm(np.diff(ee_target, axis=0), axis=1).sum())
         ratio = float(np.linalg.norm(np.diff(ee, axis=0), axis=1).sum()) / max(human_path, 1e-9)
         own = self.robot_model_.project(np.asarray(robot_joints)[:, self.rcols_], 0, max_iter=50)
-        floor = float(np.mean(np.linalg.norm(ee_of(self.decode(own)[1]) - ee_target, axis=1)))
+        own_err = float(np.mean(np.linalg.norm(ee_of(self.decode(own)[1]) - ee_target, axis=1)))
         return {
             "error_traj_m": err_traj,
             "error_latent": float(self.mahalanobis(out["robot_latent"], own).mean()),
             "path_length_ratio": ratio,
-            "error_traj_floor_m": floor,
+            "error_traj_own_joints_m": own_err,
         }
 
     def mahalanobis(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
