@@ -334,7 +334,7 @@ class Hyperspace:
         """Distances (M,) between robot-latent points A and B (M, Q) under the covariance of the robot's
         training latent points (ERROR_Latent's metric, in units of the latent spread)."""
         d = np.atleast_2d(A) - np.atleast_2d(B)
-        return np.sqrt(np.einsum("ti,ij,tj->t", d, np.linalg.inv(np.cov(self.robot_model_.X_.T)), d))
+        return np.sqrt(np.einsum("ti,ij,tj->t", d, np.linalg.inv(np.atleast_2d(np.cov(self.robot_model_.X_.T))), d))
 
     def map_residual(self) -> float:
         """Mean :meth:`mahalanobis` distance between the map of the actor's training latent points and the
