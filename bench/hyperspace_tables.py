@@ -10,7 +10,8 @@ and the ``warp`` map (the RANSAC homography plus a thin-plate-spline warp of its
 back-constrained GPLVMs (lengthscale 2, ``_bc2``) with the warp and with the homography, and the warp + bc with
 3-frame smoothing (``_smooth3``). Every configuration
 also reports mean and max over three new demonstrators (seeds 997-999, ``three_demonstrators``), including the
-end effector's path length over the human wrist's (``path_length_ratio``: above 1 = jitter) and
+end effector's path length over the human wrist's (``path_length_ratio``: above 1 = jitter), the mean squared
+Mahalanobis distance (``error_latent_sq``: Eq. 16 as the paper prints it, squared) and
 ``error_traj_own_joints_m``, the ERROR_Traj of the robot's own paired joints through its latent space and INV-Tr
 (how well the latent space holds the motion, whatever the map); per configuration ``map_residual_latent``, ERROR_Latent on the map's own
 training correspondences.
@@ -97,7 +98,7 @@ def main() -> None:
                 "max_error_traj_m": max(r["error_traj_m"] for k, r in table.items() if k in ARM_ACTIONS),
                 "three_demonstrators": {  # seeds 997-999, 15 reproductions
                     f"{m}_{k}": round(float(f([r[k] for r in three])), 4)
-                    for k in ("error_traj_m", "error_latent", "path_length_ratio", "error_traj_own_joints_m")
+                    for k in ("error_traj_m", "error_latent", "error_latent_sq", "path_length_ratio", "error_traj_own_joints_m")
                     for m, f in (("mean", np.mean), ("max", np.max))
                 },
             }

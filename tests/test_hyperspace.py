@@ -239,6 +239,9 @@ def test_own_joints_error_and_map_residual_measure_the_latent_space_not_the_map(
     assert np.mean(f_new) > 1.5 * np.mean([r["error_traj_own_joints_m"] for r in train[2:6]])  # same kinds
     wrong = dict(out, joints=np.tile(a.robot[0], (len(a.robot), 1)))  # another mapped trajectory: the same
     assert hs.errors(wrong, robot, a.ee_target, a.robot)["error_traj_own_joints_m"] == e["error_traj_own_joints_m"]
+    d = hs.mahalanobis(out["robot_latent"], own)
+    assert e["error_latent"] == pytest.approx(d.mean()) and e["error_latent_sq"] == pytest.approx(np.mean(d**2))
+    assert e["error_latent_sq"] >= e["error_latent"] ** 2  # Jensen: equal only for a constant distance
     r0 = hs.map_residual()
     assert 0 < r0 < 1.0
     assert hs.mahalanobis(hs.robot_model_.X_, hs.robot_model_.X_).max() == 0

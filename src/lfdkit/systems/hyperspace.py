@@ -308,7 +308,8 @@ class Hyperspace:
         self, out: dict[str, np.ndarray], robot: Robot, ee_target: np.ndarray, robot_joints: np.ndarray
     ) -> dict[str, float]:
         """ERROR_Traj (mean end-effector distance to the shoulder-aligned, scaled human wrist, metres),
-        ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own),
+        ERROR_Latent (mean Mahalanobis distance between the mapped trajectory and the robot's own;
+        ``error_latent_sq`` the mean of its square, Eq. 16 as the paper prints it),
         ``path_length_ratio``: the end effector's path length over the human wrist's (1 = as long; above 1
         = jitter or detours, which ERROR_Traj averages away) and ``error_traj_own_joints_m``: the ERROR_Traj of
         the robot's own paired joints ``robot_joints`` projected into its latent space and decoded by INV-Tr
@@ -323,9 +324,11 @@ class Hyperspace:
         ratio = float(np.linalg.norm(np.diff(ee, axis=0), axis=1).sum()) / max(human_path, 1e-9)
         own = self.robot_model_.project(np.asarray(robot_joints)[:, self.rcols_], 0, max_iter=50)
         own_err = float(np.mean(np.linalg.norm(ee_of(self.decode(own)[1]) - ee_target, axis=1)))
+        maha = self.mahalanobis(out["robot_latent"], own)
         return {
             "error_traj_m": err_traj,
-            "error_latent": float(self.mahalanobis(out["robot_latent"], own).mean()),
+            "error_latent": float(maha.mean()),
+            "error_latent_sq": float(np.mean(maha**2)),
             "path_length_ratio": ratio,
             "error_traj_own_joints_m": own_err,
         }
