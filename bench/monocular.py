@@ -15,7 +15,8 @@ for the walk the MPJPE when the suit is calibrated on another recording of the s
 both the MPJPE when it is calibrated on 3 labelled frames of the clip itself (the paper's protocol);
 and the MPJPE with the floor cue (the camera's height and tilt known); the detected joints' mean 2-D error
 (px) and the MPJPE of the true 2-D joints plus white noise of 0.5-2 px, lifted the same way (how exact the
-2-D joints must be for the paper's foreshortening lift to reach the goal). Two more clips (16_11 walk,
+2-D joints must be for the paper's foreshortening lift to reach the goal); MPJPE, 2-D error and tracking fps
+with the maps at full resolution (``downsample=1``; the default is half). Two more clips (16_11 walk,
 veering left; 35_05 walk) with the headline figures only, to see how far these generalise. Usage: ``python bench/monocular.py [--out FILE]``.
 """
 
@@ -194,6 +195,11 @@ def main() -> None:
         e2d = np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2)
         row["joint_error_2d_px"] = round(float(np.nanmean(e2d)), 2)  # the detected joints (HOAP-2 run)
         row["mpjpe_m_true_2d_plus_noise"] = _lifting_sensitivity(truth, cam, body)
+        t0 = time.perf_counter()  # the maps at full resolution (default: half)
+        rfull = track(frames, suit, body=body, fovy=fovy, robot=robot, downsample=1)
+        fps_full = len(frames) / (time.perf_counter() - t0)
+        row["full_resolution_maps"] = {"mpjpe_m": round(mpjpe(rfull["poses3d"], cam), 4), "fps_tracking_only": round(fps_full, 1),
+                                       "joint_error_2d_px": round(float(np.nanmean(np.linalg.norm(rfull["poses2d"] - truth["joints2d"], axis=2))), 2)}  # fmt: skip
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
             mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4)
@@ -233,6 +239,7 @@ def main() -> None:
             "frames": len(frames), "camera_distance_m": dist, "lost_frames": len(res["lost"]),
             "mpjpe_m": round(mpjpe(res["poses3d"], cam), 4), "mpjpe_m_with_floor": round(mpjpe(rf["poses3d"], cam), 4),
             "mpjpe_true_2d_m": _true_2d_mpjpe(truth, cam, body),
+            "mpjpe_m_full_resolution_maps": round(mpjpe(track(frames, suit, body=body, fovy=fovy, robot=robot, downsample=1)["poses3d"], cam), 4),
             "fps_tracking_only": round(len(frames) / res["wall_s"], 1),
             "hoap2_joint_limit_violations": robot.limit_violations(q),
             "hoap2_smoothness_rad": _step(q), "hoap2_smoothness_rad_best_candidate": _step(qb),

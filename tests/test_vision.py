@@ -281,6 +281,8 @@ def test_cli_render_calibrate_imitate(tmp_path):
     assert main(args + ["--camera-height", "1.0", "--camera-pitch", "0.7"]) == 0  # the renderer's camera
     assert main(args + ["--level-ankles", "-0.1"]) == 2
     assert main(args + ["--no-level-ankles", "--elbow-peaks", "--joint-arm-path"]) == 0  # the paper's choices
+    assert main(args + ["--downsample", "1"]) == 0  # full-resolution maps
+    assert main(args + ["--downsample", "0"]) == 2
     jaco = list(args)
     jaco[jaco.index("nao")] = "jaco"  # an arm robot: refused clearly, not a traceback
     assert main(jaco) == 2
@@ -455,11 +457,12 @@ def test_separate_arm_paths_keep_one_arm_out_of_the_others_choice():
 def test_cmu_wave_bent_elbow_and_separate_arm_paths(cmu_dir):
     """The real CMU wave (141_16), filmed in the suit: placing the raised right arm's elbow at its limbs'
     crossing lowers the right elbow's 3-D error, and with one path per arm it leaves the hanging left arm's
-    commands exactly as they were (searched jointly, they changed in all 75 frames)."""
+    commands exactly as they were (searched jointly, they changed in all 75 frames). Full-resolution maps
+    bring the joints nearer than the default half-resolution ones, in 2-D and in 3-D."""
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import trim
     from lfdkit.robots import load_robot
-    from lfdkit.systems.monocular import track, truth_in_camera
+    from lfdkit.systems.monocular import mpjpe, track, truth_in_camera
     from lfdkit.vision import Camera
     from lfdkit.vision.lift import BodyProportions
 
@@ -491,6 +494,10 @@ def test_cmu_wave_bent_elbow_and_separate_arm_paths(cmu_dir):
         return float(np.linalg.norm(P[:, e] - C[:, e], axis=1).mean())
 
     assert err(new) < 0.6 * err(old)  # measured 0.054 vs 0.141 m
+    # full-resolution maps (the default is half): the joints nearer in 2-D, and so in 3-D
+    full = track(frames, suit, downsample=1, **kw)
+    e2d = [np.mean(np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2)) for res in (new, full)]
+    assert e2d[1] < e2d[0] and mpjpe(full["poses3d"], cam) < mpjpe(new["poses3d"], cam)  # 1.75 vs 1.88 px, 0.048 vs 0.051 m
 
 
 def test_map_peak_finds_the_peak_between_pixels():

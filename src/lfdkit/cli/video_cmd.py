@@ -80,6 +80,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--elbow-peaks", action="store_true", help="elbows at their joint-map peaks, also where the arm is bent"
     )
     q.add_argument("--joint-arm-path", action="store_true", help="one smoothest path over both arms (the paper's)")
+    q.add_argument("--downsample", type=int, default=2, metavar="K",
+                   help="part and joint maps at 1/K of the video's resolution (1: full, more exact, ~5x slower)")  # fmt: skip
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it, the robot beside it (.mp4)")
     q.add_argument("--report")
@@ -238,7 +240,8 @@ def _imitate(args: argparse.Namespace) -> int:
     res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths, smooth=args.smooth,
                 robot=robot, limit_tolerance=args.limit_tolerance, floor=floor, seed=args.seed,
                 level_ankles=None if args.no_level_ankles else args.level_ankles,
-                elbow_axes=None if args.elbow_peaks else 60.0, separate_arms=not args.joint_arm_path)  # fmt: skip
+                elbow_axes=None if args.elbow_peaks else 60.0, separate_arms=not args.joint_arm_path,
+                downsample=args.downsample)  # fmt: skip
     traj = robot_trajectory(res, robot, 30.0)
     traj.meta.update(system="monocular", lost_frames=res["lost"])
     traj.save(args.out)

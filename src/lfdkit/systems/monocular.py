@@ -47,6 +47,7 @@ def track(
     elbow_axes: float | None = 60.0,
     separate_arms: bool = True,
     level_ankles: float | None = 0.02,
+    downsample: int = 2,
     seed: int = 0,
 ) -> dict[str, Any]:
     """Track a suit video: ``frames`` iterable of (H, W, 3) images.
@@ -61,6 +62,8 @@ def track(
     forearm's axes cross (:meth:`lfdkit.vision.detect.Detector.bent_elbows`; None: the map peak always).
     ``separate_arms``: one path per arm with a robot (see :func:`lift_sequence`); ``level_ankles``: without
     a floor, a leg goes behind the hip when that levels the two ankles (see :func:`lfdkit.vision.lift.lift`).
+    ``downsample``: the part and joint maps at 1/downsample of the frame's resolution (2: the default, for
+    speed; 1: full resolution, lower 3-D error at about a fifth of the frame rate, docs/vision.md).
 
     Returns ``poses3d`` (T, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis along the smoothest path,
     ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice; with a robot
@@ -79,8 +82,10 @@ def track(
         raise InvalidArgument(f"elbow_axes is a bend in degrees (0-180) or None, got {elbow_axes}")
     if level_ankles is not None and not level_ankles >= 0:
         raise InvalidArgument(f"level_ankles is a height tolerance in metres (>= 0) or None, got {level_ankles}")
+    if isinstance(downsample, bool) or not isinstance(downsample, (int, np.integer)) or not 1 <= downsample <= 8:
+        raise InvalidArgument(f"downsample is a whole factor 1-8 (1 = full-resolution maps), got {downsample!r}")
     body = body or BodyProportions()
-    det = Detector(suit, elbow_axes=elbow_axes)
+    det = Detector(suit, elbow_axes=elbow_axes, downsample=int(downsample))
     w, h = suit.size
     focal = focal_px(fovy, h)
     rng = np.random.default_rng(seed)
