@@ -92,6 +92,11 @@ def _true_2d_mpjpe(truth: dict, cam: np.ndarray, body) -> float:
     return round(mpjpe(res["poses3d"], cam), 4)
 
 
+def _err2d(res: dict, truth: dict) -> np.ndarray:
+    """Per frame and joint the tracked 2-D joints' distance (px) from the true ones, (T, J) (NaN: not seen)."""
+    return np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2)
+
+
 def _lifting_sensitivity(truth: dict, cam: np.ndarray, body, sigmas=(0.0, 0.5, 1.0, 2.0), seeds: int = 4) -> dict:
     """MPJPE (m) of the true 2-D joints with white pixel noise of each std (px, per coordinate) lifted as the
     detected ones are (smoothed over 1 frame, 3-D pose path), mean over ``seeds`` draws: how exact the 2-D
@@ -154,7 +159,7 @@ def main() -> None:
         wall = float(np.median(walls))
         row = {"frames": len(frames), "camera_distance_m": dist, "lost_frames": len(res["lost"]), "candidates_per_frame": res["candidates_per_frame"],
                "mpjpe_m": round(mpjpe(res["poses3d"], cam), 4), "mpjpe_best_candidate_m": round(mpjpe(res["best3d"], cam), 4),
-               "pck_2d": round(float(np.nanmean(np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2) < 12.0)), 4),
+               "pck_2d": round(float(np.nanmean(_err2d(res, truth) < 12.0)), 4),
                "fps_end_to_end": round(len(frames) / wall, 1), "fps_end_to_end_range": [round(len(frames) / max(walls), 1), round(len(frames) / min(walls), 1)],
                "fps_tracking_only": round(len(frames) / float(np.median(tracking)), 1)}  # fmt: skip
         for name, rb in robots.items():
@@ -192,14 +197,13 @@ def main() -> None:
             row["ablation_mpjpe_m"][k] = round(mpjpe(rk["poses3d"], cam), 4)
             row["ablation_arm_angle_error_rad"][k] = _angle_error(rk["arm_commands"], ref)
         row["mpjpe_true_2d_m"] = _true_2d_mpjpe(truth, cam, body)  # the lifting alone
-        e2d = np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2)
-        row["joint_error_2d_px"] = round(float(np.nanmean(e2d)), 2)  # the detected joints (HOAP-2 run)
+        row["joint_error_2d_px"] = round(float(np.nanmean(_err2d(res, truth))), 2)  # the detected joints (HOAP-2 run)
         row["mpjpe_m_true_2d_plus_noise"] = _lifting_sensitivity(truth, cam, body)
         t0 = time.perf_counter()  # the maps at full resolution (default: half)
         rfull = track(frames, suit, body=body, fovy=fovy, robot=robot, downsample=1)
         fps_full = len(frames) / (time.perf_counter() - t0)
         row["full_resolution_maps"] = {"mpjpe_m": round(mpjpe(rfull["poses3d"], cam), 4), "fps_tracking_only": round(fps_full, 1),
-                                       "joint_error_2d_px": round(float(np.nanmean(np.linalg.norm(rfull["poses2d"] - truth["joints2d"], axis=2))), 2)}  # fmt: skip
+                                       "joint_error_2d_px": round(float(np.nanmean(_err2d(rfull, truth))), 2)}  # fmt: skip
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
             mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4)
