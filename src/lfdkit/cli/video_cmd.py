@@ -81,7 +81,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     q.add_argument("--joint-arm-path", action="store_true", help="one smoothest path over both arms (the paper's)")
     q.add_argument("--downsample", type=int, default=2, metavar="K",
-                   help="part and joint maps at 1/K of the video's resolution (1: full, more exact, ~5x slower)")  # fmt: skip
+                   help="part and joint maps at 1/K of the video's resolution (1: full: more exact on lossless frames, ~5x slower)")  # fmt: skip
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it, the robot beside it (.mp4)")
     q.add_argument("--report")

@@ -63,7 +63,8 @@ def track(
     ``separate_arms``: one path per arm with a robot (see :func:`lift_sequence`); ``level_ankles``: without
     a floor, a leg goes behind the hip when that levels the two ankles (see :func:`lfdkit.vision.lift.lift`).
     ``downsample``: the part and joint maps at 1/downsample of the frame's resolution (2: the default, for
-    speed; 1: full resolution, lower 3-D error at about a fifth of the frame rate, docs/vision.md).
+    speed; 1: full resolution, lower 3-D error on lossless frames at about a fifth of the frame rate, but
+    not through a video codec's halved colour resolution: docs/vision.md).
 
     Returns ``poses3d`` (T, J+1, 3) camera coordinates of :data:`TRACKED` + pelvis along the smoothest path,
     ``best3d`` (T, J+1, 3) each frame's best candidate alone (map peaks, first sign choice; with a robot
