@@ -16,7 +16,8 @@ both the MPJPE when it is calibrated on 3 labelled frames of the clip itself (th
 and the MPJPE with the floor cue (the camera's height and tilt known); the detected joints' mean 2-D error
 (px) and the MPJPE of the true 2-D joints plus white noise of 0.5-2 px, lifted the same way (how exact the
 2-D joints must be for the paper's foreshortening lift to reach the goal); MPJPE, 2-D error and tracking fps
-with the maps at full resolution (``downsample=1``; the default is half). Two more clips (16_11 walk,
+with the maps at full resolution (``downsample=1``; the default is half); and MPJPE at both resolutions with
+the clip and the calibration frames through the H.264 codec of ``video render`` (``through_codec``). Two more clips (16_11 walk,
 veering left; 35_05 walk) with the headline figures only, to see how far these generalise. Usage: ``python bench/monocular.py [--out FILE]``.
 """
 
@@ -97,6 +98,20 @@ def _err2d(res: dict, truth: dict) -> np.ndarray:
     return np.linalg.norm(res["poses2d"] - truth["joints2d"], axis=2)
 
 
+def _through_codec(frames: np.ndarray) -> np.ndarray:
+    """The frames written to an H.264 MP4 by :func:`lfdkit.robots.sim.write_video` (as ``video render`` does)
+    and read back, as a user's video reaches ``video imitate``."""
+    import tempfile
+
+    import imageio.v2 as imageio
+
+    from lfdkit.robots.sim import write_video
+
+    with tempfile.TemporaryDirectory() as d:
+        path = write_video(np.asarray(frames), Path(d) / "v.mp4", 30.0)
+        return np.array([f[..., :3] for f in imageio.get_reader(path)])
+
+
 def _lifting_sensitivity(truth: dict, cam: np.ndarray, body, sigmas=(0.0, 0.5, 1.0, 2.0), seeds: int = 4) -> dict:
     """MPJPE (m) of the true 2-D joints with white pixel noise of each std (px, per coordinate) lifted as the
     detected ones are (smoothed over 1 frame, 3-D pose path), mean over ``seeds`` draws: how exact the 2-D
@@ -141,6 +156,7 @@ def main() -> None:
     ci = [int(i) for i in np.linspace(0, ex.n_frames - 1, 12)]
     cf, cl = rc.render(ci, labels=True)
     suit = calibrate(cf, cl, joints2d=rc.truth()["joints2d"][ci])
+    suit_codec = calibrate(_through_codec(cf), cl, joints2d=rc.truth()["joints2d"][ci])  # calibration frames from video
     no_offsets = calibrate(cf, cl)
     out["calibration"] = {"recording": "synth exercise seed 0", "frames": ci,
                           "joint_offsets": {k: [round(x, 4) for x in v] for k, v in suit.offsets.items()}}  # fmt: skip
@@ -204,6 +220,11 @@ def main() -> None:
         fps_full = len(frames) / (time.perf_counter() - t0)
         row["full_resolution_maps"] = {"mpjpe_m": round(mpjpe(rfull["poses3d"], cam), 4), "fps_tracking_only": round(fps_full, 1),
                                        "joint_error_2d_px": round(float(np.nanmean(_err2d(rfull, truth))), 2)}  # fmt: skip
+        fc = _through_codec(frames)  # the video through H.264 (4:2:0 colour), the suit calibrated through it too
+        row["through_codec"] = {
+            f"mpjpe_m_downsample_{k}": round(mpjpe(track(fc, suit_codec, body=body, fovy=fovy, robot=robot, downsample=k)["poses3d"], cam), 4)
+            for k in (2, 1)
+        }  # fmt: skip
         f0, lab = r.render([0], labels=True)  # the previous protocol: colours from the clip's own first frame
         row["ablation_mpjpe_m"]["own_first_frame_colours_no_offsets"] = round(
             mpjpe(track(frames, calibrate(f0[0], lab[0], min_pixels=1), body=body, fovy=fovy, robot=robot)["poses3d"], cam), 4)
