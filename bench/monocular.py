@@ -83,14 +83,19 @@ def _film(path: Path, max_frames: int):
     return dist, r, frames, truth, cam, BodyProportions.from_points(cam, TRACKED + ["pelvis"])
 
 
-def _true_2d_mpjpe(truth: dict, cam: np.ndarray, body) -> float:
-    """MPJPE (m) of the lifting alone: the true 2-D joints lifted (3-D pose path, no smoothing)."""
+def _lifted_mpjpe(J: np.ndarray, truth: dict, cam: np.ndarray, body, smooth: float) -> float:
+    """MPJPE (m) of 2-D joints J (T, J, 2) px lifted alone (3-D pose path, ``smooth`` frames), unrounded."""
     from lfdkit.systems.monocular import lift_sequence, mpjpe
     from lfdkit.vision.render import focal_px
 
     w, h = (int(x) for x in truth["size"])
-    res = lift_sequence([j[None] for j in truth["joints2d"]], body, focal_px(float(truth["fovy"]), h), (w / 2, h / 2), smooth=0.0)
-    return round(mpjpe(res["poses3d"], cam), 4)
+    res = lift_sequence([j[None] for j in J], body, focal_px(float(truth["fovy"]), h), (w / 2, h / 2), smooth=smooth)
+    return mpjpe(res["poses3d"], cam)
+
+
+def _true_2d_mpjpe(truth: dict, cam: np.ndarray, body) -> float:
+    """MPJPE (m) of the lifting alone: the true 2-D joints lifted (3-D pose path, no smoothing)."""
+    return round(_lifted_mpjpe(truth["joints2d"], truth, cam, body, 0.0), 4)
 
 
 def _err2d(res: dict, truth: dict) -> np.ndarray:
@@ -103,31 +108,21 @@ def _through_codec(frames: np.ndarray) -> np.ndarray:
     and read back, as a user's video reaches ``video imitate``."""
     import tempfile
 
-    import imageio.v2 as imageio
-
+    from lfdkit.cli.video_cmd import _frames
     from lfdkit.robots.sim import write_video
 
     with tempfile.TemporaryDirectory() as d:
-        path = write_video(np.asarray(frames), Path(d) / "v.mp4", 30.0)
-        return np.array([f[..., :3] for f in imageio.get_reader(path)])
+        return np.array(_frames(str(write_video(np.asarray(frames), Path(d) / "v.mp4", 30.0))))
 
 
 def _lifting_sensitivity(truth: dict, cam: np.ndarray, body, sigmas=(0.0, 0.5, 1.0, 2.0), seeds: int = 4) -> dict:
     """MPJPE (m) of the true 2-D joints with white pixel noise of each std (px, per coordinate) lifted as the
     detected ones are (smoothed over 1 frame, 3-D pose path), mean over ``seeds`` draws: how exact the 2-D
     joints must be for the foreshortening lift to reach a given MPJPE at this resolution."""
-    from lfdkit.systems.monocular import lift_sequence, mpjpe
-    from lfdkit.vision.render import focal_px
-
-    w, h = (int(x) for x in truth["size"])
-    f, J = focal_px(float(truth["fovy"]), h), truth["joints2d"]
-    out = {}
+    J, out = truth["joints2d"], {}
     for s in sigmas:
-        errs = []
-        for seed in range(seeds if s > 0 else 1):
-            Jn = J + np.random.default_rng(seed).normal(0.0, s, J.shape)
-            errs.append(mpjpe(lift_sequence([j[None] for j in Jn], body, f, (w / 2, h / 2))["poses3d"], cam))
-        out[f"{s:g}px"] = round(float(np.mean(errs)), 4)
+        noisy = (J + np.random.default_rng(seed).normal(0.0, s, J.shape) for seed in range(seeds if s > 0 else 1))
+        out[f"{s:g}px"] = round(float(np.mean([_lifted_mpjpe(Jn, truth, cam, body, 1.0) for Jn in noisy])), 4)
     return out
 
 
@@ -215,10 +210,9 @@ def main() -> None:
         row["mpjpe_true_2d_m"] = _true_2d_mpjpe(truth, cam, body)  # the lifting alone
         row["joint_error_2d_px"] = round(float(np.nanmean(_err2d(res, truth))), 2)  # the detected joints (HOAP-2 run)
         row["mpjpe_m_true_2d_plus_noise"] = _lifting_sensitivity(truth, cam, body)
-        t0 = time.perf_counter()  # the maps at full resolution (default: half)
-        rfull = track(frames, suit, body=body, fovy=fovy, robot=robot, downsample=1)
-        fps_full = len(frames) / (time.perf_counter() - t0)
-        row["full_resolution_maps"] = {"mpjpe_m": round(mpjpe(rfull["poses3d"], cam), 4), "fps_tracking_only": round(fps_full, 1),
+        rfull = track(frames, suit, body=body, fovy=fovy, robot=robot, downsample=1)  # the maps at full resolution
+        row["full_resolution_maps"] = {"mpjpe_m": round(mpjpe(rfull["poses3d"], cam), 4),
+                                       "fps_tracking_only": round(len(frames) / rfull["wall_s"], 1),
                                        "joint_error_2d_px": round(float(np.nanmean(_err2d(rfull, truth))), 2)}  # fmt: skip
         fc = _through_codec(frames)  # the video through H.264 (4:2:0 colour), the suit calibrated through it too
         row["through_codec"] = {
