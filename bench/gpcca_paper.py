@@ -67,14 +67,14 @@ def main() -> None:
             Q, _, _ = ImitationController(g).run(H)  # default gain 0.8, gating on
             lat = latency_ms(lambda h, g=g: g.step(h), H, passes=10)  # 1400 calls: a stable p99
             row[kind] = {
-                "joint_rmse_deg_raw": joint_rmse_deg(out["robot"], ref),
+                "joint_rmse_deg_raw": joint_rmse_deg(out.robot, ref),
                 "joint_rmse_deg_control_loop": joint_rmse_deg(Q, ref),
-                "human_wsse": g.weighted_sse(out["human"], H, "human"),
-                "robot_wsse": g.weighted_sse(out["robot"], ref, "robot"),
+                "human_wsse": g.weighted_sse(out.human, H, "human"),
+                "robot_wsse": g.weighted_sse(out.robot, ref, "robot"),
                 "latency_ms_p50": lat["p50"],
                 "latency_ms_p99": lat["p99"],
                 "joint_limit_violations": robot.limit_violations(Q),
-                "latent": out["latent"],
+                "latent": out.latent,
             }
         row["ridge"] = {"joint_rmse_deg": joint_rmse_deg(Ridge(alpha=1.0).fit(tr.human, tr.robot).predict(H), ref)}
         row["nearest_neighbour"] = {

@@ -62,12 +62,28 @@ def test_step_equals_batch_inference(setup):
         np.testing.assert_allclose(c, out["certainty"][t], rtol=1e-4)
 
 
+def test_refit_forgets_the_batched_predictor(setup):
+    """fit(A); step; fit(B); step agrees with infer of B (the batched predictor of the first fit used to
+    survive the refit and answer 0.30 rad off); and a refit model predicts as a fresh fit."""
+    from sklearn.base import clone
+
+    robot, walk, train, models = setup
+    other = paired_data(synth("walk", seed=5, duration=4.0), robot, fps=30.0, start=20, frames=37)
+    g = GPCCA("decomposed", max_iter=300).fit(train, robot)
+    g.step(train.human[0])  # builds the batched predictor and the coupling indices
+    g.fit(other, robot)
+    r, c, _ = g.step(other.human[3])
+    np.testing.assert_allclose(r, g.infer(other.human[3:4])["robot"][0], atol=1e-10)
+    fresh = clone(g).fit(other, robot)
+    assert np.array_equal(fresh.infer(other.human)["robot"], g.infer(other.human)["robot"])
+
+
 def test_refinement_reaches_the_maximum_likelihood_latent_point(setup):
     """Many lightly damped steps land on the minimum of the weighted human reconstruction error,
     found independently by scipy on the GPLVM's own predict_normalized."""
     from scipy.optimize import minimize
 
-    from lfdkit.systems.gpcca import _refine_latent
+    from lfdkit.latent.batched import refine_latent
 
     _, _, train, models = setup
     comp = models["decomposed"].components_[0]
@@ -77,7 +93,7 @@ def test_refinement_reaches_the_maximum_likelihood_latent_point(setup):
     w7 = resample(synth("walk", seed=7, duration=3.0, height=1.7), 30.0)
     h = human_observation(w7, train.human_names)[0][40:46, comp.hcols]  # unseen frames of another walker
     x0, _ = comp.latent(h)
-    x = _refine_latent(x0, h, comp.lm, 200, 1e-6)
+    x = refine_latent(x0, h, comp.lm, 200, 1e-6)
     Yw = m._normalize(h, 0)
 
     def sse(xx, i):

@@ -62,6 +62,19 @@ def test_each_compartment_is_detected_and_closed(jaco_model, scenario):
     assert 1.0 < res.time_to_close_s < 8.0
 
 
+def test_a_scene_runs_twice_alike(jaco_model):
+    """The human lets go by zeroing the compartments' actuator gains during a trial; the scene gets them
+    back afterwards, so a second trial in the same scene opens the compartment as the first did."""
+    robot, hs, _ = jaco_model
+    paths = {name: hs.action_joints(name, robot) for name in hs.repertoire_}
+    scene, _ = hrc.build_scene(robot, paths, rng=np.random.default_rng(0))
+    gains = scene.model.actuator_gainprm.copy(), scene.model.actuator_biasprm.copy()
+    runs = [hrc.run_task(scene, "drawer", paths, rng=np.random.default_rng(4), time_limit_s=3.0) for _ in range(2)]
+    assert np.array_equal(scene.model.actuator_gainprm, gains[0])
+    assert np.array_equal(scene.model.actuator_biasprm, gains[1])
+    assert np.array_equal(runs[0].timeline["opening"], runs[1].timeline["opening"])
+
+
 def test_wrong_action_does_not_close(jaco_model):
     """The scene is physical: a wave instead of the push leaves the drawer open, the push leaves the cabinet open."""
     robot, hs, _ = jaco_model

@@ -18,6 +18,19 @@ def trained():
     return robot, acts, Hyperspace(max_frames=300, grid_steps=5).fit(acts, robot)
 
 
+def test_refit_forgets_the_inv_tr_tree(trained):
+    """After a refit INV-Tr queries the new grid (its KD-tree of the first fit used to survive and index a
+    grid of another size), and a refit model decodes as a fresh fit."""
+    robot, acts, _ = trained
+    h = Hyperspace(max_frames=120, grid_steps=4)
+    h.fit(acts[:4], robot)
+    x = h.robot_model_.X_[:5]
+    h.inv_tr(x)  # builds the KD-tree
+    h.fit(acts[4:], robot)
+    fresh = Hyperspace(max_frames=120, grid_steps=4).fit(acts[4:], robot)
+    assert np.array_equal(h.inv_tr(fresh.robot_model_.X_[:5]), fresh.inv_tr(fresh.robot_model_.X_[:5]))
+
+
 def test_training_actions_are_reproduced(trained):
     robot, acts, hs = trained
     assert hs.map_.inlier_ratio > 0.6
@@ -220,7 +233,9 @@ def test_path_length_ratio_is_one_for_the_kinesthetic_pairing(trained):
 
 def test_own_joints_error_and_map_residual_measure_the_latent_space_not_the_map(trained):
     """``error_traj_own_joints_m`` is the robot's own joints through its latent space and INV-Tr (computed
-    by hand here): below ERROR_Traj on every training demonstration, lower there than on another person's
+    by hand here): below ERROR_Traj on the training demonstrations on average (not on each: where the
+    robot's own joints project onto another demonstration's track, the mapped path can decode better, as
+    the bench found on NAO's push_forward), lower there than on another person's
     demonstrations of the same kinds, independent of the mapped trajectory. ``map_residual`` is
     ERROR_Latent's metric on the map's training correspondences: 0 for an exact map, larger when the map
     is perturbed."""
@@ -233,7 +248,8 @@ def test_own_joints_error_and_map_residual_measure_the_latent_space_not_the_map(
     ee = robot.fk(hs.full_joints(q, robot), [robot.mapping["arms"]["right"]["end_effector"]])[:, 0]
     assert e["error_traj_own_joints_m"] == pytest.approx(np.linalg.norm(ee - a.ee_target, axis=1).mean(), rel=1e-9)
     train = [hs.errors(hs.reproduce(x.human), robot, x.ee_target, x.robot) for x in acts]
-    assert all(r["error_traj_own_joints_m"] < r["error_traj_m"] for r in train)  # the map adds error on top
+    own_train = np.mean([r["error_traj_own_joints_m"] for r in train])
+    assert own_train < 0.75 * np.mean([r["error_traj_m"] for r in train])  # the map adds error on top
     new = paired_actions([synth(k, 999) for k in ARM_ACTIONS[1:3]], robot)
     f_new = [hs.errors(hs.reproduce(x.human), robot, x.ee_target, x.robot)["error_traj_own_joints_m"] for x in new]
     assert np.mean(f_new) > 1.5 * np.mean([r["error_traj_own_joints_m"] for r in train[2:6]])  # same kinds

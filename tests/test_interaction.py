@@ -109,7 +109,7 @@ def test_phase_hmm_tells_the_order_of_the_same_poses():
         ref = np.bincount(h.owner_, hl.predict_proba(X[: k + 1])[-1], minlength=2)
         np.testing.assert_allclose(P[k], ref, atol=1e-8)
     # state round trip and online == offline
-    h2 = PhaseHMMSelector.from_state(h.state())
+    h2 = PhaseHMMSelector.from_state(*h.to_state())
     np.testing.assert_allclose(np.array([h2.step(x) for x in X]), P)
     np.testing.assert_allclose(causal_velocity(np.arange(6.0)[:, None], 2)[:, 0], [0, 0.5, 1, 1, 1, 1])
     with pytest.raises(InvalidArgument, match="phase_len"):

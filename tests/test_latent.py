@@ -100,6 +100,26 @@ def test_recovers_known_latent_up_to_similarity(seed):
     assert disparity < 0.5 * procrustes(Xt, pca)[2]  # clearly better than the linear (PCA) embedding
 
 
+def test_constant_columns_are_carried_not_modelled(tmp_path):
+    """Joint angles have constant channels (a locked finger): the GPLVM models the others, predicts the
+    constant ones at their value, projects full rows, and fits the same model as without them (the same
+    data, so the same likelihood up to the optimiser's path: a 1e-15 change of the standardised data
+    changes the optimum it ends in by a fraction of a percent)."""
+    _, Y = _gp_data()
+    Yc = np.insert(Y, [1, 3], [[0.7, -2.0]], axis=1)  # two constant columns among the others
+    a, b = GPLVM(2, seed=0).fit(Y), GPLVM(2, seed=0).fit(Yc)
+    assert b.log_likelihood_ == pytest.approx(a.log_likelihood_, rel=0.02)
+    mean = b.predict(b.X_, return_var=False)
+    assert mean.shape == Yc.shape and np.all(mean[:, 1] == 0.7) and np.all(mean[:, 4] == -2.0)
+    varying = np.delete(mean, [1, 4], axis=1)
+    assert np.abs(varying - Y).mean() < 2 * np.abs(a.predict(a.X_, return_var=False) - Y).mean() + 1e-9
+    assert np.allclose(b.predict(b.project(Yc[:5]), return_var=False)[:, [1, 4]], [0.7, -2.0])
+    b.save(tmp_path / "c.npz")
+    assert np.allclose(GPLVM.load(tmp_path / "c.npz").predict(b.X_[:3], return_var=False), mean[:3], atol=1e-9)
+    with pytest.raises(DataError, match="has 14 dimensions, got 12"):
+        b.project(Y[:2])
+
+
 def test_predict_reconstructs_training_points_and_variance_grows():
     _, Y = _gp_data()
     m = GPLVM(2).fit(Y)
@@ -197,7 +217,7 @@ def test_other_format_version_refused(tmp_path):
     [
         (np.array([[1.0, np.nan], [2, 3], [4, 5], [1, 1]]), "non-finite value at row 0, column 1"),
         (np.array([[1.0, 2.0], [2.0, 1.0]]), "need at least 3"),
-        (np.array([[1.0, 2], [1, 3], [1, 4], [1, 9]]), "zero-variance column"),
+        (np.array([[1.0, 2], [1, 2], [1, 2], [1, 2]]), "zero-variance column"),
     ],
 )
 def test_bad_observations(bad, msg):

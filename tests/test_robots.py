@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lfdkit.cli import main
-from lfdkit.errors import DataError, InvalidArgument, LfdError
+from lfdkit.errors import DataError, InvalidArgument, LfdError, ParseError
 from lfdkit.motion.io import load_motion
 from lfdkit.motion.synth import synth
 from lfdkit.robots import JointTrajectory, load_robot
@@ -161,9 +161,28 @@ def test_trajectory_round_trips(walk_nao, tmp_path):
     assert {"positions", "joints", "fps"} <= set(z.files)
     t.save(tmp_path / "t.yaml")
     y = (tmp_path / "t.yaml").read_text().splitlines()
-    assert y[3] == "joint_names:" and y[4] == f"- {t.joints[0]}"
+    assert y[0] == f"# lfdkit.trajectory robot=nao fps={t.fps:g}"  # a YAML comment: the message is unchanged
+    assert y[4] == "joint_names:" and y[5] == f"- {t.joints[0]}"
     assert sum(1 for ln in y if ln.startswith("- positions: [")) == t.n_frames
     assert "time_from_start: {sec: 1, nanosec: 0}" in "\n".join(y)
+    # the ROS 2 YAML reads back, with the floating base from its MultiDOFJointTrajectory beside it
+    b = (tmp_path / "t.base.yaml").read_text()
+    assert "joint_names:\n- base" in b and b.count("- transforms: [{translation:") == t.n_frames
+    t3 = JointTrajectory.load(tmp_path / "t.yaml")
+    assert t3.robot == "nao" and t3.joints == t.joints and t3.fps == t.fps
+    np.testing.assert_allclose(t3.positions, t.positions, atol=5e-7)
+    np.testing.assert_allclose(t3.base_pos, t.base_pos, atol=5e-7)
+    np.testing.assert_allclose(t3.base_quat, t.base_quat, atol=5e-8)
+    # a YAML without the lfdkit comment (from ros2 topic echo): the rate from time_from_start
+    (tmp_path / "r.yaml").write_text("\n".join(y[1:]) + "\n")
+    t4 = JointTrajectory.load(tmp_path / "r.yaml")
+    assert t4.robot is None and t4.fps == pytest.approx(t.fps) and t4.base_pos is None
+    (tmp_path / "bad.yaml").write_text("joint_names: [a]\npoints: [\n")
+    with pytest.raises(ParseError, match="bad.yaml:.*not valid YAML"):
+        JointTrajectory.load(tmp_path / "bad.yaml")
+    (tmp_path / "empty.yaml").write_text("joint_names: [a]\npoints: []\n")
+    with pytest.raises(ParseError, match="no points"):
+        JointTrajectory.load(tmp_path / "empty.yaml")
 
 
 def test_physics_standing_is_stable():

@@ -84,7 +84,10 @@ def test_joint_offsets_correct_the_map_peaks(rendered, tmp_path):
     u, v, s = body_axes(truth["joints2d"][20], TRACKED)
     assert abs(np.linalg.norm(u) - 1) < 1e-9 and abs(u @ v) < 1e-9 and s > 10
     suit.save(tmp_path / "s.json")
-    assert SuitModel.load(tmp_path / "s.json").offsets == pytest.approx(suit.offsets)
+    back = SuitModel.load(tmp_path / "s.json").offsets
+    assert set(back) == set(suit.offsets)  # pytest >= 9 compares dicts of tuples only element by element
+    for k, v in suit.offsets.items():
+        assert np.allclose(back[k], v, rtol=1e-6, atol=1e-9), k
     d = json.loads((tmp_path / "s.json").read_text())
     d["joint_offsets"] = {"neck": 3}
     (tmp_path / "s.json").write_text(json.dumps(d))

@@ -11,8 +11,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
-
 from lfdkit.report import write_report
 
 __all__ = ["run_demo", "DEMO_PARTS"]
@@ -98,7 +96,7 @@ def _gpcca(out: Path, seed: int) -> dict[str, Any]:
     model.save(d / "model.npz")
     traj, metrics, extra = evaluate(model, trim(walk, 96), robot)
     traj.save(d / "imitation.npz")
-    plot_certainty_maps(model, d / "latent.png", extra["inference"]["latent"])
+    plot_certainty_maps(model, d / "latent.png", extra["inference"].latent)
     write_report(d / "report.json", "gpcca", {"motion": "synth:walk", "robot": "nao", "model": "decomposed"}, metrics)
     return {
         "summary": f"decomposed GPCCA, 37 training frames -> {metrics['frames']} imitated: joint RMSE "
@@ -174,7 +172,8 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
-    from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+    from lfdkit.robots.sim import render_trajectory, write_video
+    from lfdkit.viz.frames import captioned_side_by_side
 
     d = out / "balance"
     d.mkdir(parents=True, exist_ok=True)
@@ -184,8 +183,9 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
     res = stabilize(robot, traj, seed=seed)
     res.trajectory.save(d / "stable_hoap2.npz")
     try:
-        frames = side_by_side(
-            render_trajectory(robot, qpos=res.naive_qpos), render_trajectory(robot, qpos=res.stable_qpos)
+        frames = captioned_side_by_side(
+            [render_trajectory(robot, qpos=res.naive_qpos), render_trajectory(robot, qpos=res.stable_qpos)],
+            ["naive replay (physics)", "stabilised (physics)"],
         )
         write_video(frames, d / "naive_vs_stable.mp4", traj.fps)
     except LfdError:  # no offscreen rendering here
@@ -258,16 +258,28 @@ DEMO_PARTS: list[tuple[str, Callable[[Path, int], dict[str, Any]]]] = [
 ]
 
 
-def run_demo(out: str | Path, *, seed: int = 0, progress: bool = True) -> dict[str, Any]:
-    """Run every demo part; returns the summary also written to ``out/demo.json``."""
+def run_demo(out: str | Path, *, seed: int = 0, progress: bool | None = None) -> dict[str, Any]:
+    """Run every demo part; returns the summary also written to ``out/demo.json``.
+
+    ``progress``: a line per part and the parts' own progress bars (default: as :mod:`lfdkit.progress`
+    is set; the CLI switches it on unless ``--quiet``)."""
+    from lfdkit.progress import progress_enabled, set_progress, stage
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     parts: dict[str, Any] = {}
     t0 = time.perf_counter()
-    for name, fn in tqdm(DEMO_PARTS, desc="lfdkit demo", disable=not progress):
-        t = time.perf_counter()
-        parts[name] = fn(out, seed)
-        parts[name]["wall_s"] = round(time.perf_counter() - t, 2)
+    was = progress_enabled()
+    if progress is not None:
+        set_progress(progress)
+    try:
+        for k, (name, fn) in enumerate(DEMO_PARTS, start=1):
+            t = time.perf_counter()
+            with stage(f"[{k}/{len(DEMO_PARTS)}] {name}"):
+                parts[name] = fn(out, seed)
+            parts[name]["wall_s"] = round(time.perf_counter() - t, 2)
+    finally:
+        set_progress(was)
     rep = write_report(
         out / "demo.json",
         "demo",

@@ -16,6 +16,9 @@ __all__ = [
     "DataError",
     "ModelFileError",
     "DownloadError",
+    "MissingDependency",
+    "require",
+    "EXTRAS",
 ]
 
 
@@ -51,3 +54,40 @@ class ModelFileError(LfdError):
 
 class DownloadError(LfdError):
     """A download failed or returned something that is not the expected file."""
+
+
+class MissingDependency(LfdError):
+    """An optional package is not installed; the message names the extra that installs it."""
+
+
+#: top-level module -> (the ``pip install 'lfdkit[EXTRA]'`` extra, what needs it)
+EXTRAS: dict[str, tuple[str, str]] = {
+    "dm_control": ("robots", "the JACO arm and the CMU humanoid (dm_control's models)"),
+    "imageio": ("video", "reading and writing videos"),
+    "imageio_ffmpeg": ("video", "reading and writing videos"),
+    "ezc3d": ("c3d", "reading and writing C3D files"),
+    "ray": ("ray", "batch retargeting on Ray"),
+    "rerun": ("viz", "3-D replays (.rrd)"),
+    "websockets": ("live", "the live responder server and stream client"),
+    "rosbags": ("ros", "ROS 2 bags"),
+    "GPy": ("bench", "the GPy comparison benchmark"),
+}
+
+
+def missing_dependency(module: str, purpose: str | None = None) -> MissingDependency:
+    """The error for a missing optional module: what needs it and the install command."""
+    top = module.split(".")[0]
+    extra, what = EXTRAS.get(top, (None, purpose or "this feature"))
+    what = purpose or what
+    hint = f"pip install 'lfdkit[{extra}]'" if extra else f"pip install {top}"
+    return MissingDependency(f"{what} needs the optional package {top!r}, which is not installed: {hint}")
+
+
+def require(module: str, purpose: str | None = None):
+    """Import and return ``module``, or raise :class:`MissingDependency` naming the extra to install."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise missing_dependency(module, purpose) from None

@@ -11,7 +11,10 @@ import numpy as np
 
 from lfdkit import __version__
 
-__all__ = ["write_report", "to_jsonable"]
+__all__ = ["write_report", "to_jsonable", "environment", "library_versions"]
+
+#: the packages whose versions every report records (results can depend on them)
+_PACKAGES = ("numpy", "scipy", "scikit-learn", "mujoco", "mink", "hmmlearn", "dtaidistance", "threadpoolctl")
 
 
 def to_jsonable(x: Any) -> Any:
@@ -34,9 +37,53 @@ def to_jsonable(x: Any) -> Any:
     return x
 
 
+def library_versions() -> dict[str, str | None]:
+    """Installed versions of lfdkit's numerical dependencies (None: not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out: dict[str, str | None] = {}
+    for p in _PACKAGES:
+        try:
+            out[p] = version(p)
+        except PackageNotFoundError:
+            out[p] = None
+    return out
+
+
+def environment() -> dict[str, Any]:
+    """What a result may depend on beyond its inputs: BLAS threads (lfdkit's setting and each BLAS
+    library's count at this moment), library versions, Python, platform, CPU count."""
+    import os
+    import platform
+
+    from threadpoolctl import threadpool_info
+
+    from lfdkit.threads import get_threads
+
+    blas = [
+        {"library": i.get("internal_api"), "version": i.get("version"), "threads": i.get("num_threads")}
+        for i in threadpool_info()
+        if i.get("user_api") == "blas"
+    ]
+    return {
+        "threads": get_threads() or "auto",
+        "blas": blas,
+        "versions": library_versions(),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "cpus": os.cpu_count(),
+    }
+
+
 def write_report(path: str | Path | None, system: str, inputs: dict[str, Any], metrics: dict[str, Any]) -> dict:
-    """Write ``{"system", "version", "inputs", "metrics"}`` to ``path`` (when given) and return it."""
-    rep = {"system": system, "version": __version__, "inputs": to_jsonable(inputs), "metrics": to_jsonable(metrics)}
+    """Write ``{"system", "version", "inputs", "metrics", "environment"}`` to ``path`` (when given) and return it."""
+    rep = {
+        "system": system,
+        "version": __version__,
+        "inputs": to_jsonable(inputs),
+        "metrics": to_jsonable(metrics),
+        "environment": to_jsonable(environment()),
+    }
     if path is not None:
         p = Path(path)
         p.parent.mkdir(parents=True, exist_ok=True)

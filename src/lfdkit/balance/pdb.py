@@ -21,13 +21,15 @@ from scipy.stats import norm
 
 from lfdkit.balance.action_space import ActionSpace
 from lfdkit.balance.sensing import StateReader
+from lfdkit.base import Result
 from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.latent.gp import GPRegression
+from lfdkit.progress import bar
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.sim import replay_physics
 from lfdkit.robots.trajectory import JointTrajectory
 
-__all__ = ["ForwardModel", "BalanceResult", "stabilize", "rollout"]
+__all__ = ["ForwardModel", "BalanceResult", "Rollout", "stabilize", "rollout"]
 
 
 class ForwardModel:
@@ -50,7 +52,7 @@ class ForwardModel:
 
     def fit(self) -> ForwardModel:
         X, Y = np.concatenate(self.X), np.concatenate(self.Y)
-        if len(X) > self.max_points:  # keep the newest trials whole, subsample the rest
+        if len(X) > self.max_points:  # a random subset of every trial's transitions (seeded)
             keep = self.rng.choice(len(X), self.max_points, replace=False)
             X, Y = X[keep], Y[keep]
         try:
@@ -80,16 +82,30 @@ class BalanceResult:
     stable_qpos: np.ndarray | None = None
 
 
-def rollout(robot: Robot, traj: JointTrajectory, reader: StateReader, settle_s: float = 0.3) -> dict[str, Any]:
-    """Execute a trajectory in physics with the position servos (:func:`lfdkit.robots.sim.replay_physics`):
-    states (T, ds) at the trajectory rate, fell (torso tilt > 45 degrees or pelvis below 60 % of its
-    height after settling), the frame of the fall, qpos (T, nq)."""
+@dataclass(frozen=True)
+class Rollout(Result):
+    """One execution in physics (:func:`rollout`).
+
+    S : (T, ds) the sensed states at the trajectory rate (:class:`~lfdkit.balance.sensing.StateReader`)
+    fell : torso tilt > 45 degrees or pelvis below 60 % of its height after settling
+    fall_frame : the first frame of the fall, or None
+    qpos : (T, nq) the simulated MuJoCo positions
+    """
+
+    S: np.ndarray
+    fell: bool
+    fall_frame: int | None
+    qpos: np.ndarray
+
+
+def rollout(robot: Robot, traj: JointTrajectory, reader: StateReader, settle_s: float = 0.3) -> Rollout:
+    """Execute a trajectory in physics with the position servos (:func:`lfdkit.robots.sim.replay_physics`)."""
     ph = replay_physics(robot, traj, settle_s=settle_s, observe=reader.read)
     S = ph["observed"]
-    z = ph["qpos"][:, robot._free_qadr + 2]
+    z = robot.base_height(ph["qpos"])
     falls = np.flatnonzero((S[:, -1] > np.deg2rad(45)) | (z < 0.6 * ph["settled_base_z"]))
     fall = int(falls[0]) if falls.size else None
-    return {"S": S, "fell": fall is not None, "fall_frame": fall, "qpos": ph["qpos"]}
+    return Rollout(S, fall is not None, fall, ph["qpos"])
 
 
 def _smooth_noise(rng: np.random.Generator, n: int, T: int, d: int, n_basis: int) -> np.ndarray:
@@ -124,11 +140,15 @@ def stabilize(
 
     sigma_h : demonstration noise (Eq. 3), radians per action coordinate (the action axes are unit joint-space
         directions; the paper: 0.1); larger lets the search move further from the input
-    margin : required CoP distance inside the support polygon (m); max_tilt_deg : torso tilt bound
+    margin : the CoP distance inside the support polygon (m) the exploration asks for; a probabilistic
+        constraint on the GP's predictions, so the executed motion may touch the polygon's edge: the metrics
+        give ``min_support_margin_m``, ``support_margin_p05_m`` and ``frames_below_margin``;
+        max_tilt_deg : torso tilt bound
     skip_if_stable : when the naive replay already stays up, return the input without exploring
         (``False``: run the trials anyway, as the paper's fixed schedule)
-    progress : optional callable(i, n) after each trial
+    progress : optional callable(i, n) after each trial (besides the progress bar of :mod:`lfdkit.progress`)
     """
+
     t_start = time.perf_counter()
     robot.check_trajectory(traj)
     if traj.robot != robot.name:
@@ -165,35 +185,37 @@ def stabilize(
     def execute(A: np.ndarray, kind: str) -> None:
         nonlocal best
         run = rollout(robot, to_traj(A), reader)
-        end = T if run["fall_frame"] is None else min(T, run["fall_frame"] + 5)
-        fm.add(run["S"][:end], A[:end])
+        end = T if run.fall_frame is None else min(T, run.fall_frame + 5)
+        fm.add(run.S[:end], A[:end])
         score = float(imitation(A[None])[0])
-        mmin = float(run["S"][:, -2].min())
-        log.append({"kind": kind, "fell": run["fell"], "imitation": round(score, 4), "min_margin_m": round(mmin, 4)})
-        if not run["fell"] and (best is None or score > best[0]):
+        mmin = float(run.S[:, -2].min())
+        log.append({"kind": kind, "fell": run.fell, "imitation": round(score, 4), "min_margin_m": round(mmin, 4)})
+        if not run.fell and (best is None or score > best[0]):
             best = (score, A, run)
+        pbar.update()
         if progress is not None:
             progress(len(log) - 1, bootstrap + trials)
 
     # bootstrap: the demonstration itself and samples from the prior P(a | h)
-    n0 = T if naive["fall_frame"] is None else min(T, naive["fall_frame"] + 5)
-    fm.add(naive["S"][:n0], A0[:n0])
+    n0 = T if naive.fall_frame is None else min(T, naive.fall_frame + 5)
+    fm.add(naive.S[:n0], A0[:n0])
     log.append(
         {
             "kind": "naive",
-            "fell": naive["fell"],
+            "fell": naive.fell,
             "imitation": 0.0,
-            "min_margin_m": round(float(naive["S"][:, -2].min()), 4),
+            "min_margin_m": round(float(naive.S[:, -2].min()), 4),
         }
     )
-    if not naive["fell"]:
+    if not naive.fell:
         best = (0.0, A0, naive)
         if skip_if_stable:
             bootstrap = trials = 0
+    pbar = bar(total=bootstrap + trials, desc="balance trials", unit="trial")
     for _ in range(bootstrap):
         execute(A0 + 3 * sigma_h * _smooth_noise(rng, 1, T, dd, n_basis)[0], "bootstrap")
     # constrained exploration
-    s0 = naive["S"][0]
+    s0 = naive.S[0]
     for _ in range(trials):
         fm.fit()
         centre = best[1] if best is not None else A0
@@ -210,6 +232,7 @@ def stabilize(
             logc += norm.logcdf((S[:, -2] - margin) / np.maximum(sd[:, -2], 1e-4))
             logc += norm.logcdf((np.deg2rad(max_tilt_deg) - S[:, -1]) / np.maximum(sd[:, -1], 1e-4))
         execute(C[int(np.argmax(imitation(C) + logc))], "constrained")
+    pbar.close()
     wall = time.perf_counter() - t_start
     if best is None:
         A, run = A0, naive
@@ -218,10 +241,13 @@ def stabilize(
     out = to_traj(A)
     out.meta.update(system="balance", stabilized=best is not None)
     metrics = {
-        "fell": bool(run["fell"]),
-        "naive_fell": bool(naive["fell"]),
+        "fell": bool(run.fell),
+        "naive_fell": bool(naive.fell),
         "tracking_rmse_deg": float(np.rad2deg(np.sqrt(np.mean((out.positions - Q) ** 2)))),
-        "min_support_margin_m": float(run["S"][:, -2].min()),
+        "min_support_margin_m": float(run.S[:, -2].min()),
+        "support_margin_p05_m": float(np.percentile(run.S[:, -2], 5)),
+        "frames_below_margin": float(np.mean(run.S[:, -2] < margin)),  # the constraint is probabilistic
+        "required_margin_m": float(margin),
         "trials": len(log) - 1,
         "stable_trials": int(sum(not x["fell"] for x in log[1:])),
         "wall_s": wall,
@@ -229,4 +255,4 @@ def stabilize(
         "variance_explained": space.explained_,
         "forward_model_points": int(sum(len(x) for x in fm.X)),
     }
-    return BalanceResult(out, metrics, log, naive["qpos"], run["qpos"])
+    return BalanceResult(out, metrics, log, naive.qpos, run.qpos)

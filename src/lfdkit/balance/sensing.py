@@ -34,10 +34,15 @@ def _hull(P: np.ndarray) -> np.ndarray:
 
 
 def support_margin(cop: np.ndarray, corners: np.ndarray) -> float:
-    """Signed distance (m) of the CoP (2,) inside the convex hull of ``corners`` (K, 2); negative outside."""
+    """Signed distance (m) of the CoP (2,) inside the convex hull of ``corners`` (K, 2); negative outside.
+
+    A support of one contact point or of collinear ones (a foot rocking on an edge) has no interior: a CoP
+    on it has margin 0, off it the negative distance to it."""
+    if len(corners) == 0:
+        return -1.0
     H = _hull(corners)
     if len(H) < 3:
-        return -float(np.min(np.linalg.norm(corners - cop, axis=1))) if len(corners) else -1.0
+        return -_distance_to_segment(cop, H[0], H[-1])
     d = []
     for i in range(len(H)):
         a, b = H[i], H[(i + 1) % len(H)]
@@ -45,6 +50,27 @@ def support_margin(cop: np.ndarray, corners: np.ndarray) -> float:
         n = np.array([-e[1], e[0]]) / max(np.linalg.norm(e), 1e-12)  # inward normal (CCW)
         d.append(float(n @ (cop - a)))
     return min(d)
+
+
+def _sole(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> np.ndarray:
+    """The floor footprint (4, 2) of a touching box geom: the corners of its most downward face, projected
+    (a foot rocking on an edge still stands on its sole); other shapes: none (their contact points only)."""
+    if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
+        return np.empty((0, 2))
+    R = d.geom_xmat[g].reshape(3, 3)
+    h = m.geom_size[g]
+    k = int(np.argmax(np.abs(R[2])))  # the box axis closest to vertical
+    s = -np.sign(R[2, k])  # the face on the floor's side
+    a, b = [i for i in range(3) if i != k]
+    corners = [s * h[k] * R[:, k] + u * h[a] * R[:, a] + v * h[b] * R[:, b] for u in (-1, 1) for v in (-1, 1)]
+    return (d.geom_xpos[g] + np.array(corners))[:, :2]
+
+
+def _distance_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    e = b - a
+    s = float(np.clip((p - a) @ e / max(float(e @ e), 1e-18), 0.0, 1.0))
+    d = float(np.linalg.norm(p - (a + s * e)))
+    return d if d > 1e-9 else 0.0
 
 
 class StateReader:
@@ -76,7 +102,7 @@ class StateReader:
     def read(self, d: mujoco.MjData) -> np.ndarray:
         """The state (dim,) of the current MuJoCo data."""
         m, r = self.robot.model, self.robot
-        pts, fz = [], []
+        pts, fz, feet = [], [], set()
         for i in range(d.ncon):
             c = d.contact[i]
             if (c.geom1 in self.floor) == (c.geom2 in self.floor):
@@ -85,12 +111,14 @@ class StateReader:
             if self._f[0] > 1e-6:
                 pts.append(c.pos[:2].copy())
                 fz.append(self._f[0])
+                feet.add(c.geom2 if c.geom1 in self.floor else c.geom1)
         if pts:
             P, f = np.array(pts), np.array(fz)
-            margin = support_margin(f @ P / f.sum(), P)
+            support = np.concatenate([P] + [_sole(m, d, g) for g in feet])
+            margin = support_margin(f @ P / f.sum(), support)
         else:
             margin = -0.1  # no contact: flying or fallen
-        w = d.qpos[r._free_qadr + 3 : r._free_qadr + 7]
+        w = r.base_of(d.qpos)[1]
         tilt = 2 * np.arccos(np.clip(np.sqrt(w[0] ** 2 + w[3] ** 2), -1, 1))
-        k = self.space.encode(d.qpos[r._qadr_arr][None])[0]
+        k = self.space.encode(r.joints_of(d.qpos)[None])[0]
         return np.concatenate([k, d.sensordata[self.gyro : self.gyro + 3], [margin, tilt]])

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from lfdkit.progress import log
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -16,57 +18,47 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--trials", type=int, default=20, help="constrained exploration trials")
     p.add_argument("--dims", type=int, default=4, help="latent action dimensions d")
     p.add_argument("--sigma-h", type=float, default=0.1, help="demonstration noise (rad per action coordinate)")
-    p.add_argument("--margin", type=float, default=0.005, help="required CoP margin inside the support polygon (m)")
+    p.add_argument("--margin", type=float, default=0.005, help="CoP margin inside the support polygon the exploration asks for (m; a probabilistic constraint: "
+                   "the report gives the executed minimum and the fraction of frames below it)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True)
     p.add_argument("--video", help="naive replay | stabilised replay, side by side (.mp4/.gif)")
     p.add_argument("--report")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from lfdkit.balance import stabilize
     from lfdkit.report import write_report
     from lfdkit.robots import JointTrajectory, load_robot
 
     robot = load_robot(args.robot, args.mapping)
     traj = JointTrajectory.load(args.trajectory)
-    bar = tqdm(total=args.bootstrap + args.trials, desc="balance trials", disable=args.quiet)
-
-    def progress(i: int, n: int) -> None:
-        bar.n = i
-        bar.refresh()
-
-    try:
-        res = stabilize(
-            robot,
-            traj,
-            d=args.dims,
-            bootstrap=args.bootstrap,
-            trials=args.trials,
-            sigma_h=args.sigma_h,
-            margin=args.margin,
-            seed=args.seed,
-            progress=progress,
-        )
-    finally:
-        bar.close()
+    res = stabilize(
+        robot,
+        traj,
+        d=args.dims,
+        bootstrap=args.bootstrap,
+        trials=args.trials,
+        sigma_h=args.sigma_h,
+        margin=args.margin,
+        seed=args.seed,
+    )
     res.trajectory.save(args.out)
     if args.video:
-        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.robots.sim import render_trajectory, write_video
+        from lfdkit.viz.frames import captioned_side_by_side
 
-        frames = side_by_side(
-            render_trajectory(robot, qpos=res.naive_qpos), render_trajectory(robot, qpos=res.stable_qpos)
+        frames = captioned_side_by_side(
+            [render_trajectory(robot, qpos=res.naive_qpos), render_trajectory(robot, qpos=res.stable_qpos)],
+            ["naive replay (physics)", "stabilised (physics)"],
         )
         write_video(frames, args.video, traj.fps)
     inputs = {"trajectory": args.trajectory, "robot": robot.name, "bootstrap": args.bootstrap, "trials": args.trials}
     write_report(args.report, "balance", inputs, {**res.metrics, "trial_log": res.trials})
     m = res.metrics
     state = "FELL" if m["fell"] else "stable"
-    print(
+    log.info(
         f"{robot.name}: naive replay {'fell' if m['naive_fell'] else 'stood'}; result {state} after {m['trials']} trials, "
         f"tracking {m['tracking_rmse_deg']:.2f} deg, {m['wall_s']:.1f} s; wrote {args.out}"
     )

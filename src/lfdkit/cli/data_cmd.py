@@ -14,7 +14,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--dest", required=True, help="folder to write into")
     q.add_argument("--base-url", default=None, help="mirror of the CMU 'subjects' folder")
     q.add_argument("--overwrite", action="store_true")
-    q.add_argument("--quiet", action="store_true", help="no progress bars")
     q.set_defaults(func=_cmu)
 
 

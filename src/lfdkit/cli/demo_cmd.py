@@ -9,14 +9,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run every system on lfdkit's built-in procedural demonstrations")
     p.add_argument("--out", default="lfdkit-demo", help="output folder (default: ./lfdkit-demo)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_demo)
 
 
 def _demo(args: argparse.Namespace) -> int:
     from lfdkit.demo import run_demo
 
-    summary = run_demo(args.out, seed=args.seed, progress=not args.quiet)
+    summary = run_demo(args.out, seed=args.seed)
     for part, info in summary["parts"].items():
         print(f"{part:>14}: {info['summary']}")
     print(f"wrote {summary['report']}")

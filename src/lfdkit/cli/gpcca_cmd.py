@@ -6,6 +6,7 @@ import argparse
 
 from lfdkit.cli.common import scale_arg
 from lfdkit.errors import InvalidArgument
+from lfdkit.progress import log
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -75,8 +76,8 @@ def _fit(args: argparse.Namespace) -> int:
         # at the learned latent points (the paper's Fig. 3 training error), and through imitation
         "train_human_wsse_mean": float(model.weighted_sse(fit_h, data.human, "human").mean()),
         "train_robot_wsse_mean": float(model.weighted_sse(fit_r, data.robot, "robot").mean()),
-        "train_imitation_human_wsse_mean": float(model.weighted_sse(out["human"], data.human, "human").mean()),
-        "train_imitation_robot_wsse_mean": float(model.weighted_sse(out["robot"], data.robot, "robot").mean()),
+        "train_imitation_human_wsse_mean": float(model.weighted_sse(out.human, data.human, "human").mean()),
+        "train_imitation_robot_wsse_mean": float(model.weighted_sse(out.robot, data.robot, "robot").mean()),
         "log_likelihood": [c.model.log_likelihood_ for c in model.components_],
     }
     write_report(
@@ -92,7 +93,7 @@ def _fit(args: argparse.Namespace) -> int:
         },
         metrics,
     )
-    print(
+    log.info(
         f"fitted a {args.model} GPCCA model ({len(model.components_)} latent spaces) on {metrics['frames']} "
         f"frames in {wall:.1f} s; wrote {args.out}"
     )
@@ -116,15 +117,17 @@ def _imitate(args: argparse.Namespace) -> int:
     if args.plot:
         from lfdkit.viz.gpcca_plots import plot_certainty_maps
 
-        plot_certainty_maps(model, args.plot, extra["inference"]["latent"])
+        plot_certainty_maps(model, args.plot, extra["inference"].latent)
     if args.video:
-        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.robots.sim import render_trajectory, write_video
+        from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.motion_plot import render_skeleton_frames
 
-        frames = side_by_side(render_skeleton_frames(motion, (320, 240), fps=traj.fps), render_trajectory(robot, traj))
+        frames = captioned_side_by_side([render_skeleton_frames(motion, (320, 240), fps=traj.fps),
+                                         render_trajectory(robot, traj)], [None, f"{robot.name} (GPCCA imitation)"])  # fmt: skip
         write_video(frames, args.video, traj.fps)
     write_report(args.report, "gpcca", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics)
-    print(
+    log.info(
         f"imitated {metrics['frames']} frames: joint RMSE {metrics['joint_rmse_deg']:.2f} deg vs reference "
         f"retargeting, {metrics['gated_frames']} gated frames, p99 {metrics['latency_ms_p99']:.3f} ms/frame; "
         f"wrote {args.out}"

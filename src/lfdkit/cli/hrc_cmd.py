@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from lfdkit.progress import log
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("hrc", help="paper 001: human-robot collaborative tasks (close a drawer, closet, cabinet)")
@@ -54,7 +56,7 @@ def _run(args: argparse.Namespace) -> int:
     )
     state = "closed" if res.success else "NOT closed"
     when = f" after {res.time_to_close_s:.2f} s" if res.time_to_close_s is not None else ""
-    print(
+    log.info(
         f"{robot.name}: detected the open {res.detected}, ran {res.action or 'nothing'}: {args.scenario} {state}{when}"
     )
     return 0 if res.success else 1

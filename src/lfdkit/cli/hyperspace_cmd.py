@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from lfdkit.cli.common import scale_arg
+from lfdkit.progress import log
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -95,7 +96,7 @@ def _fit(args: argparse.Namespace) -> int:
         {"robot": robot.name, "builtin_actions": args.builtin_actions, "demos": args.demos, "side": args.side},
         metrics,
     )
-    print(
+    log.info(
         f"fitted a hyperspace on {len(acts)} actions for {robot.name}: RANSAC inliers "
         f"{hs.map_.inlier_ratio:.2f}; wrote {args.out}"
     )
@@ -123,11 +124,13 @@ def _imitate(args: argparse.Namespace) -> int:
 
         plot_latent_spaces(hs, args.plot, out)
     if args.video:
-        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.robots.sim import render_trajectory, write_video
+        from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.motion_plot import render_skeleton_frames
 
         human = render_skeleton_frames(motion, fps=30.0)
-        write_video(side_by_side(human, render_trajectory(robot, traj)), args.video, 30.0)
+        panels = [human, render_trajectory(robot, traj)]
+        write_video(captioned_side_by_side(panels, [None, f"{robot.name} (hyperspace)"]), args.video, 30.0)
     metrics = {
         "frames": traj.n_frames,
         **err,
@@ -135,7 +138,7 @@ def _imitate(args: argparse.Namespace) -> int:
         "joint_limit_violations": robot.limit_violations(q),
     }
     write_report(args.report, "hyperspace", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics)
-    print(
+    log.info(
         f"reproduced {traj.n_frames} frames on {robot.name}: ERROR_Traj {err['error_traj_m']:.3f} m, "
         f"ERROR_Latent {err['error_latent']:.3f}; wrote {args.out}"
     )

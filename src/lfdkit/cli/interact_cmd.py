@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from lfdkit.progress import log
+
 PROCEDURAL = ("handover", "handshake", "high_five")
 
 
@@ -94,7 +96,7 @@ def _fit(args: argparse.Namespace) -> int:
         "segments": [len(s) for s in model.seg_starts_],
     }
     write_report(args.report, "interaction", {"pairs": args.pair, "builtin": args.builtin}, metrics)
-    print(
+    log.info(
         f"fitted {model.n_interactions} interactions ({', '.join(model.interactions_)}) from {len(demos)} "
         f"demonstrations: G {model.G_.dim}-D, "
         f"{model.keys_.k} key poses; wrote {args.out}"
@@ -146,11 +148,12 @@ def _run(args: argparse.Namespace) -> int:
 
         plot_hand_heights(res, args.plot)
     if args.video:
-        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.robots.sim import render_trajectory, write_video
+        from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.interaction_plots import render_pair_frames
 
-        frames = side_by_side(render_pair_frames(res["observed"], res["replay"]["controlled"], model.markers_),
-                              render_trajectory(robot, res["trajectory"]))  # fmt: skip
+        frames = captioned_side_by_side([render_pair_frames(res["observed"], res["replay"]["controlled"], model.markers_),
+                                         render_trajectory(robot, res["trajectory"])], [None, f"{robot.name} response"])  # fmt: skip
         write_video(frames, args.video, res["trajectory"].fps)
     m = res["metrics"]
     inputs = {"model": args.model, "observed": args.observed, "partner": args.partner, "robot": robot.name,
@@ -163,5 +166,5 @@ def _run(args: argparse.Namespace) -> int:
         else ""
     )
     hand = f", hand error {m['hand_error_m']:.3f} m" if "hand_error_m" in m else ""
-    print(f"responded to {m['frames']} frames{acc}{hand}, p99 {m['latency_ms_p99']:.2f} ms/step; wrote {args.out}")
+    log.info(f"responded to {m['frames']} frames{acc}{hand}, p99 {m['latency_ms_p99']:.2f} ms/step; wrote {args.out}")
     return 0

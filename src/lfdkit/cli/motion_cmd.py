@@ -6,6 +6,7 @@ import argparse
 
 from lfdkit.cli.common import add_motion_args, load_motion_args, print_json
 from lfdkit.errors import InvalidArgument
+from lfdkit.progress import log
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -65,7 +66,7 @@ def _convert(args: argparse.Namespace) -> int:
     if args.fps:
         m = resample(m, args.fps)
     save_motion(m, args.out)
-    print(f"wrote {args.out} ({m.n_frames} frames, {m.fps:g} Hz)")
+    log.info(f"wrote {args.out} ({m.n_frames} frames, {m.fps:g} Hz)")
     return 0
 
 
@@ -74,7 +75,7 @@ def _plot(args: argparse.Namespace) -> int:
 
     m = load_motion_args(args, "file")
     plot_motion(m, args.out, n_keyframes=args.keyframes)
-    print(f"wrote {args.out}")
+    log.info(f"wrote {args.out}")
     return 0
 
 
@@ -89,10 +90,10 @@ def _synth(args: argparse.Namespace) -> int:
         a, b = out
         save_motion(a, args.out)
         save_motion(b, args.partner_out)
-        print(f"wrote {args.out} (observed) and {args.partner_out} (partner), {a.n_frames} frames at {a.fps:g} Hz")
+        log.info(f"wrote {args.out} (observed) and {args.partner_out} (partner), {a.n_frames} frames at {a.fps:g} Hz")
     else:
         if args.partner_out:
             raise InvalidArgument(f"{args.kind} is a one-person demonstration; --partner-out does not apply")
         save_motion(out, args.out)
-        print(f"wrote {args.out} ({out.n_frames} frames at {out.fps:g} Hz)")
+        log.info(f"wrote {args.out} ({out.n_frames} frames at {out.fps:g} Hz)")
     return 0

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from lfdkit.cli.common import print_json, scale_arg, size_arg
+from lfdkit.progress import log
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,7 +38,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ray-address", help="Ray cluster address (default: a local Ray instance)")
     p.add_argument("--video", help="MP4 of the retargeted motion (one motion), the human skeleton beside the robot")
     p.add_argument("--report", help="JSON report")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_retarget)
 
     p = sub.add_parser("replay", help="play a trajectory on its robot (kinematic or physics) into a video")
@@ -61,7 +61,8 @@ def _list(args: argparse.Namespace) -> int:
     else:
         print(f"{'name':<14}{'dof':>4}  {'kind':<9}{'source':<11}description")
         for r in rows:
-            print(f"{r['name']:<14}{r['dof']:>4}  {r['kind']:<9}{r['source']:<11}{r['description']}")
+            dof = "-" if r["dof"] is None else r["dof"]
+            print(f"{r['name']:<14}{dof:>4}  {r['kind']:<9}{r['source']:<11}{r['description']}")
     return 0
 
 
@@ -132,12 +133,14 @@ def _retarget(args: argparse.Namespace) -> int:
     if args.out:
         res.trajectory.save(args.out)
     if args.video:
-        from lfdkit.robots.sim import render_trajectory, side_by_side, write_video
+        from lfdkit.robots.sim import render_trajectory, write_video
+        from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.motion_plot import render_skeleton_frames
 
         robot_frames = render_trajectory(robot, res.trajectory)
         human = render_skeleton_frames(motion, (320, 240), fps=res.trajectory.fps)
-        write_video(side_by_side(human, robot_frames), args.video, res.trajectory.fps)
+        panels = captioned_side_by_side([human, robot_frames], [None, f"{robot.name} (retargeted)"])
+        write_video(panels, args.video, res.trajectory.fps)
     write_report(
         args.report,
         "retarget",
@@ -151,7 +154,7 @@ def _retarget(args: argparse.Namespace) -> int:
         res.metrics,
     )
     m = res.metrics
-    print(
+    log.info(
         f"retargeted {m['frames']} frames to {robot.name} at {m['fps']} frames/s: key error {m['key_position_error_m']:.4f} m, "
         f"{m['joint_limit_violations']} limit violations" + (f"; wrote {args.out}" if args.out else "")
     )
@@ -176,12 +179,12 @@ def _replay(args: argparse.Namespace) -> int:
         frames = render_trajectory(robot, traj, size=size)
     if args.motion:
         from lfdkit.motion.io import load_motion
-        from lfdkit.robots.sim import side_by_side
+        from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.motion_plot import render_skeleton_frames
 
         human = render_skeleton_frames(load_motion(args.motion), (size[0], size[1]), fps=traj.fps)
-        frames = side_by_side(human, frames)
+        frames = captioned_side_by_side([human, frames], [None, robot.name + (" (physics)" if args.physics else "")])
     write_video(frames, args.out, traj.fps)
     write_report(args.report, "replay", {"trajectory": args.trajectory, "robot": robot.name}, metrics)
-    print(f"wrote {args.out} ({traj.n_frames} frames)" + (f", fell: {metrics['fell']}" if args.physics else ""))
+    log.info(f"wrote {args.out} ({traj.n_frames} frames)" + (f", fell: {metrics['fell']}" if args.physics else ""))
     return 0

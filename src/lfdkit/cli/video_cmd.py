@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from lfdkit.progress import log
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("video", help="paper 002: colour-suit video -> robot motion")
@@ -93,12 +95,12 @@ def _render(args: argparse.Namespace) -> int:
 
     from lfdkit.cli.common import size_arg
     from lfdkit.motion.io import load_motion
-    from lfdkit.motion.ops import resample
+    from lfdkit.motion.ops import at_rate
     from lfdkit.robots.sim import write_video
     from lfdkit.vision import Camera, SuitRenderer
 
     m = load_motion(args.motion, asf=args.asf)
-    m = resample(m, 30.0) if abs(m.fps - 30.0) > 1e-6 else m
+    m = at_rate(m, 30.0, rel_tol=1e-6)
     r = SuitRenderer(m, camera=Camera(distance=args.distance, azimuth=args.azimuth), size=size_arg(args.size),
                      noise=args.noise, blur=args.blur, seed=args.seed)  # fmt: skip
     frames, _ = r.render()
@@ -126,7 +128,7 @@ def _render(args: argparse.Namespace) -> int:
         j2 = r.truth()["joints2d"][idx]
         (d / "joints.json").write_text(json.dumps({"format": "lfdkit-joints2d", "joints": TRACKED,
                                                    "frames": np.round(j2, 2).tolist()}) + "\n")  # fmt: skip
-    print(f"rendered {len(frames)} frames at {args.size}; wrote {args.out} and {args.truth}")
+    log.info(f"rendered {len(frames)} frames at {args.size}; wrote {args.out} and {args.truth}")
     return 0
 
 
@@ -188,7 +190,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     suit = calibrate(np.array(frames), np.array(labels), **kw)
     suit.save(args.out)
     extra = f" and {len(suit.offsets)} joint offsets" if suit.offsets else ""
-    print(f"calibrated {len(suit.labels)} suit colours{extra} from {len(frames)} frame(s); wrote {args.out}")
+    log.info(f"calibrated {len(suit.labels)} suit colours{extra} from {len(frames)} frame(s); wrote {args.out}")
     return 0
 
 
@@ -273,5 +275,5 @@ def _imitate(args: argparse.Namespace) -> int:
         metrics["pck_2d"] = float(np.nanmean(err2d < 0.05 * float(truth["size"][1])))  # within 5 % of the height
     write_report(args.report, "monocular", {"video": args.video, "suit": args.suit, "robot": robot.name}, metrics)
     extra = f", MPJPE {metrics['mpjpe_m']:.3f} m" if "mpjpe_m" in metrics else ""
-    print(f"tracked {len(frames)} frames at {metrics['fps']:.1f} fps{extra}; wrote {args.out}")
+    log.info(f"tracked {len(frames)} frames at {metrics['fps']:.1f} fps{extra}; wrote {args.out}")
     return 0

@@ -6,12 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lfdkit.base import Model
 from lfdkit.errors import DataError, InvalidArgument
 
 __all__ = ["PostureSpace", "fit_key_poses", "KeyPoses", "segment_trajectory"]
 
 
-class PostureSpace:
+class PostureSpace(Model):
     """PCA of flattened marker poses (T, 3J) -> (T, d); ``d`` an int or a variance fraction in (0, 1)."""
 
     def __init__(self, d: int | float = 0.95) -> None:
@@ -28,6 +29,7 @@ class PostureSpace:
             raise InvalidArgument(f"posture-space dimension must be an int or a fraction in (0, 1), got {d}")
         if isinstance(d, int):
             d = min(d, Y.shape[1], len(Y) - 1)
+        self._forget()
         pca = PCA(d, svd_solver="full").fit(Y)
         self.mean_, self.components_ = pca.mean_, pca.components_
         self.explained_ = float(pca.explained_variance_ratio_.sum())
@@ -43,12 +45,14 @@ class PostureSpace:
     def inverse(self, Z: np.ndarray) -> np.ndarray:
         return np.asarray(Z, float) @ self.components_ + self.mean_
 
-    def state(self) -> dict[str, np.ndarray]:
-        return {"mean": self.mean_, "components": self.components_, "explained": np.array(self.explained_)}
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        self._check_is_fitted()
+        return {"mean": self.mean_, "components": self.components_, "explained": np.array(self.explained_)}, {}
 
     @classmethod
-    def from_state(cls, s: dict[str, np.ndarray]) -> PostureSpace:
-        p = cls(int(s["components"].shape[0]))
+    def from_state(cls, s: dict[str, np.ndarray], meta: dict | None = None) -> PostureSpace:
+        # files without parameters (lfdkit 0.1): the fitted dimension stands for d
+        p = cls._from_params(meta) if meta and "params" in meta else cls(int(s["components"].shape[0]))
         p.mean_, p.components_, p.explained_ = s["mean"], s["components"], float(s["explained"])
         return p
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lfdkit.base import Model
 from lfdkit.errors import DataError, InvalidArgument
 
 __all__ = ["collapse", "causal_velocity", "HMMSelector", "PhaseHMMSelector", "EuclideanSelector"]
@@ -20,7 +21,7 @@ def collapse(seq: np.ndarray) -> np.ndarray:
     return seq[keep]
 
 
-class HMMSelector:
+class HMMSelector(Model):
     """One hidden state per interaction; discrete observations = key-pose indices.
 
     Emissions and transitions are estimated by counting over the demonstrations' collapsed key-pose
@@ -35,6 +36,7 @@ class HMMSelector:
         S = len(sequences)
         if S < 1:
             raise DataError("the HMM needs at least one interaction")
+        self._forget()
         E = np.full((S, n_symbols), self.smoothing)
         for s, seq in enumerate(sequences):
             np.add.at(E[s], collapse(seq), 1.0)
@@ -73,23 +75,25 @@ class HMMSelector:
         """The same posterior computed by hmmlearn (reference for :meth:`posterior`)."""
         return self.hmm_.predict_proba(collapse(keys).reshape(-1, 1))[-1]
 
-    def state(self) -> dict[str, np.ndarray]:
-        return {"emission": self.emission_, "transmat": self.transmat_}
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        self._check_is_fitted()
+        return {"emission": self.emission_, "transmat": self.transmat_}, {}
 
     @classmethod
-    def from_state(cls, s: dict[str, np.ndarray]) -> HMMSelector:
-        h = cls()
+    def from_state(cls, s: dict[str, np.ndarray], meta: dict | None = None) -> HMMSelector:
+        h = cls._from_params(meta or {})
         h.emission_, h.transmat_ = s["emission"], s["transmat"]
         h._build()
         return h
 
 
-class EuclideanSelector:
+class EuclideanSelector(Model):
     """The baseline: the interaction of the nearest demonstrated pose in the global posture space."""
 
     def fit(self, Z: np.ndarray, labels: np.ndarray) -> EuclideanSelector:
         from scipy.spatial import cKDTree
 
+        self._forget()
         self.Z_, self.labels_ = np.asarray(Z, float), np.asarray(labels, int)
         self._tree = cKDTree(self.Z_)
         return self
@@ -106,7 +110,7 @@ def causal_velocity(Z: np.ndarray, lag: int = 3) -> np.ndarray:
     return (Z - Z[idx]) / lag
 
 
-class PhaseHMMSelector:
+class PhaseHMMSelector(Model):
     """Interaction selection by an HMM whose states are the ordered phases of each demonstration.
 
     The paper's HMM has one state per interaction and counts key poses, so it sees which poses occur but
@@ -140,6 +144,7 @@ class PhaseHMMSelector:
         seqs = [np.asarray(x, float) for x in sequences]
         if any(x.ndim != 2 or len(x) < 2 for x in seqs) or len({x.shape[1] for x in seqs}) != 1:
             raise DataError(f"feature trajectories must be (T >= 2, d) with one d, got {[x.shape for x in seqs]}")
+        self._forget()
         g = np.concatenate(seqs).var(0) + 1e-12
         means, var, owner, length, bounds = [], [], [], [], []
         for i, x in enumerate(seqs):
@@ -228,7 +233,8 @@ class PhaseHMMSelector:
         h.startprob_, h.transmat_, h.means_, h.covars_ = self.startprob_, self.transmat_, self.means_, self.var_
         return h
 
-    def state(self) -> dict[str, np.ndarray]:
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        self._check_is_fitted()
         return {
             "means": self.means_,
             "var": self.var_,
@@ -237,10 +243,10 @@ class PhaseHMMSelector:
             "startprob": self.startprob_,
             "bounds": self.bounds_,
             "params": np.array([self.phase_len, self.floor, self.skip], float),
-        }
+        }, {}
 
     @classmethod
-    def from_state(cls, s: dict[str, np.ndarray]) -> PhaseHMMSelector:
+    def from_state(cls, s: dict[str, np.ndarray], meta: dict | None = None) -> PhaseHMMSelector:
         p = s["params"]
         h = cls(int(p[0]), float(p[1]), float(p[2]))
         h.means_, h.var_, h.owner_ = s["means"], s["var"], s["owner"].astype(int)

@@ -22,15 +22,18 @@ def single_blas_thread(keep: str = "scipy"):
     Inside this context only the pool named by ``keep`` stays multi-threaded: ``"scipy"`` for the exact
     GP (O(N^3) Cholesky and inverse in scipy's LAPACK; numpy mostly does element-wise work) and
     ``"numpy"`` for the sparse GP (large products in numpy, tiny M x M factorisations in scipy).
-    Measured on 2 cores, GP objective + gradients:
-    N=100 12.2 -> 1.2 ms, N=400 48.6 -> ~12 ms.
+    The kept pool has at most :func:`lfdkit.threads.get_threads` threads (1 by default: see
+    :mod:`lfdkit.threads`); with ``auto`` it keeps the library's own count.
     """
     from contextlib import ExitStack
 
     from threadpoolctl import ThreadpoolController
 
-    ctl = ThreadpoolController()
+    from lfdkit.threads import blas_limits
+
     stack = ExitStack()
+    stack.enter_context(blas_limits())
+    ctl = ThreadpoolController()
     for lib in ctl.lib_controllers:
         in_scipy = "scipy.libs" in (lib.filepath or "")
         if lib.user_api == "blas" and in_scipy != (keep == "scipy"):

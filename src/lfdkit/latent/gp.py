@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import minimize
 
+from lfdkit.base import Model
 from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.latent._linalg import cho_solve, gp_objective, single_blas_thread
 from lfdkit.latent.kernels import kernel_from_dict, make_kernel
@@ -18,7 +19,7 @@ from lfdkit.latent.kernels import kernel_from_dict, make_kernel
 __all__ = ["GPRegression"]
 
 
-class GPRegression:
+class GPRegression(Model):
     """GP regression; kernel ``"rbf"`` (ARD) + bias by default.
 
     Parameters
@@ -56,6 +57,7 @@ class GPRegression:
             raise DataError("GPRegression needs at least 2 training points")
         if not (np.isfinite(X).all() and np.isfinite(Y).all()):
             raise DataError("GPRegression inputs contain NaN or inf")
+        self._forget()
         self.x_mean_, self.x_std_ = X.mean(0), np.where(X.std(0) > 1e-12, X.std(0), 1.0)
         self.y_mean_, self.y_std_ = Y.mean(0), np.where(Y.std(0) > 1e-12, Y.std(0), 1.0)
         self.Xn_ = (X - self.x_mean_) / self.x_std_
@@ -113,36 +115,17 @@ class GPRegression:
         var = self.kernel_.Kdiag(Xn) - np.einsum("mn,nm->m", Ks, v) + np.exp(self.log_noise_)
         return mean, np.maximum(var, 1e-12)
 
-    def _state(self) -> tuple[dict[str, np.ndarray], dict]:
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        self._check_is_fitted()
         arrays = {k: getattr(self, k) for k in ("x_mean_", "x_std_", "y_mean_", "y_std_", "Xn_", "Yn_")}
-        meta = {
-            "params": {
-                k: getattr(self, k) for k in ("kernel", "ard", "max_iter", "noise_init", "optimize", "lengthscale_init")
-            },
-            "kernel_state": self.kernel_.to_dict(),
-            "log_noise": self.log_noise_,
-        }
-        return arrays, meta
+        return arrays, {"kernel_state": self.kernel_.to_dict(), "log_noise": self.log_noise_}
 
     @classmethod
-    def _from_state(cls, arrays: dict[str, np.ndarray], meta: dict) -> GPRegression:
-        g = cls(**meta["params"])
-        for k, v in arrays.items():
-            setattr(g, k, v)
+    def from_state(cls, arrays: dict[str, np.ndarray], meta: dict) -> GPRegression:
+        g = cls._from_params(meta)
+        for k in ("x_mean_", "x_std_", "y_mean_", "y_std_", "Xn_", "Yn_"):
+            setattr(g, k, arrays[k])
         g.kernel_ = kernel_from_dict(meta["kernel_state"])
         g.log_noise_ = float(meta["log_noise"])
         g._refresh()
         return g
-
-    def save(self, path) -> None:
-        from lfdkit.latent.modelio import save_model
-
-        a, m = self._state()
-        save_model(path, "GPRegression", a, m)
-
-    @classmethod
-    def load(cls, path) -> GPRegression:
-        from lfdkit.latent.modelio import load_model
-
-        a, m = load_model(path, "GPRegression")
-        return cls._from_state(a, m)

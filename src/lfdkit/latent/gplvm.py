@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from lfdkit.errors import DataError, InvalidArgument, ModelFileError
+from lfdkit.base import Model, nest, unnest
+from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.latent._linalg import cho_solve, gp_objective, single_blas_thread
 from lfdkit.latent.kernels import RBF, Kernel, Sum, kernel_from_dict, make_kernel
 
@@ -33,8 +34,9 @@ __all__ = ["GPLVM", "SharedGPLVM", "check_observations", "check_back_constraint"
 _NOISE_BOUNDS = (np.log(1e-6), np.log(10.0))
 
 
-def check_observations(Y: np.ndarray, name: str = "Y", min_rows: int = 2) -> np.ndarray:
-    """Validate an observation matrix: 2-D, finite, enough rows, no constant columns."""
+def check_observations(Y: np.ndarray, name: str = "Y", min_rows: int = 2, constant_ok: bool = False) -> np.ndarray:
+    """Validate an observation matrix: 2-D, finite, enough rows, no constant columns (``constant_ok``: some
+    constant columns are fine, not all of them)."""
     Y = np.asarray(Y, dtype=float)
     if Y.ndim != 2:
         raise DataError(f"{name} must be a 2-D array (N, D), got shape {Y.shape}")
@@ -45,6 +47,8 @@ def check_observations(Y: np.ndarray, name: str = "Y", min_rows: int = 2) -> np.
         r, c = np.argwhere(bad)[0]
         raise DataError(f"{name} has a non-finite value at row {r}, column {c}")
     const = np.flatnonzero(Y.std(axis=0) < 1e-12)
+    if constant_ok and const.size < Y.shape[1]:
+        return Y
     if const.size:
         raise DataError(
             f"{name} has zero-variance column(s) {const.tolist()[:10]}: drop constant columns before fitting"
@@ -61,15 +65,37 @@ def check_back_constraint(value: float | None) -> float | None:
 
 @dataclass
 class _Space:
+    """One observation space. ``mean``, ``std``, ``log_w`` and ``Yn`` cover the modelled (non-constant)
+    columns ``keep`` of the D given; the constant ones are predicted at their value ``const``."""
+
     kernel: Kernel
     log_noise: float
     log_w: np.ndarray | None  # scaled spaces only
     mean: np.ndarray
     std: np.ndarray
-    Yn: np.ndarray  # normalised observations
+    Yn: np.ndarray  # normalised observations, (N, kept columns)
+    keep: np.ndarray | None = None  # (D,) bool, None = every column
+    const: np.ndarray | None = None  # (D,) the columns' values where not kept
+
+    @property
+    def n_dims(self) -> int:
+        """D, the number of columns the space was given (constant ones included)."""
+        return self.Yn.shape[1] if self.keep is None else int(self.keep.size)
+
+    def modelled(self, Y: np.ndarray) -> np.ndarray:
+        """Rows (M, D) -> their modelled columns (M, kept)."""
+        return Y if self.keep is None else Y[:, self.keep]
+
+    def full(self, Ym: np.ndarray) -> np.ndarray:
+        """Modelled columns (M, kept) -> rows (M, D) with the constant columns filled in."""
+        if self.keep is None:
+            return Ym
+        out = np.tile(self.const, (len(Ym), 1))
+        out[:, self.keep] = Ym
+        return out
 
 
-class SharedGPLVM:
+class SharedGPLVM(Model):
     """One latent space shared by several observation spaces (paper 000's GPCCA when there are two).
 
     Parameters
@@ -119,7 +145,8 @@ class SharedGPLVM:
         n_restarts: int = 2,
         back_constraint: float | None = None,
     ) -> None:
-        self.back_constraint = check_back_constraint(back_constraint)
+        check_back_constraint(back_constraint)  # stored as given (scikit-learn's clone compares by identity)
+        self.back_constraint = back_constraint
         self.latent_dim = latent_dim
         self.kernel = kernel
         self.ard = ard
@@ -138,22 +165,27 @@ class SharedGPLVM:
         Q = self.latent_dim
         if not isinstance(Q, (int, np.integer)) or Q < 1:
             raise InvalidArgument(f"latent_dim must be a positive integer, got {Q!r}")
-        Ys = [check_observations(Y, f"space {i}", min_rows=Q + 1) for i, Y in enumerate(Ys)]
+        Ys = [check_observations(Y, f"space {i}", min_rows=Q + 1, constant_ok=True) for i, Y in enumerate(Ys)]
         N = Ys[0].shape[0]
         for i, Y in enumerate(Ys[1:], start=1):
             if Y.shape[0] != N:
                 raise DataError(f"all spaces need the same number of rows: space 0 has {N}, space {i} has {Y.shape[0]}")
         self.spaces_: list[_Space] = []
         for Y in Ys:
-            mu, sd = Y.mean(0), Y.std(0)
+            varies = Y.std(0) >= 1e-12  # constant columns (a fixed finger, a locked joint) carry no information
+            keep = None if varies.all() else varies
+            Ym = Y if keep is None else Y[:, keep]
+            mu, sd = Ym.mean(0), Ym.std(0)
             self.spaces_.append(
                 _Space(
                     self._fresh_kernel(),
                     float(np.log(self.noise_init)),
-                    np.zeros(Y.shape[1]) if self.scaled else None,
+                    np.zeros(Ym.shape[1]) if self.scaled else None,
                     mu,
                     sd,
-                    (Y - mu) / sd,
+                    (Ym - mu) / sd,
+                    keep,
+                    None if keep is None else np.where(keep, 0.0, Y[0]),
                 )
             )
 
@@ -270,6 +302,7 @@ class SharedGPLVM:
             raise InvalidArgument("SharedGPLVM.fit takes a list of observation arrays, one per space")
         if self.schedule not in ("multiscale", "direct"):
             raise InvalidArgument(f"schedule must be 'multiscale' or 'direct', got {self.schedule!r}")
+        self._forget()
         t0 = time.perf_counter()
         Ys = list(Ys)
         self._init_spaces(Ys)
@@ -392,7 +425,7 @@ class SharedGPLVM:
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "X_"):
-            raise InvalidArgument("model is not fitted: call fit() first")
+            raise InvalidArgument(f"{type(self).__name__} is not fitted: call fit() first")
 
     def _space(self, space: int) -> tuple[_Space, dict]:
         self._check_fitted()
@@ -430,7 +463,7 @@ class SharedGPLVM:
         s, _ = self._space(space)
         m, var = self.predict_normalized(X, space)
         w = 1.0 if s.log_w is None else np.exp(s.log_w)
-        mean = m / w * s.std + s.mean
+        mean = s.full(m / w * s.std + s.mean)
         return (mean, var) if return_var else mean
 
     def certainty(self, X: np.ndarray) -> np.ndarray:
@@ -441,11 +474,11 @@ class SharedGPLVM:
     def _normalize(self, Y: np.ndarray, space: int) -> np.ndarray:
         s, _ = self._space(space)
         Y = np.atleast_2d(np.asarray(Y, dtype=float))
-        if Y.shape[1] != s.Yn.shape[1]:
-            raise DataError(f"space {space} has {s.Yn.shape[1]} dimensions, got {Y.shape[1]}")
+        if Y.shape[1] != s.n_dims:
+            raise DataError(f"space {space} has {s.n_dims} dimensions, got {Y.shape[1]}")
         if not np.isfinite(Y).all():
             raise DataError("observations contain NaN or inf")
-        Yn = (Y - s.mean) / s.std
+        Yn = (s.modelled(Y) - s.mean) / s.std
         return Yn if s.log_w is None else Yn * np.exp(s.log_w)
 
     def project(
@@ -475,7 +508,7 @@ class SharedGPLVM:
             d = np.sum(Yw**2, 1)[:, None] + np.sum(Ytr**2, 1)[None] - 2 * Yw @ Ytr.T
             starts = [self.X_[np.argmin(d, axis=1)]]
             if getattr(self, "inverse_", {}).get(space) is not None:
-                starts.append(self.inverse_[space].predict(np.atleast_2d(np.asarray(Y, float))))
+                starts.append(self.inverse_[space].predict(s.modelled(np.atleast_2d(np.asarray(Y, float)))))
             if self.back_constraint is not None and space == 0:
                 Yn = Yw if s.log_w is None else Yw / np.exp(s.log_w)
                 starts.append(self._back_kernel(Yn, s.Yn) @ self.A_)
@@ -532,7 +565,14 @@ class SharedGPLVM:
         return self
 
     # ------------------------------------------------------------------ persistence
-    def _state(self) -> tuple[dict[str, np.ndarray], dict]:
+    def _params_for_file(self) -> dict:
+        p = self.get_params()
+        if isinstance(p["kernel"], Kernel):
+            p["kernel"] = p["kernel"].to_dict()
+        return p
+
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        self._check_fitted()
         arrays: dict[str, np.ndarray] = {"X": self.X_}
         if self.back_constraint is not None:
             arrays["A"] = self.A_
@@ -543,46 +583,17 @@ class SharedGPLVM:
             arrays[f"space{i}/std"] = s.std
             if s.log_w is not None:
                 arrays[f"space{i}/log_w"] = s.log_w
+            if s.keep is not None:
+                arrays[f"space{i}/keep"], arrays[f"space{i}/const"] = s.keep, s.const
             meta_spaces.append({"kernel": s.kernel.to_dict(), "log_noise": s.log_noise})
-        inv = {}
-        for sp, gp in getattr(self, "inverse_", {}).items():
-            a, m = gp._state()
-            for k, v in a.items():
-                arrays[f"inverse{sp}/{k}"] = v
-            inv[str(sp)] = m
-        meta = {
-            "params": {
-                k: (self.kernel.to_dict() if k == "kernel" and isinstance(self.kernel, Kernel) else getattr(self, k))
-                for k in (
-                    "latent_dim",
-                    "kernel",
-                    "ard",
-                    "scaled",
-                    "max_iter",
-                    "noise_init",
-                    "seed",
-                    "tol",
-                    "schedule",
-                    "min_points",
-                    "refine_iter",
-                    "n_restarts",
-                    "back_constraint",
-                )
-            },
-            "spaces": meta_spaces,
-            "inverse": inv,
-            "log_likelihood": self.log_likelihood_,
-        }
-        return arrays, meta
+        inv = {str(sp): nest(f"inverse{sp}", gp, arrays) for sp, gp in getattr(self, "inverse_", {}).items()}
+        return arrays, {"spaces": meta_spaces, "inverse": inv, "log_likelihood": self.log_likelihood_}
 
     @classmethod
-    def _from_state(cls, arrays: dict[str, np.ndarray], meta: dict):
+    def from_state(cls, arrays: dict[str, np.ndarray], meta: dict):
         from lfdkit.latent.gp import GPRegression
 
-        m = cls.__new__(cls)
-        m.back_constraint = None  # files from before back-constraints
-        for k, v in meta["params"].items():
-            setattr(m, k, v)
+        m = cls._from_params(meta)
         m.X_ = arrays["X"]
         if m.back_constraint is not None:
             m.A_ = arrays["A"]
@@ -596,32 +607,13 @@ class SharedGPLVM:
                     arrays[f"space{i}/mean"],
                     arrays[f"space{i}/std"],
                     arrays[f"space{i}/Yn"],
+                    arrays.get(f"space{i}/keep"),
+                    arrays.get(f"space{i}/const"),
                 )
             )
-        m.inverse_ = {}
-        for sp, im in meta.get("inverse", {}).items():
-            sub = {k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith(f"inverse{sp}/")}
-            m.inverse_[int(sp)] = GPRegression._from_state(sub, im)
+        m.inverse_ = {int(sp): unnest(GPRegression, f"inverse{sp}", arrays, im) for sp, im in meta.get("inverse", {}).items()}
         m._refresh()
         return m
-
-    def save(self, path) -> None:
-        """Write ``.npz`` arrays + JSON metadata (format version, checksum); never pickle."""
-        from lfdkit.latent.modelio import save_model
-
-        self._check_fitted()
-        arrays, meta = self._state()
-        save_model(path, type(self).__name__, arrays, meta)
-
-    @classmethod
-    def load(cls, path):
-        from lfdkit.latent.modelio import load_model
-
-        arrays, meta = load_model(path, cls.__name__)
-        try:
-            return cls._from_state(arrays, meta)
-        except (KeyError, ValueError, TypeError) as e:
-            raise ModelFileError(f"{path}: inconsistent {cls.__name__} file ({e})") from None
 
 
 class GPLVM(SharedGPLVM):

@@ -17,7 +17,8 @@ import time
 import numpy as np
 from scipy.optimize import minimize
 
-from lfdkit.errors import InvalidArgument, ModelFileError
+from lfdkit.base import Model
+from lfdkit.errors import InvalidArgument
 from lfdkit.latent._linalg import LOG2PI, cho_solve, chol_inverse, jitter_cholesky, single_blas_thread
 from lfdkit.latent.gplvm import check_observations
 from lfdkit.latent.kernels import kernel_from_dict, make_kernel
@@ -25,7 +26,7 @@ from lfdkit.latent.kernels import kernel_from_dict, make_kernel
 __all__ = ["SparseGPLVM"]
 
 
-class SparseGPLVM:
+class SparseGPLVM(Model):
     """GPLVM with inducing points (one observation space).
 
     Parameters
@@ -147,6 +148,7 @@ class SparseGPLVM:
         t0 = time.perf_counter()
         Q = self.latent_dim
         Y = check_observations(Y, "Y", min_rows=Q + 1)
+        self._forget()
         self.mean_, self.std_ = Y.mean(0), Y.std(0)
         self.Yn_ = (Y - self.mean_) / self.std_
         N = Y.shape[0]
@@ -209,31 +211,16 @@ class SparseGPLVM:
         var = self.kernel_.Kdiag(X) - np.sum((Ks @ self._W) * Ks, 1) + self.noise_
         return mean, np.maximum(var, 1e-12)
 
-    def save(self, path) -> None:
-        from lfdkit.latent.modelio import save_model
-
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        self._check_is_fitted()
         arrays = {"X": self.X_, "Z": self.Z_, "Yn": self.Yn_, "mean": self.mean_, "std": self.std_}
-        meta = {
-            "params": {
-                k: getattr(self, k)
-                for k in ("latent_dim", "n_inducing", "kernel", "ard", "max_iter", "noise_init", "seed")
-            },
-            "kernel_state": self.kernel_.to_dict(),
-            "noise": self.noise_,
-        }
-        save_model(path, "SparseGPLVM", arrays, meta)
+        return arrays, {"kernel_state": self.kernel_.to_dict(), "noise": self.noise_}
 
     @classmethod
-    def load(cls, path) -> SparseGPLVM:
-        from lfdkit.latent.modelio import load_model
-
-        a, meta = load_model(path, "SparseGPLVM")
-        try:
-            m = cls(**meta["params"])
-            m.X_, m.Z_, m.Yn_, m.mean_, m.std_ = a["X"], a["Z"], a["Yn"], a["mean"], a["std"]
-            m.kernel_ = kernel_from_dict(meta["kernel_state"])
-            m.noise_ = float(meta["noise"])
-            m._refresh()
-        except (KeyError, TypeError, ValueError) as e:
-            raise ModelFileError(f"{path}: inconsistent SparseGPLVM file ({e})") from None
+    def from_state(cls, a: dict[str, np.ndarray], meta: dict) -> SparseGPLVM:
+        m = cls._from_params(meta)
+        m.X_, m.Z_, m.Yn_, m.mean_, m.std_ = a["X"], a["Z"], a["Yn"], a["mean"], a["std"]
+        m.kernel_ = kernel_from_dict(meta["kernel_state"])
+        m.noise_ = float(meta["noise"])
+        m._refresh()
         return m

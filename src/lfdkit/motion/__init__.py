@@ -9,6 +9,7 @@ from lfdkit.motion.motion import Motion, landmark_table, segment_table
 from lfdkit.motion.ops import (
     SEGMENTS,
     arm_xyz,
+    at_rate,
     body_frame,
     heading_align,
     joint_angles,
@@ -30,6 +31,7 @@ __all__ = [
     "landmark_table",
     "segment_table",
     "resample",
+    "at_rate",
     "trim",
     "mirror",
     "root_relative",

@@ -16,6 +16,7 @@ from lfdkit.motion.skeleton import Skeleton, forward_kinematics
 
 __all__ = [
     "resample",
+    "at_rate",
     "trim",
     "mirror",
     "mirror_name",
@@ -35,6 +36,15 @@ ARM_LANDMARKS = ("shoulder", "elbow", "wrist")
 
 
 # ---------------------------------------------------------------------------- time
+def at_rate(motion: Motion, fps: float | None, rel_tol: float = 1e-9) -> Motion:
+    """``motion`` at ``fps``: resampled (:func:`resample`) unless already within ``rel_tol`` of it (None:
+    unchanged). Two-person recordings at a mean 29.9-30.0 Hz use ``rel_tol=0.02``: their frames are the
+    sensor's, and resampling them would blur the partners' timing for nothing."""
+    if fps is None or abs(motion.fps - fps) <= rel_tol * fps:
+        return motion
+    return resample(motion, fps)
+
+
 def resample(motion: Motion, fps: float) -> Motion:
     """Resample to ``fps`` frames per second over the same duration.
 

@@ -11,7 +11,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from lfdkit.errors import InvalidArgument, LfdError
+from lfdkit.errors import InvalidArgument, LfdError, require
 
 __all__ = ["retarget_clip", "retarget_batch", "expand_inputs"]
 
@@ -84,10 +84,7 @@ def retarget_batch(
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     results: list[dict[str, Any]] = []
     if engine == "ray":
-        try:
-            import ray
-        except ImportError:
-            raise InvalidArgument("--engine ray needs Ray: pip install 'lfdkit[ray]'") from None
+        ray = require("ray", "--engine ray")
         ray.init(
             address=ray_address,
             ignore_reinit_error=True,

@@ -21,7 +21,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from lfdkit.errors import FormatError, InvalidArgument
+from lfdkit.errors import FormatError, InvalidArgument, MissingDependency, require
 from lfdkit.robots.mapping import load_mapping
 from lfdkit.robots.robot import Robot
 
@@ -35,10 +35,7 @@ def _models_dir() -> Path:
 
 
 def _dm_control_path(rel: str) -> Path:
-    try:
-        import dm_control
-    except ImportError:  # pragma: no cover - depends on the install
-        raise FormatError("this robot comes from dm_control: pip install 'lfdkit[robots]'") from None
+    dm_control = require("dm_control", "the JACO arm and the CMU humanoid (dm_control's models)")
     return Path(os.path.dirname(dm_control.__file__)) / rel
 
 
@@ -196,9 +193,17 @@ def load_robot(name: str, mapping: str | Path | dict | None = None) -> Robot:
 
 
 def list_robots() -> list[dict[str, Any]]:
+    """One row per built-in robot; a robot whose optional package is missing is listed with ``available``
+    False and the install command in ``description``."""
     out = []
     for n in BUILTIN_ROBOTS:
-        r = load_robot(n)
+        try:
+            r = load_robot(n)
+        except MissingDependency as e:
+            mp = _builtin_mapping(n)
+            out.append({"name": n, "dof": None, "kind": mp["kind"], "source": "dm_control", "mass_kg": None,
+                        "available": False, "description": str(e)})  # fmt: skip
+            continue
         info = r.info()
         out.append(
             {
@@ -207,6 +212,7 @@ def list_robots() -> list[dict[str, Any]]:
                 "kind": r.kind,
                 "source": r.source,
                 "mass_kg": info["mass_kg"],
+                "available": True,
                 "description": r.mapping.get("description", ""),
             }
         )

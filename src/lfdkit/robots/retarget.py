@@ -21,7 +21,8 @@ import numpy as np
 
 from lfdkit.errors import InvalidArgument, ModelFileError
 from lfdkit.motion.motion import Motion
-from lfdkit.motion.ops import resample
+from lfdkit.motion.ops import at_rate
+from lfdkit.progress import bar
 from lfdkit.robots.ik import IKSolver, IKTask
 from lfdkit.robots.mapping import HUMAN_FRAMES
 from lfdkit.robots.robot import Robot
@@ -148,7 +149,7 @@ def retarget(
         raise InvalidArgument(f"side must be 'right' or 'left', got {side!r}")
     if not (np.isfinite(fps) and fps > 0):
         raise InvalidArgument(f"fps must be positive, got {fps}")
-    m = resample(motion, fps) if abs(motion.fps - fps) > 1e-9 else motion
+    m = at_rate(motion, fps)
     t0 = time.perf_counter()
     vlim = (mode == "full") if velocity_limits is None else bool(velocity_limits)
     if mode == "full":
@@ -250,7 +251,7 @@ def _full(
         fwd /= np.linalg.norm(fwd) + 1e-12
         yaw_only[t] = np.stack([fwd, np.cross([0, 0, 1.0], fwd), [0, 0, 1.0]], 1) @ Rr.T
     sole_rot = {sole: yaw_only for sole in soles}
-    for t in range(T):
+    for t in bar(range(T), desc=f"retarget -> {robot.name}", unit="frame"):
         targets: dict[str, Any] = {fr["pelvis"]: (pel[t], Rw_pel[t])}
         if "torso" in fr:
             targets[fr["torso"]] = (chest[t], Rw_chest[t])

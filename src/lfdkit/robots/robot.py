@@ -122,13 +122,22 @@ class Robot:
         return qpos
 
     def joints_of(self, qpos: np.ndarray) -> np.ndarray:
-        return np.asarray(qpos)[self._qadr_arr].copy()
+        """The joint positions (..., n) in a MuJoCo qpos (..., nq)."""
+        return np.asarray(qpos)[..., self._qadr_arr].copy()
 
     def base_of(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
+        """The floating base's position (..., 3) m and quaternion (..., 4) (w, x, y, z) in a qpos (..., nq);
+        (None, None) for a fixed base."""
         if not self.floating:
             return None, None
         a = self._free_qadr
-        return np.asarray(qpos)[a : a + 3].copy(), np.asarray(qpos)[a + 3 : a + 7].copy()
+        q = np.asarray(qpos)
+        return q[..., a : a + 3].copy(), q[..., a + 3 : a + 7].copy()
+
+    def base_height(self, qpos: np.ndarray) -> np.ndarray:
+        """The floating base's height (...,) m in a qpos (..., nq) (0 for a fixed base)."""
+        q = np.asarray(qpos)
+        return q[..., self._free_qadr + 2].copy() if self.floating else np.zeros(q.shape[:-1])
 
     def forward(self, q: np.ndarray | None = None, base_pos=None, base_quat=None) -> mujoco.MjData:
         """Run forward kinematics (positions, orientations, CoM) at ``q`` (default: neutral)."""

@@ -14,7 +14,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from lfdkit.errors import InvalidArgument, LfdError
+from lfdkit.errors import InvalidArgument, LfdError, require
+from lfdkit.progress import bar
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
@@ -148,7 +149,7 @@ def render_trajectory(
     if follow is not None:
         body = robot.frame_id(follow)
     try:
-        for t, q in enumerate(qpos):
+        for t, q in enumerate(bar(qpos, desc=f"rendering {robot.name}", unit="frame")):
             d.qpos[:] = q
             mujoco.mj_forward(m, d)
             if body is not None:
@@ -171,10 +172,8 @@ def _full_q(robot: Robot, traj: JointTrajectory, t: int) -> np.ndarray:
 
 def write_video(frames: np.ndarray, path: str | Path, fps: float) -> Path:
     """Write RGB frames (T, H, W, 3) as an H.264 ``.mp4`` (or ``.gif``) with imageio."""
-    try:
-        import imageio.v2 as imageio
-    except ImportError:  # pragma: no cover
-        raise LfdError("writing videos needs imageio and imageio-ffmpeg: pip install 'lfdkit[robots]'") from None
+    imageio = require("imageio.v2", "writing videos")
+    require("imageio_ffmpeg", "writing videos")
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     if p.suffix.lower() == ".gif":

@@ -141,7 +141,12 @@ class JointTrajectory:
                 d["base_pos"], d["base_quat"] = self.base_pos.tolist(), self.base_quat.tolist()
             p.write_text(json.dumps(d))
         elif ext in (".yaml", ".yml"):
-            p.write_text(self.to_ros2_yaml())
+            p.write_text(f"# lfdkit.trajectory robot={self.robot or ''} fps={self.fps:.9g}\n" + self.to_ros2_yaml())
+            base = _base_path(p)
+            if self.base_pos is not None:
+                base.write_text(self.base_to_ros2_yaml())
+            elif base.exists():  # a stale base of an earlier trajectory would be read back with this one
+                base.unlink()
         else:
             raise FormatError(
                 f"{p}: cannot write a trajectory as {ext or '(no extension)'!r}; use .npz, .csv, .json or .yaml"
@@ -154,18 +159,32 @@ class JointTrajectory:
         lines.append("points:")
         vel = self.velocities()
         for t in range(self.n_frames):
-            sec = t / self.fps
-            s, ns = int(sec), int(round((sec - int(sec)) * 1e9))
-            if ns >= 1_000_000_000:
-                s, ns = s + 1, ns - 1_000_000_000
             lines.append("- positions: [" + ", ".join(f"{v:.6f}" for v in self.positions[t]) + "]")
             lines.append("  velocities: [" + ", ".join(f"{v:.6f}" for v in vel[t]) + "]")
-            lines.append(f"  time_from_start: {{sec: {s}, nanosec: {ns}}}")
+            lines.append(f"  time_from_start: {_stamp(t / self.fps)}")
+        return "\n".join(lines) + "\n"
+
+    def base_to_ros2_yaml(self) -> str:
+        """The floating base as a ``trajectory_msgs/msg/MultiDOFJointTrajectory`` YAML (one joint, ``base``).
+
+        ROS 2's JointTrajectory has no floating base; :meth:`save` writes this beside a ``.yaml`` file
+        as ``NAME.base.yaml`` and :meth:`load` reads it back."""
+        if self.base_pos is None:
+            raise DataError("the trajectory has no floating base")
+        lines = ["header:", "  stamp: {sec: 0, nanosec: 0}", "  frame_id: 'world'", "joint_names:", "- base", "points:"]
+        for t in range(self.n_frames):
+            (x, y, z), (qw, qx, qy, qz) = self.base_pos[t], self.base_quat[t]
+            lines.append(f"- transforms: [{{translation: {{x: {x:.6f}, y: {y:.6f}, z: {z:.6f}}}, "
+                         f"rotation: {{x: {qx:.7f}, y: {qy:.7f}, z: {qz:.7f}, w: {qw:.7f}}}}}]")  # fmt: skip
+            lines.append("  velocities: []")
+            lines.append("  accelerations: []")
+            lines.append(f"  time_from_start: {_stamp(t / self.fps)}")
         return "\n".join(lines) + "\n"
 
     @classmethod
     def load(cls, path: str | Path) -> JointTrajectory:
-        """Read ``.npz``, ``.json`` or ``.csv`` written by :meth:`save`."""
+        """Read ``.npz``, ``.json``, ``.csv`` or ROS 2 ``.yaml`` (a JointTrajectory message, with the floating
+        base from ``NAME.base.yaml`` when present), as written by :meth:`save`."""
         p = Path(path)
         if not p.exists():
             raise FormatError(f"{p}: no such file")
@@ -211,6 +230,69 @@ class JointTrajectory:
                 bp = data[:, 1 + nj : 4 + nj] if base else None
                 bq = data[:, 4 + nj : 8 + nj] if base else None
                 return cls(data[:, 1 : 1 + nj], head[1 : 1 + nj], round(fps, 6), None, bp, bq)
-        except (KeyError, ValueError, IndexError, zipfile.BadZipFile, OSError, json.JSONDecodeError) as e:
+            if ext in (".yaml", ".yml"):
+                return _load_ros2_yaml(cls, p)
+        except (KeyError, ValueError, IndexError, TypeError, zipfile.BadZipFile, OSError, json.JSONDecodeError) as e:
             raise ParseError(str(p), f"not a readable joint trajectory ({type(e).__name__}: {e})") from None
-        raise FormatError(f"{p}: unknown trajectory format {ext!r}; readable: .npz, .json, .csv")
+        raise FormatError(f"{p}: unknown trajectory format {ext!r}; readable: .npz, .json, .csv, .yaml")
+
+
+def _stamp(sec: float) -> str:
+    s, ns = int(sec), int(round((sec - int(sec)) * 1e9))
+    if ns >= 1_000_000_000:
+        s, ns = s + 1, ns - 1_000_000_000
+    return f"{{sec: {s}, nanosec: {ns}}}"
+
+
+def _base_path(p: Path) -> Path:
+    return p.with_name(p.stem + ".base" + p.suffix)
+
+
+def _ros_points(p: Path) -> tuple[dict, np.ndarray]:
+    """A ROS 2 trajectory message read from YAML (PyYAML) and its points' times (s)."""
+    import yaml
+
+    try:
+        msg = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        raise ParseError(str(p), f"not valid YAML: {getattr(e, 'problem', e)}", None if mark is None else mark.line + 1) from None
+    if not isinstance(msg, dict) or "points" not in msg or "joint_names" not in msg:
+        raise ParseError(str(p), "not a ROS 2 trajectory message (needs 'joint_names' and 'points')")
+    pts = msg["points"] or []
+    if not pts:
+        raise ParseError(str(p), "the trajectory has no points")
+    t = np.array([float(q["time_from_start"]["sec"]) + 1e-9 * float(q["time_from_start"]["nanosec"]) for q in pts])
+    return msg, t
+
+
+def _rate(p: Path, t: np.ndarray, text: str) -> float:
+    import re
+
+    m = re.search(r"^# lfdkit\.trajectory .*fps=([0-9.eE+-]+)", text, re.M)
+    if m:
+        return float(m.group(1))
+    if len(t) < 2 or not np.all(np.diff(t) > 0):
+        raise ParseError(str(p), "time_from_start must increase from point to point")
+    return float(round(1.0 / float(np.median(np.diff(t))), 6))
+
+
+def _load_ros2_yaml(cls, p: Path) -> JointTrajectory:
+    import re
+
+    text = p.read_text()
+    msg, t = _ros_points(p)
+    joints = [str(j) for j in msg["joint_names"]]
+    Q = np.array([[float(v) for v in q["positions"]] for q in msg["points"]])
+    m = re.search(r"^# lfdkit\.trajectory robot=(\S*)", text, re.M)
+    robot = (m.group(1) or None) if m else None
+    bp = bq = None
+    base = _base_path(p)
+    if base.exists():
+        bmsg, bt = _ros_points(base)
+        if len(bt) != len(t):
+            raise ParseError(str(base), f"{len(bt)} base points for {len(t)} joint points")
+        tf = [q["transforms"][0] for q in bmsg["points"]]
+        bp = np.array([[float(x["translation"][k]) for k in "xyz"] for x in tf])
+        bq = np.array([[float(x["rotation"][k]) for k in "wxyz"] for x in tf])
+    return cls(Q, joints, _rate(p, t, text), robot, bp, bq, {"source": str(p)})

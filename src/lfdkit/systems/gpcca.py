@@ -21,17 +21,19 @@ from typing import Any
 
 import numpy as np
 
-from lfdkit.errors import DataError, InvalidArgument, ModelFileError
+from lfdkit.base import Model, Result, nest, unnest
+from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.latent import SharedGPLVM
-from lfdkit.latent.kernels import RBF, Bias, Sum
+from lfdkit.latent.batched import BatchedPredictor, ComponentPredictor
 from lfdkit.metrics import weighted_sse
 from lfdkit.motion.motion import Motion
-from lfdkit.motion.ops import SEGMENTS, joint_angles, resample, segment_channels, trim
+from lfdkit.motion.ops import SEGMENTS, at_rate, joint_angles, segment_channels, trim
+from lfdkit.progress import bar, stage
 from lfdkit.robots.retarget import retarget
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
-__all__ = ["PairedData", "paired_data", "GPCCA", "ImitationController", "human_observation"]
+__all__ = ["PairedData", "Inference", "paired_data", "GPCCA", "ImitationController", "human_observation"]
 
 MODEL_KIND = "GPCCA"
 
@@ -51,6 +53,26 @@ class PairedData:
     fps: float
     motion: Motion
     reference: JointTrajectory
+
+
+@dataclass(frozen=True)
+class Inference(Result):
+    """Imitation of T human frames through C components (:meth:`GPCCA.infer`).
+
+    robot : (T, n) rad, the robot joints (the forward GPs' means; joints no component predicts at their mean)
+    human : (T, Dh) rad, the human frames reconstructed through the latent spaces
+    certainty : (T, C), ``1 / (sigma_Y^2 + sigma_Z^2)`` per component
+    inverse_var : (T, C), the inverse GP's variance over its prior variance (1 = unlike any training pose)
+    latent : C arrays (T, Q), each component's latent trajectory
+    prior_certainty : (C,), the certainty far from all training data
+    """
+
+    robot: np.ndarray
+    human: np.ndarray
+    certainty: np.ndarray
+    inverse_var: np.ndarray
+    latent: list[np.ndarray]
+    prior_certainty: np.ndarray
 
 
 def human_observation(motion: Motion, names: list[str] | None = None) -> tuple[np.ndarray, list[str]]:
@@ -74,237 +96,20 @@ def paired_data(
     """Resample to ``fps``, take ``frames`` frames from ``start``, and retarget them (reference poses)."""
     if robot.kind != "humanoid":
         raise InvalidArgument(f"GPCCA imitates whole bodies: robot {robot.name!r} is an arm")
-    m = resample(motion, fps) if abs(motion.fps - fps) > 1e-9 else motion
+    m = at_rate(motion, fps)
     if frames is not None:
         if start < 0 or frames < 1 or start + frames > m.n_frames:
             raise InvalidArgument(
                 f"--start {start} --frames {frames} is outside the clip: it has {m.n_frames} frames at {fps:g} Hz"
             )
         m = trim(m, start, start + frames)
-    ref = retarget(m, robot, fps=fps).trajectory
+    with stage(f"reference retargeting of {m.n_frames} frames to {robot.name}"):
+        ref = retarget(m, robot, fps=fps).trajectory
     H, names = human_observation(m)
     return PairedData(H, names, ref.positions, list(ref.joints), fps, m, ref)
 
 
-# ---------------------------------------------------------------------------- fast prediction
-def _rbf_bias(kernel) -> tuple[float, np.ndarray, float]:
-    """(variance, lengthscales, bias) of an RBF + Bias kernel."""
-    if (
-        isinstance(kernel, Sum)
-        and len(kernel.parts) == 2
-        and isinstance(kernel.parts[0], RBF)
-        and isinstance(kernel.parts[1], Bias)
-    ):
-        r, b = kernel.parts
-        return r.variance, r.lengthscale, float(np.exp(b.log_params[0]))
-    raise InvalidArgument("GPCCA's fast path needs RBF + Bias kernels")
-
-
-def _refine_latent(x: np.ndarray, h: np.ndarray, p: dict[str, np.ndarray], iters: int, damping: float) -> np.ndarray:
-    """Levenberg-Marquardt steps towards ``argmin_x |W (h - mu_h(x))|^2`` (the human pose's ML latent point).
-
-    x (B, Q) start (the inverse GP's estimate), h (B, D) human rows; ``p`` holds the human space's
-    forward GP (:func:`_lm_layout`) with a leading axis of size B or 1. Each step solves
-    ``(J^T J + damping I) dx = J^T r`` for the weighted residual r; the damping keeps a pose unlike the
-    training poses near the inverse GP's answer instead of running off the data. This runs once per
-    frame in the control loop, so the steps are taken in the units ``v = x / (sqrt(2) ls)`` where the
-    RBF is ``exp(-|v - v_n|^2)`` (the same steps, fewer numpy calls).
-    """
-    B, Q = x.shape
-    lam = 0.5 * damping * p["ls"] ** 2  # damping in v units, absorbing the factor 2 of d exp(-d^2)
-    v = x / p["vs"]
-    r0 = h * p["wsd"] - p["c0"]  # weighted observation minus the constant part of the mean
-    G = np.empty((B, 1 + Q, p["VT"].shape[2]))
-    for _ in range(iters):
-        dz = v[:, :, None] - p["VT"]  # (B, Q, N)
-        np.exp(-np.einsum("bqn,bqn->bn", dz, dz), out=G[:, 0])  # kernel row / variance
-        np.multiply(G[:, :1], dz, out=G[:, 1:])
-        M = G @ p["alpha"]  # row 0: weighted mean; rows 1..Q: -1/2 its derivatives in v, (B, 1 + Q, D)
-        jt = M[:, 1:]
-        A = jt @ np.swapaxes(jt, 1, 2)
-        g = (jt @ (r0 - M[:, 0])[..., None])[..., 0]  # the step is -1/2 (A + diag(lam))^-1 g
-        if Q == 2:  # closed form: np.linalg.solve costs as much as the rest of the iteration
-            ad = A.diagonal(0, 1, 2) + lam
-            off = A[:, 0, 1:]
-            v = v - 0.5 * (ad[:, ::-1] * g - off * g[:, ::-1]) / (ad[:, :1] * ad[:, 1:] - off * off)
-        else:
-            v = v - 0.5 * np.linalg.solve(A + lam[:, :, None] * np.eye(Q), g[..., None])[..., 0]
-    return v * p["vs"]
-
-
-def _lm_layout(
-    X: np.ndarray,
-    ls: np.ndarray,
-    s2: np.ndarray,
-    bias: np.ndarray,
-    alpha: np.ndarray,
-    mean: np.ndarray,
-    wsd: np.ndarray,
-) -> dict[str, np.ndarray]:
-    """The human space's forward GP as :func:`_refine_latent` takes it, leading axis B.
-
-    X (B, N, Q) latent points / lengthscales ls (B, Q); s2, bias (B,) RBF variance and bias; alpha
-    (B, N, D) and mean (B, D) in original units; wsd (B, D) = scale W / std (0 on padded dimensions).
-    """
-    vs = np.sqrt(2.0) * ls
-    return dict(
-        VT=np.ascontiguousarray(np.swapaxes(X * (ls / vs)[:, None, :], 1, 2)),  # (B, Q, N)
-        ls=ls,
-        vs=vs,
-        alpha=alpha * wsd[:, None, :] * s2[:, None, None],
-        c0=(bias[:, None] * alpha.sum(1) + mean) * wsd,
-        wsd=wsd,
-    )
-
-
-class _Component:
-    """One shared GPLVM over a group of human and robot columns, with a numpy fast path for one frame."""
-
-    def __init__(
-        self, name: str, hcols: np.ndarray, rcols: np.ndarray, model: SharedGPLVM, own: np.ndarray | None = None
-    ) -> None:
-        from lfdkit.latent._linalg import chol_inverse
-
-        self.name, self.hcols, self.rcols, self.model = name, hcols, rcols, model
-        # which of hcols are the segment's own DOFs (the rest are ancestors' DOFs it reads as input)
-        self.own = np.ones(len(hcols), dtype=bool) if own is None else np.asarray(own, dtype=bool)
-        inv = model.inverse_[0]
-        s2, ls, b = _rbf_bias(inv.kernel_)
-        self.inv = dict(
-            mu=inv.x_mean_,
-            sd=inv.x_std_ * ls,
-            X=inv.Xn_ / ls,
-            s2=s2,
-            b=b,
-            alpha=inv.alpha_,
-            ymu=inv.y_mean_,
-            ysd=inv.y_std_,
-            noise=float(np.exp(inv.log_noise_)),
-            Kinv=chol_inverse(inv.L_),
-        )
-        self.fwd = []
-        for sp, cache in zip(model.spaces_, model._caches, strict=True):
-            s2, ls, b = _rbf_bias(sp.kernel)
-            w = 1.0 if sp.log_w is None else np.exp(sp.log_w)
-            self.fwd.append(
-                dict(
-                    X=model.X_ / ls,
-                    ls=ls,
-                    s2=s2,
-                    b=b,
-                    alpha=cache["alpha"] / w * sp.std,
-                    mean=sp.mean,
-                    Kinv=chol_inverse(cache["L"]),
-                    noise=float(np.exp(sp.log_noise)),
-                    prior=s2 + b + float(np.exp(sp.log_noise)),
-                )
-            )
-        self.prior_certainty = 1.0 / sum(f["prior"] for f in self.fwd)
-        self.inv_prior = self.inv["s2"] + self.inv["b"] + self.inv["noise"]
-        h = model.spaces_[0]
-        f = self.fwd[0]
-        wsd = (1.0 if h.log_w is None else np.exp(h.log_w)) / h.std
-        self.lm = _lm_layout(
-            f["X"][None],
-            f["ls"][None],
-            np.array([f["s2"]]),
-            np.array([f["b"]]),
-            f["alpha"][None],
-            f["mean"][None],
-            wsd[None],
-        )
-
-    def latent(self, h: np.ndarray, refine_iter: int = 0, damping: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-        """Latent points (M, Q) of human rows h (M, Dg) and the inverse GP's variance (M,).
-
-        The inverse GP's estimate, then ``refine_iter`` damped Gauss-Newton steps on the human
-        reconstruction error (:func:`_refine_latent`).
-        """
-        v = self.inv
-        z = (h - v["mu"]) / v["sd"]
-        d2 = np.sum(z * z, 1)[:, None] + np.sum(v["X"] ** 2, 1)[None] - 2 * z @ v["X"].T
-        k = v["s2"] * np.exp(-0.5 * np.maximum(d2, 0)) + v["b"]
-        x = (k @ v["alpha"]) * v["ysd"] + v["ymu"]
-        var = v["s2"] + v["b"] + v["noise"] - np.sum((k @ v["Kinv"]) * k, 1)
-        if refine_iter:
-            x = _refine_latent(x, h, self.lm, refine_iter, damping)
-        return x, var
-
-    def forward(self, x: np.ndarray, space: int) -> tuple[np.ndarray, np.ndarray]:
-        f = self.fwd[space]
-        z = x / f["ls"]
-        d2 = np.sum(z * z, 1)[:, None] + np.sum(f["X"] ** 2, 1)[None] - 2 * z @ f["X"].T
-        k = f["s2"] * np.exp(-0.5 * np.maximum(d2, 0)) + f["b"]
-        mean = k @ f["alpha"] + f["mean"]
-        var = f["prior"] - np.sum((k @ f["Kinv"]) * k, 1)
-        return mean, np.maximum(var, 1e-12)
-
-
-class _Batched:
-    """All components stacked (padded to common sizes) so one frame costs a few numpy calls in total."""
-
-    def __init__(self, comps: list[_Component], n_robot: int) -> None:
-        C = len(comps)
-        N = comps[0].inv["X"].shape[0]
-        Dh = max(c.inv["X"].shape[1] for c in comps)
-        Q = comps[0].fwd[0]["X"].shape[1]
-        Rm = max(len(c.rcols) for c in comps)
-        # the kernels as step() evaluates them: k = exp(X.z - |z|^2 / 2 + log s2 - |X|^2 / 2) + bias;
-        # padded human dimensions have za = zb = 0 and wsd = 0, so they add nothing
-        self.hidx = np.zeros((C, Dh), dtype=int)
-        self.za, self.zb = np.zeros((C, Dh)), np.zeros((C, Dh))  # z = h * za + zb, standardised
-        self.Xi, self.ci, self.bi = np.zeros((C, N, Dh)), np.zeros((C, N)), np.zeros((C, 1))
-        self.ai_y, self.ymu = np.zeros((C, N, Q)), np.zeros((C, Q))  # inverse GP -> latent
-        self.Ki_p, self.iv0 = np.zeros((C, N, N)), np.zeros(C)  # its variance / prior variance
-        self.Xf, self.lsf, self.cf = np.zeros((2, C, N, Q)), np.ones((2, C, Q)), np.zeros((2, C, N))
-        self.bf, self.prior, self.Kf = np.zeros((2, C, 1)), np.zeros((2, C)), np.zeros((2, C, N, N))
-        self.ar, self.rmean = np.zeros((C, N, Rm)), np.zeros((C, Rm))
-        self.rdst = np.full((C, Rm), n_robot, dtype=int)  # padded outputs land in a scratch slot
-        s2h = np.zeros(C)
-        alpha_h, mean_h, wsd_h = np.zeros((C, N, Dh)), np.zeros((C, Dh)), np.zeros((C, Dh))
-        for c, comp in enumerate(comps):
-            v, d = comp.inv, comp.inv["X"].shape[1]
-            self.hidx[c, :d] = comp.hcols
-            self.za[c, :d], self.zb[c, :d] = 1.0 / v["sd"], -v["mu"] / v["sd"]
-            self.Xi[c, :, :d] = v["X"]
-            self.ci[c] = np.log(v["s2"]) - 0.5 * np.sum(v["X"] ** 2, 1)
-            self.bi[c] = v["b"]
-            self.ai_y[c], self.ymu[c] = v["alpha"] * v["ysd"], v["ymu"]
-            self.Ki_p[c], self.iv0[c] = v["Kinv"] / comp.inv_prior, (v["s2"] + v["b"]) / comp.inv_prior
-            for sp in (0, 1):
-                f = comp.fwd[sp]
-                self.Xf[sp, c], self.lsf[sp, c], self.Kf[sp, c] = f["X"], f["ls"], f["Kinv"]
-                self.cf[sp, c] = np.log(f["s2"]) - 0.5 * np.sum(f["X"] ** 2, 1)
-                self.bf[sp, c], self.prior[sp, c] = f["b"], f["prior"]
-            r = len(comp.rcols)
-            self.ar[c, :, :r], self.rmean[c, :r] = comp.fwd[1]["alpha"], comp.fwd[1]["mean"]
-            self.rdst[c, :r] = comp.rcols
-            s2h[c] = comp.fwd[0]["s2"]
-            alpha_h[c, :, :d], mean_h[c, :d] = comp.fwd[0]["alpha"], comp.fwd[0]["mean"]
-            wsd_h[c, :d] = comp.lm["wsd"][0]
-        self.lm = _lm_layout(self.Xf[0], self.lsf[0], s2h, self.bf[0, :, 0], alpha_h, mean_h, wsd_h)
-
-    def step(self, h: np.ndarray, out: np.ndarray, refine_iter: int, damping: float) -> tuple[np.ndarray, np.ndarray]:
-        # batched matmuls and folded constants: at these sizes numpy's per-call overhead is the cost
-        hc = h[self.hidx]
-        z = hc * self.za + self.zb  # (C, Dh) standardised, 0 on padded dimensions
-        e = (self.Xi @ z[:, :, None])[..., 0] - 0.5 * np.einsum("cd,cd->c", z, z)[:, None]
-        k = np.exp(e + self.ci) + self.bi  # (C, N) inverse-GP kernel row
-        kr = k[:, None, :]
-        x = (kr @ self.ai_y)[:, 0] + self.ymu
-        iv = self.iv0 - np.sum((kr @ self.Ki_p)[:, 0] * k, 1)
-        if refine_iter:
-            x = _refine_latent(x, hc, self.lm, refine_iter, damping)
-        zf = x[None] / self.lsf  # (2, C, Q)
-        e = (self.Xf @ zf[..., None])[..., 0] - 0.5 * np.einsum("scq,scq->sc", zf, zf)[..., None]
-        kf = np.exp(e + self.cf) + self.bf  # (2, C, N)
-        kfr = kf[..., None, :]
-        var = self.prior - np.sum((kfr @ self.Kf)[..., 0, :] * kf, 2)
-        out[self.rdst] = (kfr[1] @ self.ar)[:, 0] + self.rmean
-        return 1.0 / np.maximum(var.sum(0), 1e-12), iv
-
-
-class GPCCA:
+class GPCCA(Model):
     """Shared-latent imitation model (paper 000).
 
     Parameters
@@ -344,13 +149,20 @@ class GPCCA:
         if not damping > 0:
             raise InvalidArgument(f"damping must be positive, got {damping!r}")
         self.kind = kind
-        self.latent_dim = latent_dim or (2 if kind == "decomposed" else 10)
+        self.latent_dim = latent_dim
         self.max_iter = max_iter
         self.seed = seed
         self.chain = chain
-        self.refine_iter = int(refine_iter)
-        self.damping = float(damping)
+        self.refine_iter = refine_iter
+        self.damping = damping
         self.schedule = schedule
+
+    MODEL_KIND = "GPCCA"
+
+    @property
+    def q(self) -> int:
+        """The latent dimension of each component: ``latent_dim``, else 2 (decomposed) or 10 (comprehensive)."""
+        return int(self.latent_dim or (2 if self.kind == "decomposed" else 10))
 
     # ------------------------------------------------------------------ fit
     def _groups(self, data: PairedData, robot: Robot) -> list[tuple[str, list[int], list[int], list[int]]]:
@@ -372,10 +184,9 @@ class GPCCA:
     def fit(self, data: PairedData, robot: Robot) -> GPCCA:
         """Fit one shared GPLVM (+ inverse GP) per DOF group on the paired frames."""
         T = data.human.shape[0]
-        if T <= self.latent_dim:
-            raise DataError(
-                f"{T} training frames for a {self.latent_dim}-D latent space: need more frames than latent dimensions"
-            )
+        if T <= self.q:
+            raise DataError(f"{T} training frames for a {self.q}-D latent space: need more frames than latent dimensions")
+        self._forget()  # a refit must not keep the batched predictor or the coupling indices of the last fit
         self.robot_ = robot.name
         self.human_names_ = list(data.human_names)
         self.robot_joints_ = list(data.robot_joints)
@@ -386,16 +197,16 @@ class GPCCA:
         self.robot_fill_ = data.robot.mean(0)  # joints no group predicts keep their mean
         self.human_var_ = data.human.var(0)
         self.robot_var_ = data.robot.var(0)
-        self.components_: list[_Component] = []
-        for name, h, own, r in self._groups(data, robot):
+        self.components_: list[ComponentPredictor] = []
+        for name, h, own, r in bar(self._groups(data, robot), desc=f"GPCCA {self.kind}", unit="latent space"):
             hv = [c for c in h if data.human[:, c].std() > 1e-8]
             rv = [c for c in r if data.robot[:, c].std() > 1e-8]
             if not hv or not rv:
                 continue  # nothing moves in this segment: it keeps its mean
-            m = SharedGPLVM(self.latent_dim, max_iter=self.max_iter, seed=self.seed, schedule=self.schedule)
+            m = SharedGPLVM(self.q, max_iter=self.max_iter, seed=self.seed, schedule=self.schedule)
             m.fit([data.human[:, hv], data.robot[:, rv]])
             m.fit_inverse(0)
-            self.components_.append(_Component(name, np.array(hv), np.array(rv), m, np.isin(hv, own)))
+            self.components_.append(ComponentPredictor(name, np.array(hv), np.array(rv), m, np.isin(hv, own)))
         if not self.components_:
             raise DataError("no DOF moves in the training frames")
         return self
@@ -409,14 +220,8 @@ class GPCCA:
             raise DataError("human frames contain NaN or inf")
         return H
 
-    def infer(self, H: np.ndarray) -> dict[str, Any]:
-        """Imitate human frames H (T, Dh).
-
-        Returns
-        -------
-        dict: ``robot`` (T, n) rad, ``human`` (T, Dh) reconstruction, ``certainty`` (T, C) per component,
-        ``prior_certainty`` (C,), ``inverse_var`` (T, C), ``latent`` list of (T, Q)
-        """
+    def infer(self, H: np.ndarray) -> Inference:
+        """Imitate human frames H (T, Dh) rad (in ``human_names_`` order): see :class:`Inference`."""
         H = self._check_human(H)
         T = H.shape[0]
         R = np.tile(self.robot_fill_, (T, 1))
@@ -434,14 +239,7 @@ class GPCCA:
             ivar[:, c] = iv / comp.inv_prior
             lat.append(x)
         self._couple(R)
-        return {
-            "robot": R,
-            "human": Hr,
-            "certainty": cert,
-            "inverse_var": ivar,
-            "latent": lat,
-            "prior_certainty": np.array([c.prior_certainty for c in self.components_]),
-        }
+        return Inference(R, Hr, cert, ivar, lat, np.array([c.prior_certainty for c in self.components_]))
 
     def step(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One human frame (Dh,) -> robot target (n,), certainty (C,), inverse-GP variance ratio (C,).
@@ -450,7 +248,7 @@ class GPCCA:
         computation, about 15 numpy calls per frame.
         """
         if not hasattr(self, "_batched"):
-            self._batched = _Batched(self.components_, len(self.robot_joints_))
+            self._batched = BatchedPredictor(self.components_, len(self.robot_joints_))
         out = np.append(self.robot_fill_, 0.0)
         cert, iv = self._batched.step(np.asarray(h, float).ravel(), out, self.refine_iter, self.damping)
         r = out[:-1]
@@ -490,9 +288,8 @@ class GPCCA:
         return weighted_sse(est[:, cols], true[:, cols], var)
 
     # ------------------------------------------------------------------ files
-    def save(self, path) -> None:
-        from lfdkit.latent.modelio import save_model
-
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        self._check_is_fitted()
         arrays: dict[str, np.ndarray] = {
             "robot_fill": self.robot_fill_,
             "human_var": self.human_var_,
@@ -503,19 +300,9 @@ class GPCCA:
         }
         comps = []
         for i, c in enumerate(self.components_):
-            a, m = c.model._state()
-            arrays.update({f"c{i}/{k}": v for k, v in a.items()})
             arrays[f"c{i}/hcols"], arrays[f"c{i}/rcols"], arrays[f"c{i}/own"] = c.hcols, c.rcols, c.own
-            comps.append({"name": c.name, "model": m})
+            comps.append({"name": c.name, "model": nest(f"c{i}", c.model, arrays)})
         meta = {
-            "kind": self.kind,
-            "latent_dim": self.latent_dim,
-            "max_iter": self.max_iter,
-            "seed": self.seed,
-            "chain": self.chain,
-            "refine_iter": self.refine_iter,
-            "damping": self.damping,
-            "schedule": self.schedule,
             "robot": self.robot_,
             "human_names": self.human_names_,
             "robot_joints": self.robot_joints_,
@@ -523,35 +310,24 @@ class GPCCA:
             "coupled": self.coupled_,
             "components": comps,
         }
-        save_model(path, MODEL_KIND, arrays, meta)
+        return arrays, meta
 
     @classmethod
-    def load(cls, path) -> GPCCA:
-        from lfdkit.latent.modelio import load_model
-
-        a, meta = load_model(path, MODEL_KIND)
-        try:
-            g = cls(
-                meta["kind"],
-                latent_dim=meta["latent_dim"],
-                max_iter=meta["max_iter"],
-                seed=meta["seed"],
-                chain=meta.get("chain", False),  # files written before these options: the old behaviour
-                refine_iter=meta.get("refine_iter", 0),
-                damping=meta.get("damping", 1.0),
-                schedule=meta.get("schedule", "multiscale"),
+    def from_state(cls, a: dict[str, np.ndarray], meta: dict[str, Any]) -> GPCCA:
+        if "params" not in meta:  # files of lfdkit 0.1 before the model protocol: parameters at the top level
+            old = ("kind", "latent_dim", "max_iter", "seed", "chain", "refine_iter", "damping", "schedule")
+            meta = {**meta, "params": {k: meta[k] for k in old if k in meta}}
+        g = cls._from_params(meta)
+        g.robot_, g.human_names_, g.robot_joints_ = meta["robot"], meta["human_names"], meta["robot_joints"]
+        g.fps_, g.coupled_ = meta["fps"], [tuple(c) for c in meta["coupled"]]
+        g.robot_fill_, g.human_var_, g.robot_var_ = a["robot_fill"], a["human_var"], a["robot_var"]
+        g.lower_, g.upper_, g.velocity_limits_ = a["lower"], a["upper"], a["velocity_limits"]
+        g.components_ = []
+        for i, cm in enumerate(meta["components"]):
+            model = unnest(SharedGPLVM, f"c{i}", a, cm["model"])
+            g.components_.append(
+                ComponentPredictor(cm["name"], a[f"c{i}/hcols"], a[f"c{i}/rcols"], model, a.get(f"c{i}/own"))
             )
-            g.robot_, g.human_names_, g.robot_joints_ = meta["robot"], meta["human_names"], meta["robot_joints"]
-            g.fps_, g.coupled_ = meta["fps"], [tuple(c) for c in meta["coupled"]]
-            g.robot_fill_, g.human_var_, g.robot_var_ = a["robot_fill"], a["human_var"], a["robot_var"]
-            g.lower_, g.upper_, g.velocity_limits_ = a["lower"], a["upper"], a["velocity_limits"]
-            g.components_ = []
-            for i, cm in enumerate(meta["components"]):
-                sub = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith(f"c{i}/")}
-                model = SharedGPLVM._from_state(sub, cm["model"])
-                g.components_.append(_Component(cm["name"], sub["hcols"], sub["rcols"], model, sub.get("own")))
-        except (KeyError, TypeError, ValueError) as e:
-            raise ModelFileError(f"{path}: inconsistent GPCCA file ({e})") from None
         return g
 
 
@@ -625,24 +401,24 @@ def evaluate(
 
     if robot.name != model.robot_:
         raise DataError(f"the model was trained for robot {model.robot_!r}, not {robot.name!r}")
-    m = resample(motion, model.fps_) if abs(motion.fps - model.fps_) > 1e-9 else motion
+    m = at_rate(motion, model.fps_)
     H, _ = human_observation(m, model.human_names_)
     ref = retarget(m, robot, fps=model.fps_).trajectory
     out = model.infer(H)
     ctl = controller or ImitationController(model)
     ctl.reset()
     Q, cert, gated = ctl.run(H)
-    per_frame_err = np.sqrt(np.mean((out["robot"] - ref.positions) ** 2, axis=1))
-    total_cert = 1.0 / np.sum(1.0 / out["certainty"], axis=1)
+    per_frame_err = np.sqrt(np.mean((out.robot - ref.positions) ** 2, axis=1))
+    total_cert = 1.0 / np.sum(1.0 / out.certainty, axis=1)
     rho = spearmanr(per_frame_err, 1.0 / total_cert).statistic if len(H) > 2 else float("nan")
     lat = latency_ms(lambda h: model.step(h), H, passes=3)
     metrics = {
         "frames": int(len(H)),
         "model": model.kind,
         "joint_rmse_deg": joint_rmse_deg(Q, ref.positions),
-        "joint_rmse_deg_raw": joint_rmse_deg(out["robot"], ref.positions),
-        "human_wsse_mean": float(model.weighted_sse(out["human"], H, "human").mean()),
-        "robot_wsse_mean": float(model.weighted_sse(out["robot"], ref.positions, "robot").mean()),
+        "joint_rmse_deg_raw": joint_rmse_deg(out.robot, ref.positions),
+        "human_wsse_mean": float(model.weighted_sse(out.human, H, "human").mean()),
+        "robot_wsse_mean": float(model.weighted_sse(out.robot, ref.positions, "robot").mean()),
         "certainty_mean": float(total_cert.mean()),
         "gated_frames": int(ctl.gated_frames),
         "error_certainty_spearman": float(rho),

@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from lfdkit.errors import InvalidArgument
+from lfdkit.progress import bar
 from lfdkit.robots.robot import Robot
 
 __all__ = ["SCENARIOS", "Scene", "TaskResult", "build_scene", "run_task", "run_scenario"]
@@ -324,6 +325,32 @@ def run_task(
         shut, as a person does): the position servos lag at that turnaround, by 1-2.3 cm on JACO
     frames_cb : optional callable(model, data) called at ``fps`` (video recording)
     """
+    m = scene.model
+    acts = [c["actuator"] for c in scene.compartments.values()]
+    saved = m.actuator_gainprm[acts].copy(), m.actuator_biasprm[acts].copy()
+    try:
+        return _simulate(scene, scenario, joint_paths, rng=rng, fps=fps, human_s=human_s,
+                         detection_delay_s=detection_delay_s, detection_noise=detection_noise,
+                         time_limit_s=time_limit_s, press_s=press_s, frames_cb=frames_cb)  # fmt: skip
+    finally:  # the human lets go by zeroing the compartments' actuator gains: give the scene back as it was
+        m.actuator_gainprm[acts], m.actuator_biasprm[acts] = saved
+
+
+def _simulate(
+    scene: Scene,
+    scenario: str,
+    joint_paths: dict[str, np.ndarray],
+    *,
+    rng: np.random.Generator,
+    fps: float = 30.0,
+    human_s: float = 1.0,
+    detection_delay_s: float | None = None,
+    detection_noise: float = 0.01,
+    time_limit_s: float = 12.0,
+    press_s: float = 0.4,
+    frames_cb=None,
+) -> TaskResult:
+    """The trial itself (:func:`run_task` restores the scene's actuator gains afterwards)."""
     if not (np.isfinite(press_s) and press_s >= 0):
         raise InvalidArgument(f"press_s must be >= 0 seconds, got {press_s}")
     if scenario not in scene.compartments:
@@ -349,7 +376,7 @@ def run_task(
     detected, action, t_start, closed_at = "", "", None, None
     n_total = int(time_limit_s * fps)
     path = None
-    for k in range(n_total):
+    for k in bar(range(n_total), desc=f"{scenario} trial", unit="frame"):
         t = k / fps
         # the human: open the compartment over human_s, take the object out, let go
         if t < human_s:

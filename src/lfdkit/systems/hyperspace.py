@@ -19,13 +19,15 @@ from typing import Any
 
 import numpy as np
 
-from lfdkit.errors import DataError, InvalidArgument, ModelFileError
+from lfdkit.base import Model, nest, unnest
+from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.latent import GPLVM
 from lfdkit.latent.correspondence import MAP_KINDS, LatentMap, fit_latent_map, intrinsic_dimension
 from lfdkit.latent.gplvm import check_back_constraint
 from lfdkit.latent.kernels import RBF
 from lfdkit.motion.motion import Motion
-from lfdkit.motion.ops import arm_xyz, resample
+from lfdkit.motion.ops import arm_xyz, at_rate
+from lfdkit.progress import bar, stage
 from lfdkit.robots.retarget import retarget
 from lfdkit.robots.robot import Robot
 
@@ -76,8 +78,8 @@ def paired_actions(
         raise InvalidArgument(f"robot {robot.name!r} has no {side} arm in its mapping")
     idx = robot.joint_index(arm["joints"])
     out = []
-    for i, m in enumerate(motions):
-        mm = resample(m, fps) if abs(m.fps - fps) > 1e-9 else m
+    for i, m in enumerate(bar(motions, desc=f"kinesthetic pairing -> {robot.name}", unit="demo")):
+        mm = at_rate(m, fps)
         res = retarget(mm, robot, mode="arm", side=side, fps=fps)
         out.append(
             Action(
@@ -90,7 +92,7 @@ def paired_actions(
     return out
 
 
-class Hyperspace:
+class Hyperspace(Model):
     """Human and robot latent spaces, the RANSAC map between them, and INV-Tr.
 
     Parameters
@@ -135,20 +137,21 @@ class Hyperspace:
             raise InvalidArgument(f"hyper must be 'learned' or 'paper', got {hyper!r}")
         if not 1 <= int(latent_dim) <= 8:
             raise InvalidArgument(f"latent_dim must be 1..8, got {latent_dim}")
-        self.latent_dim = int(latent_dim)
         if map_kind not in MAP_KINDS or not warp_smoothing >= 0:
             raise InvalidArgument(
                 f"need map_kind in {MAP_KINDS} and warp_smoothing >= 0, got {map_kind!r}, {warp_smoothing}"
             )
-        self.hyper, self.map_kind, self.warp_smoothing = hyper, map_kind, float(warp_smoothing)
+        if not float(smooth) >= 0:
+            raise InvalidArgument(f"smooth must be >= 0 frames, got {smooth!r}")
+        check_back_constraint(back_constraint)  # checked before any fitting
+        # stored as given (the model protocol: get_params returns exactly the constructor's arguments)
+        self.latent_dim, self.hyper, self.map_kind, self.warp_smoothing = latent_dim, hyper, map_kind, warp_smoothing
         self.ransac_threshold, self.ransac_trials = ransac_threshold, ransac_trials
         self.grid_steps, self.max_iter, self.seed = grid_steps, max_iter, seed
         self.max_frames = max_frames
         self.normalize = normalize
-        if not float(smooth) >= 0:
-            raise InvalidArgument(f"smooth must be >= 0 frames, got {smooth!r}")
-        self.smooth = float(smooth)
-        self.back_constraint = check_back_constraint(back_constraint)  # checked before any fitting
+        self.smooth = smooth
+        self.back_constraint = back_constraint
 
     def _gplvm(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:
         if self.hyper == "paper":  # alpha = 1, gamma = 2: RBF variance 1, lengthscale 1/sqrt(2), both fixed
@@ -171,6 +174,7 @@ class Hyperspace:
     def fit(self, actions: list[Action], robot: Robot, side: str = "right") -> Hyperspace:
         if not actions:
             raise DataError("no training actions")
+        self._forget()  # a refit must not keep the INV-Tr KD-tree of the last fit
         H = np.concatenate([self._human(a.human) for a in actions])
         R = np.concatenate([a.robot for a in actions])
         if len(H) > self.max_frames:
@@ -190,10 +194,17 @@ class Hyperspace:
             "human": intrinsic_dimension(H[:, self.hcols_]),
             "robot": intrinsic_dimension(R[:, self.rcols_]),
         }
-        self.human_model_ = self._gplvm(H[:, self.hcols_])
+        with stage(f"human GPLVM on {len(H)} frames"):
+            self.human_model_ = self._gplvm(H[:, self.hcols_])
         # the robot's latent points start from the human's for the same frames (the frames correspond), so
         # the two spaces come out alike and the RANSAC map between them is close to a similarity
-        self.robot_model_ = self._gplvm(R[:, self.rcols_], self.human_model_.X_)
+        with stage(f"robot GPLVM on {len(R)} frames"):
+            self.robot_model_ = self._gplvm(R[:, self.rcols_], self.human_model_.X_)
+        with stage("inverse GPs, RANSAC map, INV-Tr grid and repertoire"):
+            self._fit_maps(actions, robot, idx)
+        return self
+
+    def _fit_maps(self, actions: list[Action], robot: Robot, idx: list[int]) -> None:
         self.human_model_.fit_inverse(0)
         self.robot_model_.fit_inverse(0)
         self.map_ = fit_latent_map(
@@ -207,7 +218,6 @@ class Hyperspace:
         )
         self._build_inv_tr(robot, idx)
         self.repertoire_ = self._repertoire(actions)
-        return self
 
     def _repertoire(self, actions: list[Action]) -> dict[str, np.ndarray]:
         """Action kind -> robot-latent trajectory (T, Q) of its medoid demonstration (the learned repertoire)."""
@@ -346,9 +356,8 @@ class Hyperspace:
         return float(self.mahalanobis(self.map_.apply(self.human_model_.X_), self.robot_model_.X_).mean())
 
     # ------------------------------------------------------------------ files
-    def save(self, path) -> None:
-        from lfdkit.latent.modelio import save_model
-
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        self._check_is_fitted()
         arrays: dict[str, np.ndarray] = {
             "H": self.map_.H,
             "inliers": self.map_.inliers,
@@ -364,39 +373,31 @@ class Hyperspace:
             "rconst": self.rconst_,
             **{f"repertoire/{k}": v for k, v in self.repertoire_.items()},
         }
-        meta: dict[str, Any] = {k: getattr(self, k) for k in _PARAMS}
-        for tag, m in (("human", self.human_model_), ("robot", self.robot_model_)):
-            a, mm = m._state()
-            arrays.update({f"{tag}/{k}": v for k, v in a.items()})
-            meta[f"{tag}_model"] = mm
-        meta.update(
-            robot=self.robot_,
-            side=self.side_,
-            joints=self.joints_,
-            actions=self.actions_,
-            intrinsic_dim=self.intrinsic_dim_,
-            grid_size=self.grid_size_,
-        )
-        save_model(path, MODEL_KIND, arrays, meta)
+        meta: dict[str, Any] = {
+            "human_model": nest("human", self.human_model_, arrays),
+            "robot_model": nest("robot", self.robot_model_, arrays),
+            "robot": self.robot_,
+            "side": self.side_,
+            "joints": self.joints_,
+            "actions": self.actions_,
+            "intrinsic_dim": self.intrinsic_dim_,
+            "grid_size": self.grid_size_,
+        }
+        return arrays, meta
 
     @classmethod
-    def load(cls, path) -> Hyperspace:
-        from lfdkit.latent.modelio import load_model
-
-        a, meta = load_model(path, MODEL_KIND)
-        try:
-            h = cls(**{k: meta[k] for k in _PARAMS if k in meta or k not in ("warp_smoothing", "back_constraint")})
-            for tag in ("human", "robot"):
-                sub = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith(f"{tag}/")}
-                setattr(h, f"{tag}_model_", GPLVM._from_state(sub, meta[f"{tag}_model"]))
-            warp = (a["warp_src"], a["warp_dst"], h.warp_smoothing) if meta["map_kind"] == "warp" else ()
-            h.map_ = LatentMap(a["H"], meta["map_kind"], a["inliers"], *warp)
-            h.grid_q_, h.grid_x_, h.lower_, h.upper_ = a["grid_q"], a["grid_x"], a["lower"], a["upper"]
-            h.action_frames_ = a["action_frames"]
-            h.hcols_, h.rcols_, h.hconst_, h.rconst_ = a["hcols"], a["rcols"], a["hconst"], a["rconst"]
-            h.robot_, h.side_, h.joints_, h.actions_ = meta["robot"], meta["side"], meta["joints"], meta["actions"]
-            h.intrinsic_dim_, h.grid_size_ = meta["intrinsic_dim"], meta["grid_size"]
-            h.repertoire_ = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith("repertoire/")}
-        except (KeyError, TypeError, ValueError) as e:
-            raise ModelFileError(f"{path}: inconsistent Hyperspace file ({e})") from None
+    def from_state(cls, a: dict[str, np.ndarray], meta: dict[str, Any]) -> Hyperspace:
+        if "params" not in meta:  # files of lfdkit 0.1 before the model protocol: parameters at the top level
+            meta = {**meta, "params": {k: meta[k] for k in _PARAMS if k in meta}}
+        h = cls._from_params(meta)
+        h.human_model_ = unnest(GPLVM, "human", a, meta["human_model"])
+        h.robot_model_ = unnest(GPLVM, "robot", a, meta["robot_model"])
+        warp = (a["warp_src"], a["warp_dst"], h.warp_smoothing) if h.map_kind == "warp" else ()
+        h.map_ = LatentMap(a["H"], h.map_kind, a["inliers"], *warp)
+        h.grid_q_, h.grid_x_, h.lower_, h.upper_ = a["grid_q"], a["grid_x"], a["lower"], a["upper"]
+        h.action_frames_ = a["action_frames"]
+        h.hcols_, h.rcols_, h.hconst_, h.rconst_ = a["hcols"], a["rcols"], a["hconst"], a["rconst"]
+        h.robot_, h.side_, h.joints_, h.actions_ = meta["robot"], meta["side"], meta["joints"], meta["actions"]
+        h.intrinsic_dim_, h.grid_size_ = meta["intrinsic_dim"], meta["grid_size"]
+        h.repertoire_ = {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith("repertoire/")}
         return h

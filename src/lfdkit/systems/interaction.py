@@ -25,12 +25,15 @@ from typing import Any
 
 import numpy as np
 
+from lfdkit.base import Model, Result
 from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 from lfdkit.interact.frames import PairFrame, facing, pair_frame
 from lfdkit.interact.mesh import TOPOLOGIES, deform, marker_correlation, mesh_edges, segment_weights
 from lfdkit.interact.posture import KeyPoses, PostureSpace, fit_key_poses, segment_trajectory
 from lfdkit.interact.selection import EuclideanSelector, HMMSelector, PhaseHMMSelector, causal_velocity
 from lfdkit.motion.motion import Motion
+from lfdkit.motion.ops import at_rate
+from lfdkit.progress import bar
 
 __all__ = [
     "MARKERS",
@@ -38,6 +41,8 @@ __all__ = [
     "demo_from_pair",
     "InteractionModel",
     "Responder",
+    "ResponseStep",
+    "Replay",
     "replay",
     "prepare_observed",
     "evaluate_run",
@@ -86,18 +91,14 @@ class Demo:
     meta: dict[str, Any] = field(default_factory=dict)
 
 
-def at_rate(m: Motion, fps: float | None) -> Motion:
-    """``m`` resampled to ``fps`` unless already within 2 % of it (None: unchanged)."""
-    from lfdkit.motion.ops import resample
-
-    if fps is None or abs(m.fps - fps) <= 0.02 * fps:
-        return m
-    return resample(m, fps)
+def _at_rate(m: Motion, fps: float | None) -> Motion:
+    """The recordings' mean rate varies by 0.3 % around 30 Hz: within 2 % they are used as recorded."""
+    return at_rate(m, fps, rel_tol=0.02)
 
 
 def _align_rates(observed: Motion, controlled: Motion, fps: float | None) -> tuple[Motion, Motion]:
-    observed = at_rate(observed, fps)
-    controlled = at_rate(controlled, observed.fps)
+    observed = _at_rate(observed, fps)
+    controlled = _at_rate(controlled, observed.fps)
     if observed.n_frames != controlled.n_frames:
         raise DataError(
             f"the partners' recordings differ in length ({observed.n_frames} vs {controlled.n_frames} frames at "
@@ -143,7 +144,7 @@ def phase_features(Z: np.ndarray) -> np.ndarray:
     return np.hstack([Z, causal_velocity(Z, VELOCITY_LAG)])
 
 
-class InteractionModel:
+class InteractionModel(Model):
     """The interaction model of paper 003 (section IV).
 
     Parameters
@@ -187,8 +188,10 @@ class InteractionModel:
             raise InvalidArgument(f"window must be >= 2 poses, got {window}")
         self.g_dim, self.l_dim, self.k, self.window = g_dim, l_dim, k, window
         self.topology, self.weight_scale, self.min_segment, self.seed = topology, weight_scale, min_segment, seed
-        self.features = tuple(features) if features else None
+        self.features = features
         self.selector, self.phase_len, self.phase_floor = selector, phase_len, phase_floor
+
+    MODEL_KIND = "InteractionModel"
 
     # ------------------------------------------------------------------ fitting
     def fit(self, demos: list[Demo], markers: list[str] | None = None) -> InteractionModel:
@@ -197,6 +200,7 @@ class InteractionModel:
         selectors sum the probabilities of an interaction's demonstrations)."""
         if not demos:
             raise DataError("no demonstrations")
+        self._forget()
         self.markers_ = list(markers or MARKERS)
         shapes = {d.observed.shape[1:] for d in demos} | {d.controlled.shape[1:] for d in demos}
         if len(shapes) != 1:
@@ -297,88 +301,64 @@ class InteractionModel:
             )
 
     # ------------------------------------------------------------------ files
-    def save(self, path) -> None:
-        from lfdkit.latent.modelio import save_model
+    def _params_for_file(self) -> dict[str, Any]:
+        p = self.get_params()
+        p["features"] = list(p["features"]) if p["features"] else None
+        return p
 
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        self._check_is_fitted()
         a: dict[str, np.ndarray] = {}
-        for k, v in self.G_.state().items():
-            a[f"G/{k}"] = v
-        a["keys/means"], a["keys/prec_chol"], a["keys/log_weights"] = (
-            self.keys_.means,
-            self.keys_.prec_chol,
-            self.keys_.log_weights,
-        )
-        for k, v in self.hmm_.state().items():
-            a[f"hmm/{k}"] = v
-        for k, v in self.phase_hmm_.state().items():
-            a[f"phase_hmm/{k}"] = v
-        a["euclid/Z"], a["euclid/labels"] = self.euclid_.Z_, self.euclid_.labels_
+
+        def put(prefix: str, state: dict[str, np.ndarray]) -> None:
+            a.update({f"{prefix}/{k}": v for k, v in state.items()})
+
+        put("G", self.G_.to_state()[0])
+        put("keys", {"means": self.keys_.means, "prec_chol": self.keys_.prec_chol, "log_weights": self.keys_.log_weights})
+        put("hmm", self.hmm_.to_state()[0])
+        put("phase_hmm", self.phase_hmm_.to_state()[0])
+        put("euclid", {"Z": self.euclid_.Z_, "labels": self.euclid_.labels_})
         for i, d in enumerate(self.demos_):
-            a[f"demo{i}/observed"], a[f"demo{i}/controlled"] = d.observed, d.controlled
-            a[f"demo{i}/starts"], a[f"demo{i}/w"], a[f"demo{i}/corr"] = (
-                self.seg_starts_[i],
-                self.seg_w_[i],
-                self.seg_corr_[i],
-            )
-            for k, v in self.local_[i].state().items():
-                a[f"demo{i}/L/{k}"] = v
+            put(f"demo{i}", {"observed": d.observed, "controlled": d.controlled, "starts": self.seg_starts_[i],
+                             "w": self.seg_w_[i], "corr": self.seg_corr_[i]})  # fmt: skip
+            put(f"demo{i}/L", self.local_[i].to_state()[0])
         meta = {
-            "params": {
-                "g_dim": self.g_dim,
-                "l_dim": self.l_dim,
-                "k": self.k,
-                "window": self.window,
-                "topology": self.topology,
-                "weight_scale": self.weight_scale,
-                "min_segment": self.min_segment,
-                "features": list(self.features) if self.features else None,
-                "selector": self.selector,
-                "phase_len": self.phase_len,
-                "phase_floor": self.phase_floor,
-                "seed": self.seed,
-            },
             "labels": self.labels_,
             "markers": self.markers_,
             "fps": [d.fps for d in self.demos_],
             "facing_sign": self.facing_sign_,
             "bic": {str(k): v for k, v in self.keys_.bic.items()},
         }
-        save_model(path, MODEL_KIND, a, meta)
+        return a, meta
 
     @classmethod
-    def load(cls, path) -> InteractionModel:
-        from lfdkit.latent.modelio import load_model
+    def from_state(cls, a: dict[str, np.ndarray], meta: dict[str, Any]) -> InteractionModel:
+        def get(prefix: str) -> dict[str, np.ndarray]:
+            n = len(prefix) + 1
+            return {k[n:]: v for k, v in a.items() if k.startswith(prefix + "/")}
 
-        a, meta = load_model(path, MODEL_KIND)
-        try:
-            m = cls(**meta["params"])
-            m.labels_, m.markers_, m.facing_sign_ = meta["labels"], meta["markers"], float(meta["facing_sign"])
-            m._index_interactions()
-            m.G_ = PostureSpace.from_state({k[2:]: v for k, v in a.items() if k.startswith("G/")})
-            m.keys_ = KeyPoses(
-                a["keys/means"], a["keys/prec_chol"], a["keys/log_weights"], {int(k): v for k, v in meta["bic"].items()}
-            )
-            m.hmm_ = HMMSelector.from_state({"emission": a["hmm/emission"], "transmat": a["hmm/transmat"]})
-            if "phase_hmm/params" not in a:
-                raise ModelFileError(f"{path}: an interaction model from an older lfdkit (no phase HMM); fit it again")
-            m.phase_hmm_ = PhaseHMMSelector.from_state(
-                {k.split("/", 1)[1]: v for k, v in a.items() if k.startswith("phase_hmm/")}
-            )
-            m.euclid_ = EuclideanSelector().fit(a["euclid/Z"], a["euclid/labels"])
-            m.demos_, m.local_, m.seg_starts_, m.seg_w_, m.seg_corr_, m.demo_L_ = [], [], [], [], [], []
-            for i, lab in enumerate(m.labels_):
-                d = Demo(lab, a[f"demo{i}/observed"], a[f"demo{i}/controlled"], float(meta["fps"][i]))
-                L = PostureSpace.from_state(
-                    {k.split("/", 2)[2]: v for k, v in a.items() if k.startswith(f"demo{i}/L/")}
-                )
-                m.demos_.append(d)
-                m.local_.append(L)
-                m.demo_L_.append(L.transform(posture_features(d.observed, m.markers_, m._use)))
-                m.seg_starts_.append(a[f"demo{i}/starts"])
-                m.seg_w_.append(a[f"demo{i}/w"])
-                m.seg_corr_.append(a[f"demo{i}/corr"])
-        except (KeyError, TypeError, ValueError) as e:
-            raise ModelFileError(f"{path}: inconsistent InteractionModel file ({e})") from None
+        m = cls._from_params(meta)
+        m.labels_, m.markers_, m.facing_sign_ = meta["labels"], meta["markers"], float(meta["facing_sign"])
+        m._index_interactions()
+        m.G_ = PostureSpace.from_state(get("G"))
+        m.keys_ = KeyPoses(
+            a["keys/means"], a["keys/prec_chol"], a["keys/log_weights"], {int(k): v for k, v in meta["bic"].items()}
+        )
+        m.hmm_ = HMMSelector.from_state(get("hmm"))
+        if "phase_hmm/params" not in a:
+            raise ModelFileError("an interaction model from an older lfdkit (no phase HMM); fit it again")
+        m.phase_hmm_ = PhaseHMMSelector.from_state(get("phase_hmm"))
+        m.euclid_ = EuclideanSelector().fit(a["euclid/Z"], a["euclid/labels"])
+        m.demos_, m.local_, m.seg_starts_, m.seg_w_, m.seg_corr_, m.demo_L_ = [], [], [], [], [], []
+        for i, lab in enumerate(m.labels_):
+            d = Demo(lab, a[f"demo{i}/observed"], a[f"demo{i}/controlled"], float(meta["fps"][i]))
+            L = PostureSpace.from_state(get(f"demo{i}/L"))
+            m.demos_.append(d)
+            m.local_.append(L)
+            m.demo_L_.append(L.transform(posture_features(d.observed, m.markers_, m._use)))
+            m.seg_starts_.append(a[f"demo{i}/starts"])
+            m.seg_w_.append(a[f"demo{i}/w"])
+            m.seg_corr_.append(a[f"demo{i}/corr"])
         return m
 
 
@@ -421,22 +401,49 @@ class _RobotArm:
         local = np.array([-v[0], -v[1], v[2]])
         return self.sh_v + self.k * (self.Rr @ local)
 
+    def to_pair(self, ee: np.ndarray, controlled: np.ndarray) -> np.ndarray:
+        """Robot end-effector positions (T, 3) back in the pair frame, at the controlled agent's shoulder
+        (T, Nc, 3): the inverse of :meth:`target`, so the robot's hand can be drawn beside the human's."""
+        local = (np.atleast_2d(ee) - self.sh_v) @ self.Rr / self.k
+        return controlled[:, self.i_sh] + local * np.array([-1.0, -1.0, 1.0])
+
     def solve(self, target: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
         qpos = self.ik.solve({self.arm["end_effector"]: target}, dt)
         q = self.robot.joints_of(qpos)
         return q, self.ik.max_error({self.arm["end_effector"]: target})
 
 
-class Responder:
-    """Online responses: ``step(observed_pose)`` with the observed markers (No, 3) in the pair frame.
+@dataclass(frozen=True)
+class ResponseStep(Result):
+    """One :meth:`Responder.step`.
 
-    Returns a dict: ``label`` (the model's selector), ``phase_label`` (the phase HMM's; the paper's HMM's
-    for comparison: :meth:`paper_label`, outside the step's time budget),
-    ``baseline_label`` (Euclidean), ``posterior`` (P(interaction), the selector's, (n_interactions,)),
-    ``demo`` (the demonstration followed: the chosen interaction's most probable one), ``frame`` (its matched
-    frame), ``controlled`` (adapted controlled markers (Nc, 3)), ``energy_before``/``energy_after``,
-    and with a robot ``q`` (robot joints (n,)), ``ee_target`` (3,), ``ik_error_m``.
+    label : the chosen interaction (the model's selector); phase_label : the phase HMM's choice;
+        baseline_label : the Euclidean baseline's (the paper's HMM: :meth:`Responder.paper_label`)
+    posterior : (n_interactions,) the selector's P(interaction)
+    demo, frame : the demonstration followed (the chosen interaction's most probable one) and its matched frame
+    controlled : (Nc, 3) m, the controlled agent's markers adapted to the live pose (pair frame)
+    energy_before, energy_after : the interaction mesh's deformation energy before / after adaptation
+    q : (n,) rad robot joint command; ee_target : (3,) m its end-effector target (robot world frame);
+        ik_error_m : the IK's remaining position error (None without a robot)
     """
+
+    label: str
+    posterior: np.ndarray
+    phase_label: str
+    baseline_label: str
+    demo: int
+    frame: int
+    controlled: np.ndarray
+    energy_before: float
+    energy_after: float
+    q: np.ndarray | None = None
+    ee_target: np.ndarray | None = None
+    ik_error_m: float | None = None
+
+
+class Responder:
+    """Online responses: ``step(observed_pose)`` with the observed markers (No, 3) in the pair frame -> a
+    :class:`ResponseStep` (the robot's joint command with a robot)."""
 
     def __init__(
         self,
@@ -514,7 +521,7 @@ class Responder:
         m = self.model
         return m.hmm_.posterior(m.keys_.assign(m.G_.transform(np.array(self._feats))))
 
-    def step(self, observed_pose: np.ndarray) -> dict[str, Any]:
+    def step(self, observed_pose: np.ndarray) -> ResponseStep:
         m = self.model
         pose = np.asarray(observed_pose, float)
         if pose.ndim != 2 or pose.shape[1] != 3:
@@ -538,22 +545,42 @@ class Responder:
         X, e0, e1 = deform(
             demo.observed[t], demo.controlled[t], pose, edges, m.seg_w_[i][seg], weight_scale=m.weight_scale
         )
-        out = {
-            "label": m.interactions_[c],
-            "posterior": m.by_interaction(post_demo),
-            "phase_label": m.interactions_[c_phase],
-            "baseline_label": m.labels_[m.euclid_.select(z[0])],
-            "demo": i,
-            "frame": t,
-            "controlled": X,
-            "energy_before": e0,
-            "energy_after": e1,
-        }
+        q = tgt = err = None
         if self.arm is not None:
             tgt = self.arm.target(X)
             q, err = self.arm.solve(tgt, self.dt)
-            out.update(q=q, ee_target=tgt, ik_error_m=err)
-        return out
+        label, baseline = m.interactions_[c], m.labels_[m.euclid_.select(z[0])]
+        return ResponseStep(label, m.by_interaction(post_demo), m.interactions_[c_phase], baseline, i, t, X, e0, e1,
+                            q, tgt, err)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Replay(Result):
+    """A :class:`Responder` run over a recording (:func:`replay`), per frame (T rows).
+
+    labels, phase, paper, baseline : (T,) interaction indices into ``model.interactions_`` chosen by the
+        model's selector, the phase HMM, the paper's HMM and the Euclidean baseline
+    demos, frames : (T,) the demonstration followed and its matched frame
+    controlled : (T, Nc, 3) m adapted controlled markers (pair frame)
+    energy_before, energy_after : (T,) deformation energies; latency_ms : (T,) the step's wall time
+    q : (T, n) rad; ee, ee_target : (T, 3) m robot end effector and its target (robot world frame); ee_pair :
+        (T, 3) m the end effector mapped back into the pair frame (None without a robot)
+    """
+
+    labels: np.ndarray
+    phase: np.ndarray
+    paper: np.ndarray
+    baseline: np.ndarray
+    demos: np.ndarray
+    frames: np.ndarray
+    controlled: np.ndarray
+    energy_before: np.ndarray
+    energy_after: np.ndarray
+    latency_ms: np.ndarray
+    q: np.ndarray | None = None
+    ee_target: np.ndarray | None = None
+    ee: np.ndarray | None = None
+    ee_pair: np.ndarray | None = None
 
 
 def replay(
@@ -565,15 +592,8 @@ def replay(
     topology: str | None = None,
     fps: float = 30.0,
     velocity_weight: float = 1.0,
-) -> dict[str, Any]:
-    """Run a :class:`Responder` over an observed trajectory (T, No, 3) in the pair frame.
-
-    Returns per-frame arrays: ``labels`` (T,) interaction index (the model's selector), ``phase`` /
-    ``paper`` (T,) each HMM's, ``baseline`` (T,) Euclidean (indices into ``model.interactions_``), ``demos``
-    (T,) the demonstration followed, ``frames`` (T,) its matched frame,
-    ``controlled`` (T, Nc, 3), ``energy_before``/``energy_after`` (T,), ``latency_ms`` (T,), and with a
-    robot ``q`` (T, n), ``ee`` (T, 3) end effector, ``ee_target`` (T, 3).
-    """
+) -> Replay:
+    """Run a :class:`Responder` over an observed trajectory (T, No, 3) in the pair frame: a :class:`Replay`."""
     r = Responder(model, robot, side=side, topology=topology, fps=fps, velocity_weight=velocity_weight)
     T = len(observed)
     lab = {n: i for i, n in enumerate(model.interactions_)}
@@ -594,24 +614,25 @@ def replay(
             "ee_target",
         )
     }
-    for t in range(T):
+    for t in bar(range(T), desc="responding", unit="frame"):
         t0 = time.perf_counter()
         s = r.step(observed[t])
         out["latency_ms"].append((time.perf_counter() - t0) * 1e3)
-        out["labels"].append(lab[s["label"]])
-        out["baseline"].append(lab[s["baseline_label"]])
-        out["phase"].append(lab[s["phase_label"]])
+        out["labels"].append(lab[s.label])
+        out["baseline"].append(lab[s.baseline_label])
+        out["phase"].append(lab[s.phase_label])
         out["paper"].append(lab[r.paper_label()])  # after the timing: not part of the step
         for k in ("demos", "frames", "controlled", "energy_before", "energy_after"):
-            out[k].append(s[{"frames": "frame", "demos": "demo"}.get(k, k)])
+            out[k].append(getattr(s, {"frames": "frame", "demos": "demo"}.get(k, k)))
         if robot is not None:
-            out["q"].append(s["q"])
-            out["ee_target"].append(s["ee_target"])
+            out["q"].append(s.q)
+            out["ee_target"].append(s.ee_target)
     res = {k: np.array(v) for k, v in out.items() if v}
     if robot is not None:
         arm = robot.mapping["arms"][side]
         res["ee"] = robot.fk(res["q"], [arm["end_effector"]])[:, 0]
-    return res
+        res["ee_pair"] = r.arm.to_pair(res["ee"], res["controlled"])
+    return Replay(**res)
 
 
 def prepare_observed(
@@ -633,7 +654,7 @@ def prepare_observed(
     if partner is not None:
         observed, partner = _align_rates(observed, partner, fps)
     else:
-        observed = at_rate(observed, fps)
+        observed = _at_rate(observed, fps)
     if abs(speed - 1.0) > 1e-9:
         observed = resample(observed, observed.fps / speed).copy(fps=observed.fps)
         partner = None if partner is None else resample(partner, partner.fps / speed).copy(fps=partner.fps)

@@ -11,22 +11,52 @@ retargeted (:func:`robot_trajectory`). Without a robot the path runs over the 3-
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from lfdkit.base import Result
 from lfdkit.motion.motion import Motion
+from lfdkit.progress import bar
 from lfdkit.robots.robot import Robot
 from lfdkit.vision.detect import Detector, apply_offsets
 from lfdkit.vision.lift import BodyProportions, Floor, forearm_cost, lift, sample_candidates, smoothest_path
 from lfdkit.vision.render import TRACKED, focal_px
 from lfdkit.vision.suit import SuitModel
 
-__all__ = ["track", "lift_sequence", "candidate_commands", "robot_trajectory", "to_motion", "mpjpe", "truth_in_camera"]
+__all__ = ["TrackResult", "track", "lift_sequence", "candidate_commands", "robot_trajectory", "to_motion", "mpjpe", "truth_in_camera"]
 
 _NEED = ("neck", "l_hip", "r_hip")
 #: elbow bend (rad) below which the upper-arm roll is blended toward rest (see ``ArmAngles.solve``)
 ROLL_DAMPING = 0.4
+
+
+@dataclass(frozen=True)
+class TrackResult(Result):
+    """A tracked suit video (:func:`track`): T frames, J = :data:`TRACKED` joints.
+
+    poses3d : (T, J+1, 3) m, camera coordinates of the joints + pelvis along the smoothest path
+    best3d : (T, J+1, 3) m, each frame's best candidate alone (with a robot: the lowest prior cost within its limits)
+    poses2d : (T, J, 2) px, the smoothed map peaks (NaN out of view); missing : (T, J) joints out of view
+        (a stand-in in ``poses3d``); lost : frame indices without a body; candidates_per_frame; wall_s : s
+    arm_joints, arm_commands (T, A) rad along the path, best_arm_commands (T, A), commands_per_frame,
+        pruned_fraction, frames_beyond_limits : with a robot (see :func:`lift_sequence`), else None
+    """
+
+    poses3d: np.ndarray
+    best3d: np.ndarray
+    poses2d: np.ndarray
+    missing: np.ndarray
+    candidates_per_frame: float
+    lost: list[int]
+    wall_s: float
+    arm_joints: list[str] | None = None
+    arm_commands: np.ndarray | None = None
+    best_arm_commands: np.ndarray | None = None
+    commands_per_frame: float | None = None
+    pruned_fraction: float | None = None
+    frames_beyond_limits: int | None = None
 
 
 def track(
@@ -49,7 +79,7 @@ def track(
     level_ankles: float | None = 0.02,
     downsample: int = 2,
     seed: int = 0,
-) -> dict[str, Any]:
+) -> TrackResult:
     """Track a suit video: ``frames`` iterable of (H, W, 3) images.
 
     Per frame: part and joint maps -> ``candidates`` 2-D poses (the peaks + samples), moved by the suit's
@@ -94,7 +124,8 @@ def track(
     lost: list[int] = []
     t0 = time.perf_counter()
     idx = [TRACKED.index(n) for n in _NEED]
-    for t, frame in enumerate(frames):
+    n = len(frames) if hasattr(frames, "__len__") else None
+    for t, frame in enumerate(bar(frames, total=n, desc="tracking", unit="frame")):
         parts = det.part_maps(frame)
         maps = det.joint_maps(parts)
         c2 = sample_candidates(maps, TRACKED, candidates, rng)
@@ -110,8 +141,7 @@ def track(
     out = lift_sequence(samples, body, focal, (w / 2, h / 2), paths=paths, smooth=smooth, leg_depth=leg_depth,
                         forearm_prior=forearm_prior, perspective=perspective, robot=robot,
                         limit_tolerance=limit_tolerance, floor=floor, separate_arms=separate_arms, level_ankles=level_ankles)  # fmt: skip
-    out.update(lost=lost, wall_s=time.perf_counter() - t0)
-    return out
+    return TrackResult(**out, lost=lost, wall_s=time.perf_counter() - t0)
 
 
 def lift_sequence(

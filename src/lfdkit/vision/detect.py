@@ -4,6 +4,8 @@ frequency domain (FFT) as the paper; the lower-body joints from their colour pat
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from lfdkit.errors import DataError
@@ -35,7 +37,27 @@ PATCH_NEIGHBOURS = {
     "r_ankle": ("r_shin", "r_foot"),
 }
 
-__all__ = ["Detector", "ELBOW_LIMBS", "map_peak", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets"]
+__all__ = ["Detector", "JointMaps", "ELBOW_LIMBS", "map_peak", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets"]
+
+
+@dataclass(frozen=True)
+class JointMaps:
+    """One frame's joint maps (:meth:`Detector.joint_maps`); ``maps[joint]`` reads a joint's map.
+
+    maps : joint -> (H/k, W/k) probability map summing to 1 (all zeros where the joint is not visible)
+    scale : k, the maps' downsampling from the frame (map pixel (x, y) is frame pixel ((x + .5) k - .5, ...))
+    out_of_view : the joints judged past the frame's edge (their maps are not to be trusted)
+    """
+
+    maps: dict[str, np.ndarray]
+    scale: int = 1
+    out_of_view: tuple[str, ...] = ()
+
+    def __getitem__(self, joint: str) -> np.ndarray:
+        return self.maps[joint]
+
+    def __contains__(self, joint: object) -> bool:
+        return joint in self.maps
 
 
 class Detector:
@@ -137,9 +159,8 @@ class Detector:
         for j in ("l_shoulder", "r_shoulder"):
             out[j] = _normalised(out[j] * wgt, out[j])
 
-    def joint_maps(self, parts: np.ndarray) -> dict[str, np.ndarray]:
-        """Joint name -> probability map (H/k, W/k), summing to 1 (all zeros when the joint is not visible);
-        ``"_scale"`` -> the downsampling factor k."""
+    def joint_maps(self, parts: np.ndarray) -> JointMaps:
+        """The joint maps of one frame's part maps (:meth:`part_maps`): see :class:`JointMaps`."""
         B = np.empty_like(parts)
         B[1:] = self.blur(parts[1:])  # the background map is not needed: one FFT pair fewer
         out = {}
@@ -161,11 +182,10 @@ class Detector:
         out["head"] = _normalised(np.maximum(B[self.index["head"]], 0))
         if self.reach > 0 and torso is not None:
             self._within_reach(out, torso[1])
-        out["_scale"] = self.k
-        out["_out_of_view"] = self._out_of_view(B, out, torso[1]) if torso is not None else []
-        return out
+        gone = self._out_of_view(B, out, torso[1]) if torso is not None else []
+        return JointMaps(out, self.k, tuple(gone))
 
-    def bent_elbows(self, parts: np.ndarray, maps: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    def bent_elbows(self, parts: np.ndarray, maps: JointMaps) -> dict[str, np.ndarray]:
         """Elbow -> its position (2,) in full-resolution pixels, for each arm bent in the image: where the
         principal axes of the upper arm's and the forearm's pixels cross (``parts`` from :meth:`part_maps`,
         ``maps`` its :meth:`joint_maps`), fully from a bend of ``elbow_axes`` degrees, blended with the map
@@ -184,7 +204,7 @@ class Detector:
         s, k = torso[1], self.k
         out = {}
         for elbow, (upper, fore) in ELBOW_LIMBS.items():
-            if elbow in maps.get("_out_of_view", ()) or _peak(maps[elbow]) is None:
+            if elbow in maps.out_of_view or _peak(maps[elbow]) is None:
                 continue
             sh, el = _peak(maps[elbow.replace("elbow", "shoulder")]), np.array(map_peak(maps[elbow]))
             if sh is None:
@@ -315,11 +335,11 @@ def map_peak(m: np.ndarray) -> tuple[float, float]:
     return float(win.sum(0) @ np.arange(x0, x1)) / t, float(win.sum(1) @ np.arange(y0, y1)) / t
 
 
-def joint_positions(maps: dict[str, np.ndarray], names: list[str], min_mass: float = 1e-12) -> np.ndarray:
+def joint_positions(maps: JointMaps, names: list[str], min_mass: float = 1e-12) -> np.ndarray:
     """The peak of each joint map (:func:`map_peak`), (J, 2) full-resolution pixels (x right, y down); NaN
-    where the map is empty or the joint is out of view (``maps["_out_of_view"]``)."""
-    s = maps.get("_scale", 1)
-    gone = set(maps.get("_out_of_view", ()))
+    where the map is empty or the joint is out of view (``maps.out_of_view``)."""
+    s = maps.scale
+    gone = set(maps.out_of_view)
     out = np.full((len(names), 2), np.nan)
     for k, n in enumerate(names):
         m = maps[n]

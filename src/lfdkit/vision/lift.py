@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lfdkit.errors import InvalidArgument
-from lfdkit.vision.detect import map_peak
+from lfdkit.vision.detect import JointMaps, map_peak
 
 __all__ = [
     "BodyProportions",
@@ -137,12 +137,12 @@ class Floor:
         return self.camera_height_m + np.asarray(P, float) @ self.up
 
 
-def sample_candidates(maps: dict[str, np.ndarray], names: list[str], n: int, rng: np.random.Generator) -> np.ndarray:
+def sample_candidates(maps: JointMaps, names: list[str], n: int, rng: np.random.Generator) -> np.ndarray:
     """N 2-D poses (N, J, 2) full-resolution pixels: candidate 0 is every map's peak (to a fraction of a
     pixel: :func:`lfdkit.vision.detect.map_peak`), the rest sampled from the maps (with replacement, by
     inverting the cumulative sum). Joints with empty maps or out of view are NaN."""
-    sc = maps.get("_scale", 1)
-    gone = set(maps.get("_out_of_view", ()))
+    sc = maps.scale
+    gone = set(maps.out_of_view)
     out = np.full((n, len(names), 2), np.nan)
     for k, name in enumerate(names):
         if name in gone:  # past the frame's edge: not invented

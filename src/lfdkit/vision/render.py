@@ -11,6 +11,7 @@ import numpy as np
 
 from lfdkit.errors import DataError, LfdError
 from lfdkit.motion.motion import Motion
+from lfdkit.progress import bar
 from lfdkit.vision.suit import JOINTS, PARTS, PATCHES, SuitSpec
 
 __all__ = ["Camera", "SuitRenderer", "TRACKED"]
@@ -165,7 +166,7 @@ class SuitRenderer:
         out = np.empty((len(frames), h, w, 3), np.uint8)
         lab = np.empty((len(frames), h, w), np.int32) if labels else None
         try:
-            for k, t in enumerate(frames):
+            for k, t in enumerate(bar(frames, desc="suit video", unit="frame")):
                 self._pose(d, t)
                 r.update_scene(d, cam)
                 img = r.render().astype(float) / 255.0

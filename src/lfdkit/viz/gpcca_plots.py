@@ -22,7 +22,7 @@ def plot_certainty_maps(model, out: str | Path, test_latents: list[np.ndarray] |
     at the training mean.
     """
     comps = model.components_
-    fig, axes = plt.subplots(1, len(comps), figsize=(3.2 * len(comps), 3.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(comps), figsize=(3.6 * len(comps), 3.5), squeeze=False)
     for c, (comp, ax) in enumerate(zip(comps, axes[0], strict=True)):
         X = comp.model.X_
         shown = X[:, :2] if test_latents is None else np.vstack([X[:, :2], test_latents[c][:, :2]])
@@ -34,17 +34,19 @@ def plot_certainty_maps(model, out: str | Path, test_latents: list[np.ndarray] |
         G[:, 0], G[:, 1] = np.repeat(gx, grid), np.tile(gy, grid)
         var = comp.forward(G, 0)[1] + comp.forward(G, 1)[1]
         cert = (1.0 / var).reshape(grid, grid).T
-        ax.imshow(np.log(cert), origin="lower", extent=(gx[0], gx[-1], gy[0], gy[-1]), cmap="gray", aspect="auto")
+        im = ax.imshow(np.log10(cert), origin="lower", extent=(gx[0], gx[-1], gy[0], gy[-1]), cmap="gray", aspect="auto")
+        fig.colorbar(im, ax=ax, fraction=0.046, pad=0.03).set_label("log10 certainty", fontsize=7)
         ax.plot(X[:, 0], X[:, 1], "o", ms=4, mfc="none", mec="red", label="training")
         if test_latents is not None:
             T = test_latents[c]
             ax.plot(T[:, 0], T[:, 1], "-", color="tab:blue", lw=1)
             ax.plot(T[::10, 0], T[::10, 1], "D", ms=3, color="tab:blue", label="test")
         ax.set_title(comp.name, fontsize=9)
-        ax.set_xticks([])
-        ax.set_yticks([])
+        ax.set_xlabel("latent x1", fontsize=8)
+        ax.set_ylabel("latent x2", fontsize=8)
+        ax.tick_params(labelsize=7)
     axes[0][0].legend(fontsize=7, loc="lower left")
-    fig.suptitle("GPCCA latent spaces: log certainty 1/(sigma_Y^2 + sigma_Z^2), light = certain", fontsize=9)
+    fig.suptitle("GPCCA latent spaces: certainty 1/(sigma_Y^2 + sigma_Z^2), light = certain", fontsize=9)
     return save_figure(fig, out)
 
 

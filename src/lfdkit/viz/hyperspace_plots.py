@@ -37,8 +37,10 @@ def plot_latent_spaces(hs, out: str | Path, novel: dict[str, np.ndarray] | None 
     axes[0].set_title("actor latent space", fontsize=9)
     axes[1].set_title(f"{hs.robot_} latent space (RANSAC inliers {hs.map_.inlier_ratio:.0%})", fontsize=9)
     for ax in axes:
-        ax.set_xticks([])
-        ax.set_yticks([])
+        ax.set_xlabel("latent x1", fontsize=8)
+        ax.set_ylabel("latent x2", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.25)
     axes[0].legend(fontsize=7, loc="best")
     axes[1].legend(fontsize=7, loc="best")
     return save_figure(fig, out)

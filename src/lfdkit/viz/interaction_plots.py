@@ -34,6 +34,9 @@ def plot_posture_space(model, out: str | Path) -> Path:
         e = (V @ (2 * np.sqrt(np.maximum(w, 0))[:, None] * np.array([np.cos(t), np.sin(t)]))).T + mu[:2]
         ax.plot(e[:, 0], e[:, 1], "k-", lw=0.6, alpha=0.6)
     ax.set_title(f"global posture space ({model.G_.dim}-D, first 2 shown), {model.keys_.k} key poses", fontsize=9)
+    ax.set_xlabel("G1 (arm lengths)", fontsize=8)
+    ax.set_ylabel("G2 (arm lengths)", fontsize=8)
+    ax.grid(alpha=0.25)
     ax.legend(fontsize=7)
     return save_figure(fig, out)
 
@@ -68,7 +71,8 @@ def plot_meshes(model, out: str | Path, demo: int = 0, frame: int | None = None)
 
 def plot_hand_heights(res: dict, out: str | Path) -> Path:
     """Gesture-hand heights over time (Fig. 8): observed agent, real partner, the matched demonstration
-    frame's controlled hand, the adapted controlled hand, and the robot's end effector (robot frame)."""
+    frame's controlled hand, the adapted controlled hand, and the robot's end effector mapped back into
+    the pair frame (``replay["ee_pair"]``)."""
     rep, h, model = res["replay"], res["hand"], res["model"]
     demo_h = np.array([model.demos_[i].controlled[t, h, 2] for i, t in zip(rep["demos"], rep["frames"], strict=True)])
     fig, ax = plt.subplots(figsize=(7, 3.2))
@@ -77,6 +81,8 @@ def plot_hand_heights(res: dict, out: str | Path) -> Path:
         ax.plot(res["partner"][:, h, 2], label="partner (validation)", color="tab:blue")
     ax.plot(demo_h, label="demonstration (matched frame)", color="tab:red")
     ax.plot(rep["controlled"][:, h, 2], label="adapted", color="tab:green")
+    if "ee_pair" in rep:
+        ax.plot(rep["ee_pair"][:, 2], label="robot hand (mapped back)", color="k", lw=1, ls="--")
     ax.set_xlabel("frame")
     ax.set_ylabel("height in the pair frame (m)")
     ax.legend(fontsize=7)
@@ -84,27 +90,11 @@ def plot_hand_heights(res: dict, out: str | Path) -> Path:
 
 
 def render_pair_frames(observed: np.ndarray, controlled: np.ndarray, markers: list[str], size=(320, 240)) -> np.ndarray:
-    """RGB frames (T, H, W, 3) of both agents' markers and bones, observed blue, adapted controlled red."""
-    w, h = size
-    fig = plt.figure(figsize=(w / 80, h / 80), dpi=80)
-    ax = fig.add_subplot(projection="3d")
-    P = np.concatenate([observed, controlled], axis=1).reshape(-1, 3)
-    lo, hi = P.min(0), P.max(0)
+    """RGB frames (T, H, W, 3) of both agents in the pair frame seen from the side (x: towards the partner),
+    observed blue, adapted controlled red, captioned (:mod:`lfdkit.viz.frames`)."""
+    from lfdkit.viz.frames import Person, skeleton_frames
+
     idx = {n: i for i, n in enumerate(markers)}
-    frames = []
-    for t in range(len(observed)):
-        ax.cla()
-        for X, c in ((observed[t], "tab:blue"), (controlled[t], "tab:red")):
-            for a, b in _BONES:
-                if a in idx and b in idx:
-                    ax.plot(*X[[idx[a], idx[b]]].T, color=c, lw=2)
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_zlim(lo[2], hi[2])
-        ax.set_xticks([])
-        ax.set_yticks([])
-        ax.set_zticks([])
-        fig.canvas.draw()
-        frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
-    plt.close(fig)
-    return np.array(frames)
+    bones = [(idx[a], idx[b]) for a, b in _BONES if a in idx and b in idx]
+    people = [Person(observed, bones, (31, 119, 180)), Person(controlled, bones, (214, 39, 40))]
+    return skeleton_frames(people, size, azimuth=90.0, follow=False, text="observed (blue) | adapted partner (red)")

@@ -64,37 +64,23 @@ def plot_motion(motion: Motion, out: str | Path, *, n_keyframes: int = 5, title:
     return save_figure(fig, out)
 
 
-def render_skeleton_frames(motion: Motion, size: tuple[int, int] = (320, 240), fps: float | None = None) -> np.ndarray:
-    """RGB frames (T', H, W, 3) of the skeleton seen from the side, at ``fps`` (default: the motion's).
+def render_skeleton_frames(
+    motion: Motion,
+    size: tuple[int, int] = (320, 240),
+    fps: float | None = None,
+    *,
+    azimuth: float = 135.0,
+    text: str | None = "human",
+) -> np.ndarray:
+    """RGB frames (T', H, W, 3) of the skeleton at ``fps`` (default: the motion's), seen from ``azimuth``
+    (as the robot's replay), following the person, with the caption ``text``.
 
-    Used for side-by-side videos of the human demonstration and the robot.
+    Used for side-by-side videos of the human demonstration and the robot (:mod:`lfdkit.viz.frames`).
     """
-    from lfdkit.motion.ops import resample
+    from lfdkit.motion.ops import at_rate
+    from lfdkit.viz.frames import Person, skeleton_frames
 
-    m = resample(motion, fps) if fps and abs(fps - motion.fps) > 1e-9 else motion
-    w, h = size
-    fig = plt.figure(figsize=(w / 80, h / 80), dpi=80)
-    ax = fig.add_subplot(1, 1, 1, projection="3d")
-    P = m.positions
-    lo, hi = P.reshape(-1, 3).min(0), P.reshape(-1, 3).max(0)
-    mid, r = (lo + hi) / 2, max(0.6, float((hi - lo).max() / 2)) + 0.05
+    m = at_rate(motion, fps or None)
     par = m.parents
-    out = np.empty((m.n_frames, h, w, 3), dtype=np.uint8)
-    for t in range(m.n_frames):
-        ax.cla()
-        for j in range(1, len(par)):
-            if par[j] >= 0:
-                a, b = P[t, par[j]], P[t, j]
-                ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], color="tab:blue", lw=2)
-        if m.skeleton is None:
-            ax.scatter(P[t, :, 0], P[t, :, 1], P[t, :, 2], color="tab:blue", s=10)
-        ax.set_xlim(mid[0] - r, mid[0] + r)
-        ax.set_ylim(mid[1] - r, mid[1] + r)
-        ax.set_zlim(max(0.0, mid[2] - r), mid[2] + r)
-        ax.view_init(elev=10, azim=-45)
-        ax.set_axis_off()
-        fig.canvas.draw()
-        buf = np.asarray(fig.canvas.buffer_rgba())[..., :3]
-        out[t] = buf[:h, :w]
-    plt.close(fig)
-    return out
+    bones = [(int(par[j]), j) for j in range(1, len(par)) if par[j] >= 0] if m.skeleton is not None else []
+    return skeleton_frames([Person(m.positions, bones)], size, azimuth=azimuth, text=text)

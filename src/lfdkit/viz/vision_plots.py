@@ -86,7 +86,8 @@ def overlay_with_robot(frames: np.ndarray, poses2d: np.ndarray, names: list[str]
     """:func:`overlay_frames` with the robot performing ``traj`` beside it (facing the viewer, as the person
     faces the camera), (T, H, 2W, 3) uint8. ``traj`` has one row per tracked frame (``meta["lost_frames"]``
     are left out); during a lost frame the robot holds its last command."""
-    from lfdkit.robots.sim import render_trajectory, side_by_side
+    from lfdkit.robots.sim import render_trajectory
+    from lfdkit.viz.frames import captioned_side_by_side
 
     T, h, w = frames.shape[:3]
     lost = set(traj.meta.get("lost_frames", []))
@@ -100,4 +101,5 @@ def overlay_with_robot(frames: np.ndarray, poses2d: np.ndarray, names: list[str]
         fwd = R.reshape(3, 3) @ fwd
     azimuth = float(np.degrees(np.arctan2(fwd[1], fwd[0]))) + 180.0  # MuJoCo's camera looks along its azimuth
     robot_frames = render_trajectory(robot, traj, size=(w, h), azimuth=azimuth)
-    return side_by_side(overlay_frames(frames, poses2d, names), robot_frames[np.clip(row, 0, len(robot_frames) - 1)])
+    shown = robot_frames[np.clip(row, 0, len(robot_frames) - 1)]
+    return captioned_side_by_side([overlay_frames(frames, poses2d, names), shown], ["tracked 2-D joints", robot.name])

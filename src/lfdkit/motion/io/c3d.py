@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lfdkit.errors import FormatError, ParseError
+from lfdkit.errors import FormatError, ParseError, require
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.rotations import Y_UP_TO_Z_UP
 
@@ -23,11 +23,7 @@ _UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254, "inch": 0.0254}
 
 
 def _ezc3d():
-    try:
-        import ezc3d
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise FormatError("reading C3D needs the optional dependency ezc3d: pip install 'lfdkit[c3d]'") from None
-    return ezc3d
+    return require("ezc3d", "reading and writing C3D files")
 
 
 def load_c3d(path: str | Path, *, up: str = "z") -> Motion:
