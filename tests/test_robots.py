@@ -132,20 +132,21 @@ def test_arm_ik_start_picks_the_elbow_branch(kind):
     from the top (0.14-0.21 m short); an ``ik_start`` in the arm mapping puts it on one that tracks
     every kind."""
     r = load_robot("jaco")
-    assert r.mapping["arms"]["right"]["ik_start"] == [0.0, 2.9, 1.5, 0.0, 1.0, 0.0]  # JACO ships one
+    assert r.mapping.arms["right"].ik_start == (0.0, 2.9, 1.5, 0.0, 1.0, 0.0)  # JACO ships one
     assert retarget(synth(kind, 999), r, mode="arm").metrics["key_position_error_m"] < 0.01
     if kind == "reach_top":  # the reason for ik_start, measured: from the neutral pose
-        del r.mapping["arms"]["right"]["ik_start"]
-        assert retarget(synth(kind, 999), r, mode="arm").metrics["key_position_error_m"] > 0.05
+        mp = r.mapping.to_json()
+        del mp["arms"]["right"]["ik_start"]
+        r2 = load_robot("jaco", mp)
+        assert r2.mapping.arms["right"].ik_start is None
+        assert retarget(synth(kind, 999), r2, mode="arm").metrics["key_position_error_m"] > 0.05
 
 
-def test_bad_ik_start_is_a_model_file_error():
-    from lfdkit.errors import ModelFileError
-
-    r = load_robot("jaco")
-    r.mapping["arms"]["right"]["ik_start"] = [0.0, 2.0]
-    with pytest.raises(ModelFileError, match="ik_start"):
-        retarget(synth("wave", 0), r, mode="arm")
+def test_bad_ik_start_is_refused_when_the_robot_loads():
+    mp = load_robot("jaco").mapping.to_json()
+    mp["arms"]["right"]["ik_start"] = [0.0, 2.0]
+    with pytest.raises(InvalidArgument, match="arms.right.ik_start' must list one angle"):
+        load_robot("jaco", mp)
 
 
 def test_trajectory_round_trips(walk_nao, tmp_path):

@@ -45,6 +45,7 @@ def _robots(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
     from lfdkit.robots.sim import render_trajectory, write_video
+    from lfdkit.viz.frames import caption
 
     d = out / "robots"
     d.mkdir(parents=True, exist_ok=True)
@@ -66,9 +67,8 @@ def _robots(out: Path, seed: int) -> dict[str, Any]:
         )
         metrics[name] = res.metrics
         try:
-            write_video(
-                render_trajectory(robot, res.trajectory, size=(320, 240)), d / f"{name}.mp4", res.trajectory.fps
-            )
+            frames = caption(render_trajectory(robot, res.trajectory, size=(320, 240)), f"{robot_name}: {name}")
+            write_video(frames, d / f"{name}.mp4", res.trajectory.fps)
             videos.append(f"{name}.mp4")
         except LfdError as e:  # no offscreen GL here: trajectories and reports are still written
             metrics[name]["video"] = f"skipped: {e}"

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from lfdkit.errors import FormatError, InvalidArgument, MissingDependency, require
-from lfdkit.robots.mapping import load_mapping
+from lfdkit.robots.mapping import Mapping, load_mapping
 from lfdkit.robots.robot import Robot
 
 __all__ = ["load_robot", "list_robots", "BUILTIN_ROBOTS"]
@@ -170,22 +170,24 @@ def _urdf_without_meshes(path: Path, reason: str) -> mujoco.MjModel:
         os.unlink(tmp)
 
 
-def load_robot(name: str, mapping: str | Path | dict | None = None) -> Robot:
+def _user_mapping(mapping: str | Path | dict | Mapping) -> dict | Mapping:
+    """A mapping given as a file, a JSON-like dict (copied) or a :class:`Mapping`."""
+    if isinstance(mapping, Mapping):
+        return mapping
+    return dict(mapping) if isinstance(mapping, dict) else load_mapping(mapping)
+
+
+def load_robot(name: str, mapping: str | Path | dict | Mapping | None = None) -> Robot:
     """A built-in robot by name, or a user model path (``.xml``/``.urdf``) with ``mapping`` (JSON path or dict)."""
     if name in BUILTIN_ROBOTS:
-        mp = (
-            _builtin_mapping(name)
-            if mapping is None
-            else (mapping if isinstance(mapping, dict) else load_mapping(mapping))
-        )
+        mp = _builtin_mapping(name) if mapping is None else _user_mapping(mapping)
         src = "lfdkit" if name in ("nao", "hoap2") else "dm_control"
-        return Robot(_builtin_model(name), dict(mp), source=src)
+        return Robot(_builtin_model(name), mp, source=src)
     p = Path(name)
     if p.suffix.lower() in (".xml", ".urdf", ".mjcf") or p.exists():
         if mapping is None:
             raise InvalidArgument(f"user robot {p} needs a mapping: pass --mapping map.json (see docs/robots.md)")
-        mp = mapping if isinstance(mapping, dict) else load_mapping(mapping)
-        return Robot(_compile_user_model(p), dict(mp), source=str(p))
+        return Robot(_compile_user_model(p), _user_mapping(mapping), source=str(p))
     raise InvalidArgument(
         f"unknown robot {name!r}; built-in robots: {', '.join(BUILTIN_ROBOTS)} "
         "(or give a .xml/.urdf model file with --mapping)"

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from lfdkit.errors import InvalidArgument, ModelFileError
+from lfdkit.errors import InvalidArgument
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.ops import at_rate
 from lfdkit.progress import bar
@@ -28,7 +28,7 @@ from lfdkit.robots.mapping import HUMAN_FRAMES
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
-__all__ = ["retarget", "RetargetResult", "human_body_axes", "robot_axes"]
+__all__ = ["retarget", "RetargetResult", "ArmFrame", "human_body_axes", "robot_axes"]
 
 _LEG_CHAIN = ("hip", "knee", "ankle")
 _ARM_CHAIN = ("shoulder", "elbow", "wrist")
@@ -58,10 +58,47 @@ def human_body_axes(motion: Motion, a: str, b: str, up_from: str, up_to: str) ->
 
 def robot_axes(robot: Robot) -> np.ndarray:
     """(3, 3) rotation with columns the robot's forward, left, up directions in its model frame."""
-    f = np.asarray(robot.mapping.get("forward", [1, 0, 0]), float)
-    lft = np.asarray(robot.mapping.get("left", [0, 1, 0]), float)
+    f = np.asarray(robot.mapping.forward, float)
+    lft = np.asarray(robot.mapping.left, float)
     f, lft = f / np.linalg.norm(f), lft / np.linalg.norm(lft)
     return np.stack([f, lft, np.cross(f, lft)], axis=1)
+
+
+@dataclass(frozen=True)
+class ArmFrame:
+    """Where a human arm lands on a robot arm: shoulder-aligned and scaled by the reach ratio (paper 001's
+    kinesthetic pairing; also the interaction responder's robot hand).
+
+    axes : (3, 3) the robot's forward, left, up directions (columns) in the world, at its neutral pose
+    shoulder : (3,) m the robot's shoulder frame; virtual_shoulder : (3,) m where the human shoulder is put
+        (``shoulder_offset`` of the mapping, for fixed-base arms)
+    upper_arm : m shoulder -> elbow; scale : end-effector / human-hand distance ratio (the mapping's ``scale``
+        or the reach ratio: the robot's straightened reach over the human's)
+    """
+
+    axes: np.ndarray
+    shoulder: np.ndarray
+    virtual_shoulder: np.ndarray
+    upper_arm: float
+    scale: float
+
+    @classmethod
+    def of(cls, robot: Robot, arm, human_reach: float) -> ArmFrame:
+        """The frame of ``arm`` (:class:`~lfdkit.robots.mapping.ArmMapping`) for a human reach (m)."""
+        robot.forward(robot.neutral)
+        R = robot_axes(robot)
+        sh = robot.frame_pos(arm.shoulder)
+        upper = float(np.linalg.norm(robot.frame_pos(arm.elbow) - sh))
+        k = arm.scale if arm.scale is not None else (upper + _straight_forearm(robot, arm)) / max(human_reach, 1e-6)
+        return cls(R, sh, sh + R @ np.asarray(arm.shoulder_offset, float), upper, float(k))
+
+    def hand_target(self, rel: np.ndarray) -> np.ndarray:
+        """Human hand - shoulder (..., 3) m in the (forward, left, up) body frame -> world targets (..., 3)."""
+        return self.virtual_shoulder + (self.scale * np.asarray(rel, float)) @ self.axes.T
+
+    def hand_offset(self, target: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`hand_target`: world targets (..., 3) -> human-scale offsets (..., 3)."""
+        return (np.asarray(target, float) - self.virtual_shoulder) @ self.axes / self.scale
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -289,40 +326,29 @@ def _arm(
 
     X = arm_xyz(m, side)  # body frame: (fwd, left, up)
     sh_h, el_h, wr_h = X[:, :3], X[:, 3:6], X[:, 6:]
-    robot.forward(robot.neutral)
-    Rr = robot_axes(robot)
-    sh_r = robot.frame_pos(arm["shoulder"])
-    el0 = robot.frame_pos(arm["elbow"])
-    # the robot's reach: shoulder -> elbow -> end effector with the arm straightened
-    upper_r = np.linalg.norm(el0 - sh_r)
-    reach_r = upper_r + _straight_forearm(robot, arm)
-    upper_h = float(np.median(np.linalg.norm(el_h - sh_h, axis=1)))
-    reach_h = upper_h + float(np.median(np.linalg.norm(wr_h - el_h, axis=1)))
-    k = float(arm.get("scale", reach_r / reach_h))
+    reach_h = float(np.median(np.linalg.norm(el_h - sh_h, axis=1)) + np.median(np.linalg.norm(wr_h - el_h, axis=1)))
     # a fixed-base arm may put the human shoulder at a virtual point above its own (mapping "shoulder_offset",
     # metres in the robot's fwd/left/up axes) so the hanging-arm workspace lands in front of it
-    sh_v = sh_r + Rr @ np.asarray(arm.get("shoulder_offset", [0.0, 0.0, 0.0]), float)
-    ee_t = sh_v + (k * (wr_h - sh_h)) @ Rr.T
-    el_t = sh_r + (upper_r * _unit(el_h - sh_h)) @ Rr.T
+    af = ArmFrame.of(robot, arm, reach_h)
+    k, sh_r, Rr = af.scale, af.shoulder, af.axes
+    ee_t = af.hand_target(wr_h - sh_h)
+    el_t = sh_r + (af.upper_arm * _unit(el_h - sh_h)) @ Rr.T
     # fixed-base arms cannot reach below their mounting surface: clamp targets to the workspace
-    zmin = robot.mapping.get("workspace_min_z")
+    zmin = robot.mapping.workspace_min_z
     clamped = 0
     if zmin is not None:
         low = ee_t[:, 2] < zmin
         clamped = int(low.sum())
         ee_t[low, 2] = zmin
         el_t[:, 2] = np.maximum(el_t[:, 2], zmin)
-    tasks = [IKTask(arm["end_effector"], 1.0, 0.0), IKTask(arm["elbow"], float(arm.get("elbow_cost", 0.1)), 0.0)]
+    tasks = [IKTask(arm.end_effector, 1.0, 0.0), IKTask(arm.elbow, arm.elbow_cost, 0.0)]
     ik = IKSolver(robot, tasks, joints=arm["joints"], iterations=iterations, posture_cost=1e-3, velocity_limits=vlim)
     # warm-started IK stays on the elbow branch it starts on: an "ik_start" in the arm mapping (its joint
     # angles) picks the branch for the whole motion (JACO from its folded neutral pose cannot reach from
     # the top, 0.14-0.21 m short; from [0, 2.9, 1.5, 0, 1, 0] every procedural kind tracks within 1 cm)
     q0 = robot.neutral.copy()
-    if "ik_start" in arm:
-        start = np.asarray(arm["ik_start"], float)
-        if start.shape != (len(arm["joints"]),):
-            raise ModelFileError(f"robot {robot.name!r}: arm 'ik_start' needs {len(arm['joints'])} joint angles")
-        q0[[robot.joints.index(j) for j in arm["joints"]]] = start
+    if arm.ik_start is not None:  # one angle per arm joint: checked when the mapping was validated
+        q0[[robot.joints.index(j) for j in arm.joints]] = np.asarray(arm.ik_start, float)
     ik.reset(robot.qpos(q0))
     T = m.n_frames
     Q = np.empty((T, robot.n_joints))
@@ -341,7 +367,7 @@ def _arm(
         Q, robot.joints, m.fps, robot.name, BP, BQ, {"arm_scale": k, "arm": side, "targets_clamped": clamped}
     )
     tracked = {arm["end_effector"]: ee_t}
-    if float(arm.get("elbow_cost", 0.1)) > 0:
+    if arm.elbow_cost > 0:
         tracked[arm["elbow"]] = el_t
     return traj, tracked
 
@@ -355,7 +381,7 @@ def _posture_costs(robot: Robot, default: float) -> np.ndarray:
     cost = np.full(robot.model.nv, default)
     if robot.floating:
         cost[:6] = 0.0  # the base follows the pelvis task
-    for j, c in robot.mapping.get("posture_cost", {}).items():
+    for j, c in robot.mapping.posture_cost.items():
         cost[robot._dadr[robot.joints.index(j)]] = float(c)
     return cost
 

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from lfdkit.errors import DataError, InvalidArgument
-from lfdkit.robots.mapping import validate_mapping
+from lfdkit.robots.mapping import Mapping, validate_mapping
 
 __all__ = ["Robot"]
 
@@ -26,14 +26,14 @@ class Robot:
     ----------
     name : str
     model : mujoco.MjModel
-    mapping : dict, the validated mapping (``lfdkit.robots.mapping``)
+    mapping : :class:`~lfdkit.robots.mapping.Mapping`, the validated mapping
     joints : list of str, the actuatable (hinge/slide) joints in model order
     lower, upper : arrays, shape (n,), position limits (radians/metres; +-inf when unlimited)
     velocity_limits : array, shape (n,), rad/s
     floating : bool, whether the model has a free-joint base
     """
 
-    def __init__(self, model: mujoco.MjModel, mapping: dict[str, Any], source: str) -> None:
+    def __init__(self, model: mujoco.MjModel, mapping: dict[str, Any] | Mapping, source: str) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         self.source = source

@@ -193,7 +193,7 @@ class GPCCA(Model):
         self.fps_ = data.fps
         self.lower_, self.upper_ = robot.lower.copy(), robot.upper.copy()
         self.velocity_limits_ = robot.velocity_limits.copy()
-        self.coupled_ = [tuple(c) for c in robot.mapping.get("coupled", [])]
+        self.coupled_ = [tuple(c) for c in robot.mapping.coupled]
         self.robot_fill_ = data.robot.mean(0)  # joints no group predicts keep their mean
         self.human_var_ = data.human.var(0)
         self.robot_var_ = data.robot.var(0)

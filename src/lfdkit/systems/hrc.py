@@ -181,7 +181,7 @@ def build_scene(
     pts = np.array([_site_path(bare, robot, robot.neutral[None], f)[0] for f in chain])
     sc_len = float(np.clip(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum() / 0.75, 0.25, 1.0))
     up = np.array([0.0, 0.0, 1.0])
-    left = np.asarray(robot.mapping.get("left", [0, 1, 0]), float)
+    left = np.asarray(robot.mapping.left, float)
     opening = dict(opening or {})
     comps: dict[str, dict[str, Any]] = {}
     for scen, (action, kind) in SCENARIOS.items():

@@ -367,9 +367,9 @@ class _RobotArm:
 
     def __init__(self, robot, model: InteractionModel, side: str = "right") -> None:
         from lfdkit.robots.ik import IKSolver, IKTask
-        from lfdkit.robots.retarget import _straight_forearm, robot_axes
+        from lfdkit.robots.retarget import ArmFrame
 
-        arm = robot.mapping.get("arms", {}).get(side)
+        arm = robot.mapping.arms.get(side)
         if arm is None:
             raise InvalidArgument(f"robot {robot.name!r} has no {side} arm in its mapping")
         self.robot, self.arm = robot, arm
@@ -381,12 +381,7 @@ class _RobotArm:
             np.median(np.linalg.norm(C[:, self.i_el] - C[:, self.i_sh], axis=1))
             + np.median(np.linalg.norm(C[:, self.i_ha] - C[:, self.i_el], axis=1))
         )
-        robot.forward(robot.neutral)
-        self.Rr = robot_axes(robot)
-        sh_r = robot.frame_pos(arm["shoulder"])
-        reach_r = float(np.linalg.norm(robot.frame_pos(arm["elbow"]) - sh_r)) + _straight_forearm(robot, arm)
-        self.k = float(arm.get("scale", reach_r / max(reach_h, 1e-6)))
-        self.sh_v = sh_r + self.Rr @ np.asarray(arm.get("shoulder_offset", [0.0, 0.0, 0.0]), float)
+        self.frame = ArmFrame.of(robot, arm, reach_h)
         self.ik = IKSolver(
             robot, [IKTask(arm["end_effector"], 1.0, 0.0)], joints=arm["joints"], iterations=2, posture_cost=1e-3
         )
@@ -398,19 +393,18 @@ class _RobotArm:
         The robot stands where the controlled agent stands, facing the observed agent (-x of the pair
         frame): pair (x, y, z) -> robot (forward, left, up) = (-x, -y, z), scaled by the reach ratio."""
         v = controlled[self.i_ha] - controlled[self.i_sh]
-        local = np.array([-v[0], -v[1], v[2]])
-        return self.sh_v + self.k * (self.Rr @ local)
+        f = self.frame
+        return f.virtual_shoulder + f.scale * (f.axes @ np.array([-v[0], -v[1], v[2]]))
 
     def to_pair(self, ee: np.ndarray, controlled: np.ndarray) -> np.ndarray:
         """Robot end-effector positions (T, 3) back in the pair frame, at the controlled agent's shoulder
         (T, Nc, 3): the inverse of :meth:`target`, so the robot's hand can be drawn beside the human's."""
-        local = (np.atleast_2d(ee) - self.sh_v) @ self.Rr / self.k
-        return controlled[:, self.i_sh] + local * np.array([-1.0, -1.0, 1.0])
+        return controlled[:, self.i_sh] + self.frame.hand_offset(np.atleast_2d(ee)) * np.array([-1.0, -1.0, 1.0])
 
     def solve(self, target: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
-        qpos = self.ik.solve({self.arm["end_effector"]: target}, dt)
+        qpos = self.ik.solve({self.arm.end_effector: target}, dt)
         q = self.robot.joints_of(qpos)
-        return q, self.ik.max_error({self.arm["end_effector"]: target})
+        return q, self.ik.max_error({self.arm.end_effector: target})
 
 
 @dataclass(frozen=True)

@@ -92,7 +92,7 @@ def overlay_with_robot(frames: np.ndarray, poses2d: np.ndarray, names: list[str]
     T, h, w = frames.shape[:3]
     lost = set(traj.meta.get("lost_frames", []))
     row = np.cumsum([t not in lost for t in range(T)]) - 1  # the trajectory row shown at each video frame
-    fwd = np.asarray(robot.mapping.get("forward", [1, 0, 0]), float)
+    fwd = np.asarray(robot.mapping.forward, float)
     if traj.base_quat is not None:  # the base turned as the person's pelvis: face the robot's first heading
         import mujoco
 
