@@ -15,13 +15,34 @@ CMU = SHARED / "data" / "cmu"
 INTERACTION = SHARED / "data" / "interaction" / "buetepage_hri" / "data4"
 
 
+def commit() -> str | None:
+    """The git commit of the code measured (with ``+dirty`` when the tree has uncommitted changes)."""
+    import subprocess
+
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                               capture_output=True, text=True, check=True)  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return sha.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+
+
 def machine() -> dict[str, Any]:
-    return {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()}
+    """The machine, the library versions and the BLAS threads a figure was measured with."""
+    from lfdkit.report import environment
+
+    env = environment()
+    return {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform(),
+            "threads": env["threads"], "versions": env["versions"]}  # fmt: skip
 
 
 def emit(result: dict[str, Any], out: str | None = None) -> None:
+    """Print the result as JSON (and write it to ``out``), with the commit, library versions and machine."""
     from lfdkit.report import to_jsonable
 
+    result = {**result, "commit": commit()}
+    result.setdefault("machine", machine())
     text = json.dumps(to_jsonable(result), indent=2)
     print(text)
     if out:

@@ -21,11 +21,11 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--out")
     a = ap.parse_args()
-    from lfdkit.balance import stabilize
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
+    from lfdkit.systems.balance import stabilize
 
     out = {
         "benchmark": "balance",

@@ -43,12 +43,15 @@ def _step(q: np.ndarray) -> float:
 def _true_arm_commands(cam: np.ndarray, robot) -> np.ndarray:
     """The robot's arm angles (T, 8) for the true 3-D poses: the same closed form and joint limits, the
     smoothest path over their angle sets (the reference for ``arm_angle_error_rad``)."""
-    from lfdkit.systems.monocular import _arm_limits, _arms, candidate_commands
+    from lfdkit.robots.arm_commands import arm_limits as _arm_limits
+    from lfdkit.robots.arm_commands import arm_solvers as _arms
+    from lfdkit.robots.arm_commands import candidate_commands
     from lfdkit.vision.lift import smoothest_path
+    from lfdkit.vision.render import TRACKED
 
     arms = _arms(robot)
     lo, hi = _arm_limits(arms)
-    cmd, valid, _ = candidate_commands(cam, arms, robot)
+    cmd, valid, _ = candidate_commands(cam, arms, robot, names=TRACKED + ["pelvis"])
     nodes = [np.clip(c[v] if v.any() else c, lo, hi) for c, v in zip(cmd, valid, strict=True)]
     choice, _ = smoothest_path(nodes, 10)
     return np.array([n[i] for n, i in zip(nodes, choice, strict=True)])

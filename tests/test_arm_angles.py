@@ -61,12 +61,13 @@ def _pose(forearm: np.ndarray) -> np.ndarray:
 def test_candidates_beyond_the_joint_limits_are_pruned():
     """A forearm bent forward (toward the camera) is a HOAP-2 elbow flexion; bent backward it would need
     the elbow to bend the wrong way: no angle set of that candidate is within the limits."""
-    from lfdkit.systems.monocular import _arms, candidate_commands
+    from lfdkit.robots.arm_commands import arm_solvers as _arms
+    from lfdkit.robots.arm_commands import candidate_commands
 
     robot = load_robot("hoap2")
     arms = _arms(robot)
     C = np.stack([_pose(np.array([0.0, -0.5, 1.0])), _pose(np.array([0.0, -0.5, -1.0]))])
-    cmd, valid, excess = candidate_commands(C, arms, robot, tol=0.05)
+    cmd, valid, excess = candidate_commands(C, arms, robot, tol=0.05, names=TRACKED + ["pelvis"])
     assert cmd.shape == (2, 16, 8) and valid.shape == excess.shape == (2, 16)
     assert valid[0].any() and not valid[1].any() and excess[1].min() > 0.5
     q = cmd[0][valid[0]][0]
@@ -115,14 +116,16 @@ def test_track_with_a_robot_gives_smooth_commands_within_limits():
 
 def _random_path_step(frames, suit, robot) -> float:
     """The summed command step of a random choice among each frame's in-limit angle sets (mean of 20)."""
-    from lfdkit.systems.monocular import _arms, candidate_commands, track
+    from lfdkit.robots.arm_commands import arm_solvers as _arms
+    from lfdkit.robots.arm_commands import candidate_commands
+    from lfdkit.systems.monocular import track
     from lfdkit.vision.lift import BodyProportions, lift
     from lfdkit.vision.render import focal_px
 
     arms, rng = _arms(robot), np.random.default_rng(0)
     sets = []
     for p in track(frames, suit)["poses2d"]:
-        cmd, valid, _ = candidate_commands(lift(p, TRACKED, BodyProportions(), focal_px(45.0, 120), (80, 60)), arms, robot)
+        cmd, valid, _ = candidate_commands(lift(p, TRACKED, BodyProportions(), focal_px(45.0, 120), (80, 60)), arms, robot, names=TRACKED + ["pelvis"])
         sets.append(cmd[valid])
     steps = [np.linalg.norm(np.diff([s[rng.integers(len(s))] for s in sets], axis=0), axis=1).sum() for _ in range(20)]
     return float(np.mean(steps))

@@ -7,13 +7,13 @@ import json
 import numpy as np
 import pytest
 
-from lfdkit.balance import ActionSpace, ForwardModel, StateReader, stabilize
-from lfdkit.balance.pdb import rollout
+from lfdkit.balance import ActionSpace, ForwardModel, StateReader
 from lfdkit.balance.sensing import support_margin
 from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.motion.synth import synth
 from lfdkit.robots import JointTrajectory, load_robot
 from lfdkit.robots.retarget import retarget
+from lfdkit.systems.balance import rollout, stabilize
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +82,8 @@ def test_known_falling_motion_becomes_stable(hoap2_lift):
     res = stabilize(robot, traj, seed=0)
     m = res.metrics
     assert m["naive_fell"] and not m["fell"]
-    assert m["tracking_rmse_deg"] < 8.0 and m["trials"] == 25 and m["stable_trials"] >= 1
+    # 5 bootstrap + 20 constrained trials, then extra ones until one stays up (this motion needs them)
+    assert m["tracking_rmse_deg"] < 8.0 and 25 <= m["trials"] <= 50 and m["stable_trials"] >= 1
     assert robot.limit_violations(res.trajectory.positions) == 0
     # the result replays upright in physics on its own
     again = rollout(robot, res.trajectory, StateReader(robot, ActionSpace(4).fit(traj.positions)))
@@ -114,7 +115,8 @@ def test_bad_input(hoap2_lift, tmp_path):
 
     traj.save(tmp_path / "t.npz")
     rc = main(["balance", str(tmp_path / "t.npz"), "--robot", "hoap2", "--bootstrap", "2", "--trials", "2",
-               "--out", str(tmp_path / "s.npz"), "--report", str(tmp_path / "r.json"), "--quiet"])  # fmt: skip
+               "--extra-trials", "0", "--out", str(tmp_path / "s.npz"), "--report", str(tmp_path / "r.json"),
+               "--quiet"])  # fmt: skip
     m = json.loads((tmp_path / "r.json").read_text())["metrics"]
     assert rc == (1 if m["fell"] else 0) and m["naive_fell"] and m["trials"] == 4
     assert {

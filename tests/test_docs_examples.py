@@ -1,9 +1,10 @@
 """Every command and Python example in README.md and docs/*.md runs as written.
 
-Each document's ``bash`` and ``python`` blocks run in order in one fresh folder that holds the shared
-CMU files they name (symlinked by their bare names: ``35_01.amc``, ``35.asf``, ``141_16.bvh``, ...), with
-``../shared`` pointing at the shared data. A block fails the test when any of its commands exits non-zero.
-Lines that are not run, and why, are listed in ``NOT_RUN``.
+Each section of a document (its ``## `` heading) is one test: its ``bash`` and ``python`` blocks run in
+order in one fresh folder that holds the shared CMU files they name (symlinked by their bare names:
+``35_01.amc``, ``35.asf``, ``141_16.bvh``, ...), with ``../shared`` pointing at the shared data. A block
+fails the test when any of its commands exits non-zero. Lines that are not run, and why, are listed in
+``NOT_RUN``.
 """
 
 from __future__ import annotations
@@ -34,9 +35,19 @@ CMU_FILES = ["asfamc/35/35_01.amc", "asfamc/35/35_02.amc", "asfamc/35/35_05.amc"
              "bvh/141_16.bvh", "bvh/16_11.bvh"]  # fmt: skip
 
 
-def blocks(doc: Path) -> list[tuple[str, str]]:
+def blocks(text: str) -> list[tuple[str, str]]:
     """(language, code) of each fenced bash/python block, in order."""
-    return [(m.group(1), m.group(2)) for m in re.finditer(r"```(bash|python)\n(.*?)```", doc.read_text(), re.S)]
+    return [(m.group(1), m.group(2)) for m in re.finditer(r"```(bash|python)\n(.*?)```", text, re.S)]
+
+
+def sections(doc: Path) -> list[tuple[str, list[tuple[str, str]]]]:
+    """(heading, blocks) of each ``## `` section that has examples (the text before the first: "top")."""
+    parts = re.split(r"^## (.+)$", doc.read_text(), flags=re.M)
+    named = [("top", parts[0])] + list(zip(parts[1::2], parts[2::2], strict=True))
+    return [(h.strip(), b) for h, t in named if (b := blocks(t))]
+
+
+UNITS = [(d, h, b) for d in DOCS for h, b in sections(d)]
 
 
 def runnable(code: str) -> str:
@@ -57,14 +68,14 @@ def _prepare(work: Path) -> None:
         (work / Path(rel).name).symlink_to(CMU / rel)
 
 
-def _run(lang: str, code: str, work: Path, doc: Path, k: int) -> None:
+def _run(lang: str, code: str, work: Path, doc: str, k: int) -> None:
     code = code.replace("../shared", str(SHARED))
     if lang == "bash":
         cmd = ["bash", "-euo", "pipefail", "-c", runnable(code)]
     else:
         cmd = [sys.executable, "-c", code]
     r = subprocess.run(cmd, cwd=work, env=_env(), capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, f"{doc.name} block {k} ({lang}) failed:\n{code}\n--- stderr ---\n{r.stderr[-3000:]}"
+    assert r.returncode == 0, f"{doc} block {k} ({lang}) failed:\n{code}\n--- stderr ---\n{r.stderr[-3000:]}"
 
 
 def test_not_run_lines_are_only_the_listed_ones():
@@ -73,13 +84,17 @@ def test_not_run_lines_are_only_the_listed_ones():
     assert runnable(code) == "lfdkit motion info x.amc    --json"
 
 
-@pytest.mark.parametrize("doc", DOCS, ids=[d.name for d in DOCS])
-def test_examples_run(doc: Path, tmp_path: Path):
+def test_every_document_with_examples_is_covered():
+    """Each document's examples are found (a renamed fence or heading cannot drop them silently)."""
+    assert {d.name for d, _, _ in UNITS} >= {"README.md", "gpcca.md", "hyperspace.md", "interaction.md",
+                                            "balance.md", "vision.md", "robots.md", "latent.md"}  # fmt: skip
+    assert sum(len(b) for d, _, b in UNITS if d.name == "README.md") >= 11
+
+
+@pytest.mark.parametrize("doc, heading, found", UNITS, ids=[f"{d.name}::{h}" for d, h, _ in UNITS])
+def test_examples_run(doc: Path, heading: str, found: list[tuple[str, str]], tmp_path: Path):
     if not CMU.exists():
         pytest.skip(f"real data not present at {CMU} (the examples use the shared recordings)")
-    found = blocks(doc)
-    if not found:
-        pytest.skip(f"{doc.name} has no bash or python examples")
     _prepare(tmp_path)
     for k, (lang, code) in enumerate(found):
-        _run(lang, code, tmp_path, doc, k)
+        _run(lang, code, tmp_path, f"{doc.name} ({heading})", k)

@@ -43,6 +43,7 @@ def _robots(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.errors import LfdError
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
+    from lfdkit.robots.feasibility import make_feasible
     from lfdkit.robots.retarget import retarget
     from lfdkit.robots.sim import render_trajectory, write_video
     from lfdkit.viz.frames import caption
@@ -58,24 +59,27 @@ def _robots(out: Path, seed: int) -> dict[str, Any]:
     for name, (motion, robot_name, mode) in runs.items():
         robot = load_robot(robot_name)
         res = retarget(motion, robot, mode=mode)
-        res.trajectory.save(d / f"{name}.npz")
+        traj, feas = make_feasible(res.trajectory, robot)  # JACO is slow: the push is re-timed for it
+        traj.save(d / f"{name}.npz")
         write_report(
             d / f"{name}.json",
             "retarget",
             {"motion": f"synth:{motion.source['synth']['kind']}", "robot": robot_name, "mode": mode},
-            res.metrics,
+            {**res.metrics, **feas.metrics()},
         )
-        metrics[name] = res.metrics
+        metrics[name] = {**res.metrics, **feas.metrics()}
         try:
-            frames = caption(render_trajectory(robot, res.trajectory, size=(320, 240)), f"{robot_name}: {name}")
-            write_video(frames, d / f"{name}.mp4", res.trajectory.fps)
+            frames = caption(render_trajectory(robot, traj, size=(320, 240)), f"{robot_name}: {name}")
+            write_video(frames, d / f"{name}.mp4", traj.fps)
             videos.append(f"{name}.mp4")
         except LfdError as e:  # no offscreen GL here: trajectories and reports are still written
             metrics[name]["video"] = f"skipped: {e}"
-    w = metrics["walk_nao"]
+    w, p = metrics["walk_nao"], metrics["push_forward_jaco"]
     return {
         "summary": f"walk -> nao: {w['frames']} frames, key error {w['key_position_error_m']:.3f} m, "
-        f"{w['joint_limit_violations']} limit violations; push -> jaco; videos: {', '.join(videos) or 'none'}",
+        f"{w['joint_limit_violations']} limit violations; push -> jaco re-timed {p['time_scale']:.1f}x slower for "
+        f"its velocity limits (uniformly it would need {p['required_time_scale']:.1f}x), "
+        f"{p['velocity_limit_violations']} violations; videos: {', '.join(videos) or 'none'}",
         "metrics": metrics,
     }
 
@@ -85,6 +89,7 @@ def _gpcca(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.motion.ops import trim
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
+    from lfdkit.robots.feasibility import make_feasible
     from lfdkit.systems.gpcca import GPCCA, evaluate, paired_data
     from lfdkit.viz.gpcca_plots import plot_certainty_maps
 
@@ -95,6 +100,8 @@ def _gpcca(out: Path, seed: int) -> dict[str, Any]:
     model = GPCCA("decomposed").fit(paired_data(walk, robot, fps=30.0, start=30, frames=37), robot)
     model.save(d / "model.npz")
     traj, metrics, extra = evaluate(model, trim(walk, 96), robot)
+    traj, feas = make_feasible(traj, robot)
+    metrics.update(feas.metrics())
     traj.save(d / "imitation.npz")
     plot_certainty_maps(model, d / "latent.png", extra["inference"].latent)
     write_report(d / "report.json", "gpcca", {"motion": "synth:walk", "robot": "nao", "model": "decomposed"}, metrics)
@@ -140,6 +147,7 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     answer another pair's hand-over raised by 20 cm with NAO's arm."""
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
+    from lfdkit.robots.feasibility import make_feasible
     from lfdkit.systems.interaction import InteractionModel, demo_from_pair, evaluate_run
     from lfdkit.viz.interaction_plots import plot_hand_heights, plot_meshes, plot_posture_space
 
@@ -150,8 +158,11 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     )
     model.save(d / "model.npz")
     obs, par = synth("handover", seed + 5, offset=[0.0, 0.0, 0.2])
-    res = evaluate_run(model, obs, load_robot("nao"), partner=par)
-    res["trajectory"].save(d / "response_nao.npz")
+    nao = load_robot("nao")
+    res = evaluate_run(model, obs, nao, partner=par)
+    traj, feas = make_feasible(res["trajectory"], nao)
+    res["metrics"].update(feas.metrics())
+    traj.save(d / "response_nao.npz")
     plot_posture_space(model, d / "posture_space.png")
     plot_meshes(model, d / "meshes.png")
     plot_hand_heights(res, d / "hand_heights.png")
@@ -167,12 +178,13 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
 def _balance(out: Path, seed: int) -> dict[str, Any]:
     """Paper 002, III: a procedural one-leg balance retargeted to HOAP-2 falls when replayed open loop;
     PDB constrained exploration (5 + 20 physics trials) makes it stable."""
-    from lfdkit.balance import stabilize
     from lfdkit.errors import LfdError
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
+    from lfdkit.robots.feasibility import make_feasible
     from lfdkit.robots.retarget import retarget
     from lfdkit.robots.sim import render_trajectory, write_video
+    from lfdkit.systems.balance import stabilize
     from lfdkit.viz.frames import captioned_side_by_side
 
     d = out / "balance"
@@ -180,8 +192,9 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
     robot = load_robot("hoap2")
     traj = retarget(synth("one_leg_balance", seed + 1), robot, mode="full", fps=30.0).trajectory
     traj.save(d / "input_hoap2.npz")
-    res = stabilize(robot, traj, seed=seed)
-    res.trajectory.save(d / "stable_hoap2.npz")
+    res = stabilize(robot, traj, seed=seed)  # its candidates are within the limits by construction
+    stable, feas = make_feasible(res.trajectory, robot)
+    stable.save(d / "stable_hoap2.npz")
     try:
         frames = captioned_side_by_side(
             [render_trajectory(robot, qpos=res.naive_qpos), render_trajectory(robot, qpos=res.stable_qpos)],
@@ -190,7 +203,7 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
         write_video(frames, d / "naive_vs_stable.mp4", traj.fps)
     except LfdError:  # no offscreen rendering here
         pass
-    m = res.metrics
+    m = {**res.metrics, **feas.metrics()}
     write_report(d / "report.json", "balance", {"robot": "hoap2", "motion": "synth:one_leg_balance"}, m)
     return {
         "summary": f"HOAP-2 one-leg balance: naive replay {'fell' if m['naive_fell'] else 'stood'}, after "
@@ -206,6 +219,7 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.motion.ops import resample, trim
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
+    from lfdkit.robots.feasibility import make_feasible
     from lfdkit.robots.sim import write_video
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitRenderer, calibrate
@@ -228,14 +242,15 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     res = track(frames, suit, fovy=r.camera.fovy, robot=robot, seed=seed)
     cam = truth_in_camera(truth)
     traj = robot_trajectory(res, robot, 30.0)
-    traj.save(d / "hoap2.npz")
+    written, feas = make_feasible(traj, robot)
+    written.save(d / "hoap2.npz")
     write_video(overlay_with_robot(frames, res["poses2d"], TRACKED, robot, traj), d / "overlay.mp4", 30.0)
     metrics = {
         "frames": len(frames),
         "fps": len(frames) / res["wall_s"],
         "mpjpe_m": mpjpe(res["poses3d"], cam),
-        "joint_limit_violations": robot.limit_violations(traj.positions),
         "commands_per_frame": res["commands_per_frame"],
+        **feas.metrics(),
     }
     write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2"}, metrics)
     return {

@@ -1,4 +1,4 @@
-"""Shared metrics: joint RMSE, variance-weighted SSE (paper 000, Eq. 14), latency percentiles."""
+"""Shared metrics: joint RMSE, variance-weighted SSE (paper 000, Eq. 14), latency percentiles, MPJPE."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["joint_rmse_deg", "weighted_sse", "latency_ms"]
+__all__ = ["joint_rmse_deg", "weighted_sse", "latency_ms", "mpjpe"]
 
 
 def joint_rmse_deg(Q: np.ndarray, Q_ref: np.ndarray) -> float:
@@ -38,3 +38,12 @@ def latency_ms(
             i += 1
     ts *= 1e3
     return {"p50": float(np.percentile(ts, 50)), "p99": float(np.percentile(ts, 99)), "mean": float(ts.mean())}
+
+
+def mpjpe(poses3d: np.ndarray, truth3d_cam: np.ndarray) -> float:
+    """Mean per-joint position error (m) of poses (T, J, 3) against the truth (T, J, 3), after aligning the
+    pelvis (the last joint), over the tracked (finite) entries."""
+    a = poses3d - poses3d[:, -1:]
+    b = truth3d_cam - truth3d_cam[:, -1:]
+    e = np.linalg.norm(a - b, axis=2)
+    return float(np.nanmean(e))

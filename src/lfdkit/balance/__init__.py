@@ -1,8 +1,9 @@
-"""Dynamically balanced humanoid motion (paper 002, section III): PCA action space, sensor-based state,
-GP sensorimotor forward model and constrained exploration in MuJoCo physics."""
+"""Layers of dynamically balanced humanoid motion (paper 002, section III): the PCA action space, the
+sensor-based state and the GP sensorimotor forward model. The exploration that uses them is the system
+:mod:`lfdkit.systems.balance` (``stabilize``)."""
 
 from lfdkit.balance.action_space import ActionSpace
-from lfdkit.balance.pdb import BalanceResult, ForwardModel, stabilize
+from lfdkit.balance.forward_model import ForwardModel
 from lfdkit.balance.sensing import StateReader
 
-__all__ = ["ActionSpace", "StateReader", "ForwardModel", "BalanceResult", "stabilize"]
+__all__ = ["ActionSpace", "StateReader", "ForwardModel"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from lfdkit.cli.common import add_feasibility_arg, feasible
 from lfdkit.progress import log
 
 
@@ -16,6 +17,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mapping")
     p.add_argument("--bootstrap", type=int, default=5, help="bootstrap trials")
     p.add_argument("--trials", type=int, default=20, help="constrained exploration trials")
+    p.add_argument("--extra-trials", type=int, default=25,
+                   help="when nothing stayed up after the trials, up to this many more until one does (0: the paper's fixed schedule)")  # fmt: skip
     p.add_argument("--dims", type=int, default=4, help="latent action dimensions d")
     p.add_argument("--sigma-h", type=float, default=0.1, help="demonstration noise (rad per action coordinate)")
     p.add_argument("--margin", type=float, default=0.005, help="CoP margin inside the support polygon the exploration asks for (m; a probabilistic constraint: "
@@ -24,13 +27,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True)
     p.add_argument("--video", help="naive replay | stabilised replay, side by side (.mp4/.gif)")
     p.add_argument("--report")
+    add_feasibility_arg(p)
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from lfdkit.balance import stabilize
     from lfdkit.report import write_report
     from lfdkit.robots import JointTrajectory, load_robot
+    from lfdkit.systems.balance import stabilize
 
     robot = load_robot(args.robot, args.mapping)
     traj = JointTrajectory.load(args.trajectory)
@@ -43,8 +47,10 @@ def _run(args: argparse.Namespace) -> int:
         sigma_h=args.sigma_h,
         margin=args.margin,
         seed=args.seed,
+        extra_trials=args.extra_trials,
     )
-    res.trajectory.save(args.out)
+    traj_out, feas = feasible(res.trajectory, robot, args)  # within the limits by construction: a check
+    traj_out.save(args.out)
     if args.video:
         from lfdkit.robots.sim import render_trajectory, write_video
         from lfdkit.viz.frames import captioned_side_by_side
@@ -55,7 +61,7 @@ def _run(args: argparse.Namespace) -> int:
         )
         write_video(frames, args.video, traj.fps)
     inputs = {"trajectory": args.trajectory, "robot": robot.name, "bootstrap": args.bootstrap, "trials": args.trials}
-    write_report(args.report, "balance", inputs, {**res.metrics, "trial_log": res.trials})
+    write_report(args.report, "balance", inputs, {**res.metrics, **feas, "trial_log": res.trials})
     m = res.metrics
     state = "FELL" if m["fell"] else "stable"
     log.info(

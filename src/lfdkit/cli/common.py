@@ -50,3 +50,27 @@ def size_arg(v: str) -> tuple[int, int]:
     if not (16 <= w <= 4096 and 16 <= h <= 4096):
         raise InvalidArgument(f"size {w}x{h} out of range (16..4096 per side)")
     return w, h
+
+
+def add_feasibility_arg(p: argparse.ArgumentParser) -> None:
+    """``--on-infeasible``: what a command does with a trajectory beyond the robot's limits."""
+    p.add_argument("--on-infeasible", choices=("scale", "clamp", "error"), default="scale",
+                   help="a trajectory beyond the robot's velocity/acceleration limits: re-time it just enough (scale, "
+                   "default), follow it within the limits at its timing (clamp), or refuse it (error, exit 2)")  # fmt: skip
+
+
+def feasible(traj, robot, args: argparse.Namespace):
+    """The trajectory to write under ``args.on_infeasible`` and the report's feasibility metrics."""
+    from lfdkit.robots.feasibility import make_feasible
+
+    out, rep = make_feasible(traj, robot, getattr(args, "on_infeasible", "scale"))
+    return out, rep.metrics()
+
+
+def stretch_frames(frames, n: int):
+    """Video frames (T, H, W, 3) shown over ``n`` frames (a re-timed robot beside the human at its pace)."""
+    import numpy as np
+
+    if len(frames) == n or len(frames) == 0:
+        return frames
+    return frames[np.clip(np.round(np.linspace(0, len(frames) - 1, n)).astype(int), 0, len(frames) - 1)]

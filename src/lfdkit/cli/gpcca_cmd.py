@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from lfdkit.cli.common import scale_arg
+from lfdkit.cli.common import add_feasibility_arg, feasible, scale_arg, stretch_frames
 from lfdkit.errors import InvalidArgument
 from lfdkit.progress import log
 
@@ -47,6 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--gain", type=float, default=0.8, help="control loop: fraction of the way to the target per frame")
     q.add_argument("--gate", type=float, default=2.0, help="hold a segment below this x its prior certainty")
     q.add_argument("--report")
+    add_feasibility_arg(q)
     q.set_defaults(func=_imitate)
 
 
@@ -113,6 +114,8 @@ def _imitate(args: argparse.Namespace) -> int:
         raise InvalidArgument(f"--gate must be >= 0, got {args.gate}")
     ctl = ImitationController(model, gain=args.gain, gate=args.gate)
     traj, metrics, extra = evaluate(model, motion, robot, controller=ctl)
+    traj, feas = feasible(traj, robot, args)
+    metrics.update(feas)
     traj.save(args.out)
     if args.plot:
         from lfdkit.viz.gpcca_plots import plot_certainty_maps
@@ -123,8 +126,9 @@ def _imitate(args: argparse.Namespace) -> int:
         from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.motion_plot import render_skeleton_frames
 
-        frames = captioned_side_by_side([render_skeleton_frames(motion, (320, 240), fps=traj.fps),
-                                         render_trajectory(robot, traj)], [None, f"{robot.name} (GPCCA imitation)"])  # fmt: skip
+        robot_frames = render_trajectory(robot, traj)
+        human = stretch_frames(render_skeleton_frames(motion, (320, 240), fps=traj.fps), len(robot_frames))
+        frames = captioned_side_by_side([human, robot_frames], [None, f"{robot.name} (GPCCA imitation)"])
         write_video(frames, args.video, traj.fps)
     write_report(args.report, "gpcca", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics)
     log.info(

@@ -48,11 +48,18 @@ def _run(args: argparse.Namespace) -> int:
     )
     if args.video and frames is not None:
         write_video(frames, args.video, 30.0)
+    metrics = res.metrics()
+    if res.action:  # the commanded joint path: followed within the arm's limits (hs.action_joints)
+        from lfdkit.robots import JointTrajectory
+        from lfdkit.robots.feasibility import make_feasible
+
+        path = JointTrajectory(hs.action_joints(res.action, robot), robot.joints, 30.0, robot.name)
+        metrics.update(make_feasible(path, robot, "error")[1].metrics())
     write_report(
         args.report,
         "hrc",
         {"model": args.model, "scenario": args.scenario, "seed": args.seed, "robot": robot.name},
-        res.metrics(),
+        metrics,
     )
     state = "closed" if res.success else "NOT closed"
     when = f" after {res.time_to_close_s:.2f} s" if res.time_to_close_s is not None else ""

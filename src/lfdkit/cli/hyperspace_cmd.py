@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from lfdkit.cli.common import scale_arg
+from lfdkit.cli.common import add_feasibility_arg, feasible, scale_arg, stretch_frames
 from lfdkit.progress import log
 
 
@@ -51,6 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--video", help="human skeleton | robot, side by side (.mp4/.gif)")
     q.add_argument("--plot", help="both latent spaces with the repertoire and this action (PNG, paper Fig. 5/6)")
     q.add_argument("--report")
+    add_feasibility_arg(q)
     q.set_defaults(func=_imitate)
 
 
@@ -118,6 +119,7 @@ def _imitate(args: argparse.Namespace) -> int:
     err = hs.errors(out, robot, act.ee_target, act.robot)
     q = hs.full_joints(out["joints"], robot)
     traj = JointTrajectory(q, robot.joints, 30.0, robot.name, meta={"system": "hyperspace", "source": args.motion})
+    traj, feas = feasible(traj, robot, args)
     traj.save(args.out)
     if args.plot:
         from lfdkit.viz.hyperspace_plots import plot_latent_spaces
@@ -128,14 +130,14 @@ def _imitate(args: argparse.Namespace) -> int:
         from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.motion_plot import render_skeleton_frames
 
-        human = render_skeleton_frames(motion, fps=30.0)
-        panels = [human, render_trajectory(robot, traj)]
+        robot_frames = render_trajectory(robot, traj)
+        panels = [stretch_frames(render_skeleton_frames(motion, fps=30.0), len(robot_frames)), robot_frames]
         write_video(captioned_side_by_side(panels, [None, f"{robot.name} (hyperspace)"]), args.video, 30.0)
     metrics = {
         "frames": traj.n_frames,
         **err,
         "ransac_inlier_ratio": hs.map_.inlier_ratio,
-        "joint_limit_violations": robot.limit_violations(q),
+        **feas,
     }
     write_report(args.report, "hyperspace", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics)
     log.info(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from lfdkit.cli.common import add_feasibility_arg, feasible, stretch_frames
 from lfdkit.progress import log
 
 PROCEDURAL = ("handover", "handshake", "high_five")
@@ -58,6 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--video", help="markers (observed, adapted controlled) | robot, side by side")
     q.add_argument("--plot", help="hand heights: observed, partner, demonstration, adapted, robot (Fig. 8)")
     q.add_argument("--report")
+    add_feasibility_arg(q)
     q.set_defaults(func=_run)
 
 
@@ -142,7 +144,9 @@ def _run(args: argparse.Namespace) -> int:
         side=args.side,
         topology=args.topology,
     )
-    res["trajectory"].save(args.out)
+    traj, feas = feasible(res["trajectory"], robot, args)
+    res["metrics"].update(feas)
+    traj.save(args.out)
     if args.plot:
         from lfdkit.viz.interaction_plots import plot_hand_heights
 
@@ -152,9 +156,10 @@ def _run(args: argparse.Namespace) -> int:
         from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.interaction_plots import render_pair_frames
 
-        frames = captioned_side_by_side([render_pair_frames(res["observed"], res["replay"]["controlled"], model.markers_),
-                                         render_trajectory(robot, res["trajectory"])], [None, f"{robot.name} response"])  # fmt: skip
-        write_video(frames, args.video, res["trajectory"].fps)
+        robot_frames = render_trajectory(robot, traj)
+        pair = stretch_frames(render_pair_frames(res["observed"], res["replay"]["controlled"], model.markers_), len(robot_frames))
+        frames = captioned_side_by_side([pair, robot_frames], [None, f"{robot.name} response"])
+        write_video(frames, args.video, traj.fps)
     m = res["metrics"]
     inputs = {"model": args.model, "observed": args.observed, "partner": args.partner, "robot": robot.name,
               "offset": args.offset, "speed": args.speed}  # fmt: skip

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lfdkit.cli.common import print_json, scale_arg, size_arg
+from lfdkit.cli.common import add_feasibility_arg, feasible, print_json, scale_arg, size_arg, stretch_frames
 from lfdkit.progress import log
 
 
@@ -38,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ray-address", help="Ray cluster address (default: a local Ray instance)")
     p.add_argument("--video", help="MP4 of the retargeted motion (one motion), the human skeleton beside the robot")
     p.add_argument("--report", help="JSON report")
+    add_feasibility_arg(p)
     p.set_defaults(func=_retarget)
 
     p = sub.add_parser("replay", help="play a trajectory on its robot (kinematic or physics) into a video")
@@ -104,6 +105,7 @@ def _retarget(args: argparse.Namespace) -> int:
             side=args.side,
             fps=args.fps,
             mapping=args.mapping,
+            on_infeasible=args.on_infeasible,
         )
         ok = [r for r in res if r["ok"]]
         print(f"{'clip':<40}{'frames':>7}{'fps':>9}{'viol':>6}{'key_err_m':>11}  status")
@@ -130,15 +132,16 @@ def _retarget(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot, args.mapping)
     motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
     res = retarget(motion, robot, mode=args.mode, side=args.side, fps=args.fps)
+    traj, feas = feasible(res.trajectory, robot, args)
     if args.out:
-        res.trajectory.save(args.out)
+        traj.save(args.out)
     if args.video:
         from lfdkit.robots.sim import render_trajectory, write_video
         from lfdkit.viz.frames import captioned_side_by_side
         from lfdkit.viz.motion_plot import render_skeleton_frames
 
-        robot_frames = render_trajectory(robot, res.trajectory)
-        human = render_skeleton_frames(motion, (320, 240), fps=res.trajectory.fps)
+        robot_frames = render_trajectory(robot, traj)
+        human = stretch_frames(render_skeleton_frames(motion, (320, 240), fps=traj.fps), len(robot_frames))
         panels = captioned_side_by_side([human, robot_frames], [None, f"{robot.name} (retargeted)"])
         write_video(panels, args.video, res.trajectory.fps)
     write_report(
@@ -150,13 +153,16 @@ def _retarget(args: argparse.Namespace) -> int:
             "mode": res.trajectory.meta["mode"],
             "side": args.side,
             "fps": args.fps,
+            "on_infeasible": args.on_infeasible,
         },
-        res.metrics,
+        {**res.metrics, **feas},
     )
-    m = res.metrics
+    m = {**res.metrics, **feas}
     log.info(
         f"retargeted {m['frames']} frames to {robot.name} at {m['fps']} frames/s: key error {m['key_position_error_m']:.4f} m, "
-        f"{m['joint_limit_violations']} limit violations" + (f"; wrote {args.out}" if args.out else "")
+        f"{m['joint_limit_violations']} limit violations"
+        + (f", re-timed {m['time_scale']:.2f}x slower for the velocity limits" if m["time_scale"] > 1.0001 else "")
+        + (f"; wrote {args.out}" if args.out else "")
     )
     return 0
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from lfdkit.cli.common import add_feasibility_arg, feasible
 from lfdkit.progress import log
 
 
@@ -82,11 +83,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--elbow-peaks", action="store_true", help="elbows at their joint-map peaks, also where the arm is bent"
     )
     q.add_argument("--joint-arm-path", action="store_true", help="one smoothest path over both arms (the paper's)")
+    q.add_argument("--paper", action="store_true",
+                   help="the paper's tracker: --elbow-peaks --joint-arm-path --no-level-ankles (TrackerConfig.paper())")  # fmt: skip
     q.add_argument("--downsample", type=int, default=2, metavar="K",
                    help="part and joint maps at 1/K of the video's resolution (1: full: more exact on lossless frames, ~5x slower)")  # fmt: skip
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it, the robot beside it (.mp4)")
     q.add_argument("--report")
+    add_feasibility_arg(q)
     q.set_defaults(func=_imitate)
 
 
@@ -217,6 +221,23 @@ def _smoothness(q) -> float:
     return float(np.abs(np.diff(q, axis=0)).mean()) if len(q) > 1 else 0.0
 
 
+def _tracker_config(args: argparse.Namespace):
+    from lfdkit.systems.monocular import TrackerConfig
+
+    cfg = TrackerConfig.paper() if args.paper else TrackerConfig()
+    changes = dict(candidates=args.candidates, paths=args.paths, smooth=args.smooth, seed=args.seed,
+                   limit_tolerance=args.limit_tolerance, downsample=args.downsample)  # fmt: skip
+    if args.no_level_ankles:
+        changes["level_ankles"] = None
+    elif not args.paper:
+        changes["level_ankles"] = args.level_ankles
+    if args.elbow_peaks:
+        changes["elbow_axes"] = None
+    if args.joint_arm_path:
+        changes["separate_arms"] = False
+    return cfg.with_(**changes)
+
+
 def _imitate(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -239,14 +260,11 @@ def _imitate(args: argparse.Namespace) -> int:
     floor = None
     if args.camera_height is not None:
         floor = Floor.from_camera(args.camera_height, args.camera_pitch, ankle_height_m=args.ankle_height)
-    res = track(frames, suit, body=body, fovy=fovy, candidates=args.candidates, paths=args.paths, smooth=args.smooth,
-                robot=robot, limit_tolerance=args.limit_tolerance, floor=floor, seed=args.seed,
-                level_ankles=None if args.no_level_ankles else args.level_ankles,
-                elbow_axes=None if args.elbow_peaks else 60.0, separate_arms=not args.joint_arm_path,
-                downsample=args.downsample)  # fmt: skip
+    res = track(frames, suit, config=_tracker_config(args), body=body, fovy=fovy, robot=robot, floor=floor)
     traj = robot_trajectory(res, robot, 30.0)
     traj.meta.update(system="monocular", lost_frames=res["lost"])
-    traj.save(args.out)
+    written, feas = feasible(traj, robot, args)
+    written.save(args.out)
     if args.overlay:
         from lfdkit.robots.sim import write_video
         from lfdkit.viz.vision_plots import overlay_with_robot
@@ -263,7 +281,7 @@ def _imitate(args: argparse.Namespace) -> int:
         "frames_beyond_limits": res["frames_beyond_limits"],  # no set within them: the nearest, clipped
         "joints_out_of_view": int(res["missing"].sum()),  # joint-frames past the frame's edge (stand-ins)
         "frames_with_joints_out_of_view": int(res["missing"].any(axis=1).sum()),
-        "joint_limit_violations": robot.limit_violations(q),
+        **feas,
         "smoothness": _smoothness(q),
         "smoothness_best_candidate": _smoothness(robot_trajectory(res, robot, 30.0, which="best").positions),
     }

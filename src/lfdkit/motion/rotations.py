@@ -58,8 +58,9 @@ def euler_to_matrix(order: str, angles: np.ndarray) -> np.ndarray:
     array, shape (T, 3, 3): ``R_last @ ... @ R_first``
     """
     angles = np.asarray(angles, dtype=float)
-    T = angles.shape[0]
-    R = np.broadcast_to(np.eye(3), (T, 3, 3)).copy()
-    for n, ax in enumerate(order):
-        R = axis_rotation(ax, angles[:, n]) @ R
+    if not order:
+        return np.broadcast_to(np.eye(3), (angles.shape[0], 3, 3)).copy()
+    R = axis_rotation(order[0], angles[:, 0])  # the first rotation alone: the product with I is I's exactly
+    for n in range(1, len(order)):
+        R = axis_rotation(order[n], angles[:, n]) @ R
     return R

@@ -43,19 +43,23 @@ def retarget_clip(
     side: str = "right",
     fps: float = 30.0,
     mapping: str | None = None,
+    on_infeasible: str = "scale",
 ) -> dict[str, Any]:
-    """Retarget one file and write ``<out_dir>/<stem>.npz``; never raises (errors are returned)."""
+    """Retarget one file and write ``<out_dir>/<stem>.npz`` (made feasible with the ``on_infeasible`` policy,
+    :mod:`lfdkit.robots.feasibility`); never raises (errors are returned)."""
     from lfdkit.motion.io import load_motion
     from lfdkit.robots.catalog import load_robot
+    from lfdkit.robots.feasibility import make_feasible
     from lfdkit.robots.retarget import retarget
 
     t = time.perf_counter()
     try:
         r = load_robot(robot, mapping)
         res = retarget(load_motion(path), r, mode=mode, side=side, fps=fps)
+        traj, feas = make_feasible(res.trajectory, r, on_infeasible)
         out = Path(out_dir) / (Path(path).stem + ".npz")
-        res.trajectory.save(out)
-        return {"clip": str(path), "ok": True, "out": str(out), **res.metrics}
+        traj.save(out)
+        return {"clip": str(path), "ok": True, "out": str(out), **res.metrics, **feas.metrics()}
     except LfdError as e:
         return {"clip": str(path), "ok": False, "error": " ".join(str(e).split()), "wall_s": time.perf_counter() - t}
     except Exception as e:  # one broken clip must not stop the batch

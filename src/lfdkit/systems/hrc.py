@@ -27,6 +27,7 @@ import numpy as np
 
 from lfdkit.errors import InvalidArgument
 from lfdkit.progress import bar
+from lfdkit.robots import scenes
 from lfdkit.robots.robot import Robot
 
 __all__ = ["SCENARIOS", "Scene", "TaskResult", "build_scene", "run_task", "run_scenario"]
@@ -37,7 +38,7 @@ SCENARIOS: dict[str, tuple[str, str]] = {
     "closet": ("reach_side", "hinge_vertical"),
     "cabinet": ("reach_top", "hinge_horizontal"),
 }
-PUSHER_RADIUS = 0.025  # m
+PUSHER_RADIUS = scenes.PUSHER_RADIUS  # m
 _TOL = {
     "slide": 0.015,  # m at JACO size (scaled with the furniture)
     "hinge_vertical": np.deg2rad(5.0),
@@ -45,7 +46,6 @@ _TOL = {
 }
 # magnetic catches: within this distance of closed a small force pulls the compartment shut
 _CATCH = {"slide": (0.015, 5.0), "hinge_vertical": (np.deg2rad(10.0), 0.5), "hinge_horizontal": (np.deg2rad(10.0), 0.5)}
-_FURNITURE = {"contype": 2, "conaffinity": 0}  # collides with the pusher only (not the robot, not each other)
 
 
 @dataclass
@@ -102,35 +102,6 @@ def contact_frame(ee_path: np.ndarray, up: np.ndarray, axis_hint: np.ndarray) ->
     return {"e": e, "u": u, "a": a, "v": np.cross(a, u), "index": np.array(k)}
 
 
-def _robot_spec(robot: Robot) -> mujoco.MjSpec:
-    from lfdkit.robots.catalog import _SPECS, _models_dir
-
-    if robot.source in ("lfdkit", "dm_control") and robot.name in _SPECS:
-        return _SPECS[robot.name]()
-    if robot.source == "lfdkit":
-        return mujoco.MjSpec.from_file(str(_models_dir() / f"{robot.name}.xml"))
-    return mujoco.MjSpec.from_file(robot.source)
-
-
-def _quat_from_axes(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> list[float]:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.column_stack([x, y, z]).ravel())
-    return q.tolist()
-
-
-def _site_path(model: mujoco.MjModel, robot: Robot, q: np.ndarray, site: str) -> np.ndarray:
-    """(T, n) robot joints -> (T, 3) world positions of ``site`` in a scene model (kinematics only)."""
-    d = mujoco.MjData(model)
-    qadr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in robot.joints]
-    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
-    out = np.empty((len(q), 3))
-    for t, qt in enumerate(q):
-        d.qpos[qadr] = qt
-        mujoco.mj_kinematics(model, d)
-        out[t] = d.site_xpos[sid]
-    return out
-
-
 def build_scene(
     robot: Robot,
     joint_paths: dict[str, np.ndarray],
@@ -148,126 +119,34 @@ def build_scene(
     missing = [a for a, _ in SCENARIOS.values() if a not in joint_paths]
     if missing:
         raise InvalidArgument(f"the repertoire lacks the action(s) {', '.join(missing)} the HRC scenarios need")
-    spec = _robot_spec(robot)
-    spec.option.timestep = min(spec.option.timestep, 0.002)
-    if robot.floating:  # the arm works; the body stands still (paper: posture control as in [28])
-        for j in list(spec.joints):
-            if j.type == mujoco.mjtJoint.mjJNT_FREE:
-                spec.delete(j)
-    for b in spec.bodies:  # the robot's controller compensates gravity (as JACO's and NAO's do)
-        b.gravcomp = 1.0
-    for g in spec.geoms:  # the robot is mounted; it touches the world through the pusher only
-        if g.name != "floor":
-            g.contype, g.conaffinity = 0, 0
+    spec = scenes.mounted_arm_spec(robot)
     arm = robot.mapping["arms"].get("right") or next(iter(robot.mapping["arms"].values()))
-    ee = spec.site(arm["end_effector"])
-    if ee is None:
-        raise InvalidArgument(f"robot {robot.name!r}: end-effector site {arm['end_effector']!r} not in the model")
-    # the pusher: a sphere at the end-effector site, the only robot geometry the furniture feels
-    ee.parent.add_geom(
-        name="pusher",
-        type=mujoco.mjtGeom.mjGEOM_SPHERE,
-        size=[PUSHER_RADIUS, 0, 0],
-        pos=list(ee.pos),
-        contype=0,
-        conaffinity=2,
-        mass=0.0,
-        density=0.0,
-        rgba=[0.9, 0.6, 0.1, 1],
-    )
+    scenes.add_pusher(spec, arm["end_effector"], PUSHER_RADIUS, robot.name)
     bare = spec.compile()  # the robot as mounted in the scene: where do its actions go?
     # furniture sized to the arm (JACO's 0.75 m reach -> 1): NAO's 0.25 m arm gets a doll's-house cabinet
     chain = [arm[k] for k in ("shoulder", "elbow", "wrist", "end_effector")]
-    pts = np.array([_site_path(bare, robot, robot.neutral[None], f)[0] for f in chain])
+    pts = np.array([scenes.site_path(bare, robot.joints, robot.neutral[None], f)[0] for f in chain])
     sc_len = float(np.clip(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum() / 0.75, 0.25, 1.0))
     up = np.array([0.0, 0.0, 1.0])
     left = np.asarray(robot.mapping.left, float)
     opening = dict(opening or {})
     comps: dict[str, dict[str, Any]] = {}
     for scen, (action, kind) in SCENARIOS.items():
-        path = _site_path(bare, robot, joint_paths[action], arm["end_effector"])
+        path = scenes.site_path(bare, robot.joints, joint_paths[action], arm["end_effector"])
         f = contact_frame(path, up, up if kind == "hinge_vertical" else left)
         u, a, v = f["u"], f["a"], f["v"]
         # closed face 1.5 cm short of where the pusher's front gets to (the push presses it shut), jittered
         face = f["e"] + u * (PUSHER_RADIUS - 0.015 + rng.uniform(-0.004, 0.004))
         face = face + (v * rng.uniform(-0.02, 0.02) + a * rng.uniform(-0.02, 0.02)) * sc_len
-        quat = _quat_from_axes(u, v, a)  # body x = push direction, y = v, z = hinge axis
-        rgba = {"slide": [0.55, 0.35, 0.2, 1], "hinge_vertical": [0.3, 0.45, 0.7, 1]}.get(kind, [0.3, 0.6, 0.35, 1])
-        plain = {"contype": 0, "conaffinity": 0}
+        frame = scenes.PropFrame(face, u, v, a)  # body x = push direction, y = v, z = hinge axis
         if kind == "slide":
             op = opening.setdefault(scen, float(rng.uniform(0.08, 0.14) * sc_len))
-            # carcass behind the face (visual only) and the drawer: front plate + box, sliding along -u
-            spec.worldbody.add_geom(
-                name=f"{scen}_carcass",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=(np.array([0.1, 0.15, 0.09]) * sc_len).tolist(),
-                pos=(face + u * 0.105 * sc_len).tolist(),
-                quat=quat,
-                rgba=[0.8, 0.75, 0.65, 0.5],
-                **plain,
-            )
-            body = spec.worldbody.add_body(name=scen, pos=face.tolist(), quat=quat, gravcomp=1.0)
-            body.add_joint(
-                name=f"{scen}_joint",
-                type=mujoco.mjtJoint.mjJNT_SLIDE,
-                axis=[-1, 0, 0],
-                range=[0.0, 0.2],
-                damping=8.0 * sc_len,
-                frictionloss=0.5 * sc_len,
-            )
-            body.add_geom(
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[0.006, 0.12 * sc_len, 0.08 * sc_len],
-                pos=[0.006, 0, 0],
-                rgba=rgba,
-                mass=0.5 * sc_len,
-                **_FURNITURE,
-            )
-            body.add_geom(
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=(np.array([0.09, 0.1, 0.005]) * sc_len).tolist(),
-                pos=(np.array([0.1, 0, -0.07]) * sc_len).tolist(),
-                rgba=rgba,
-                mass=0.3 * sc_len,
-                **plain,
-            )
-            obj_pos = face + (u * 0.1 - a * 0.05) * sc_len
+            obj_pos = scenes.add_drawer(spec, scen, frame, sc_len)
         else:
             op = opening.setdefault(scen, float(rng.uniform(np.deg2rad(25), np.deg2rad(40))))
-            # body frame (u, v, a): the door spans +v from the hinge, opening (+angle about a) swings it to -u,
-            # toward the robot; the hand's line meets the door 7 cm (JACO size) from the hinge
-            width, height = 0.2 * sc_len, 0.1 * sc_len
-            hinge = face - v * 0.07 * sc_len
-            body = spec.worldbody.add_body(name=scen, pos=hinge.tolist(), quat=quat, gravcomp=1.0)
-            body.add_joint(
-                name=f"{scen}_joint",
-                type=mujoco.mjtJoint.mjJNT_HINGE,
-                axis=[0, 0, 1],
-                range=[0.0, 1.3 * (180.0 / np.pi if spec.compiler.degree else 1.0)],  # the model's angle unit
-                damping=1.0 * sc_len**2,
-                frictionloss=0.1 * sc_len**2,
-            )
-            body.add_geom(
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[0.006, width / 2, height],
-                pos=[0.006, width / 2, 0],
-                rgba=rgba,
-                mass=0.4 * sc_len,
-                **_FURNITURE,
-            )
-            spec.worldbody.add_geom(
-                name=f"{scen}_carcass",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[0.1 * sc_len, width / 2, height],
-                pos=(hinge + u * 0.11 * sc_len + v * width / 2).tolist(),
-                quat=quat,
-                rgba=[0.8, 0.75, 0.65, 0.5],
-                **plain,
-            )
-            obj_pos = hinge + (u * 0.1 + v * 0.1) * sc_len
-        act = spec.add_actuator(name=f"{scen}_human", target=f"{scen}_joint", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            obj_pos = scenes.add_door(spec, scen, frame, sc_len, lid=kind == "hinge_horizontal")
         kp = 400.0 * sc_len if kind == "slide" else 20.0 * sc_len**2  # the human beats the catch
-        act.set_to_position(kp=kp, kv=kp / 10.0)
+        scenes.add_position_actuator(spec, f"{scen}_human", f"{scen}_joint", kp)
         lin = sc_len if kind == "slide" else 1.0
         catch = (_CATCH[kind][0] * lin, _CATCH[kind][1] * (sc_len if kind == "slide" else sc_len**2))
         comps[scen] = {
@@ -279,28 +158,16 @@ def build_scene(
             "obj_pos": obj_pos,
             "press_index": int(f["index"]),  # the path frame that reaches farthest: where it pushes
         }
-    # the object the human takes out (put in the scenario's compartment at run time)
-    ob = spec.worldbody.add_body(name="object", pos=[0, 0, -1.0])
-    ob.add_freejoint(name="object_joint")
-    ob.add_geom(
-        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.02, 0.02], rgba=[0.85, 0.2, 0.2, 1], contype=0, conaffinity=0
-    )
-    ob.gravcomp = 1.0
+    scenes.add_free_object(spec, "object")  # the object the human takes out (placed at run time)
     model = spec.compile()
     for scen, c in comps.items():
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{scen}_joint")
         c["qadr"], c["dadr"] = int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid])
         c["actuator"] = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{scen}_human")
-    acts, cols = [], []
-    for aid in range(model.nu):
-        jid = int(model.actuator_trnid[aid, 0])
-        jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, jid)
-        if jname in robot.joints:
-            acts.append(aid)
-            cols.append(robot.joints.index(jname))
+    acts, cols = scenes.joint_actuators(model, robot.joints)
     oq = int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "object_joint")])
     qadr = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in robot.joints])
-    return Scene(model, robot, comps, np.array(acts), np.array(cols), qadr, oq), opening
+    return Scene(model, robot, comps, acts, cols, qadr, oq), opening
 
 
 def run_task(

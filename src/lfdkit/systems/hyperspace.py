@@ -233,13 +233,12 @@ class Hyperspace(Model):
 
     def action_joints(self, name: str, robot: Robot, fps: float = 30.0) -> np.ndarray:
         """The repertoire action ``name`` as the robot's whole joint vector (T, n) at ``fps``: INV-Tr of its
-        latent trajectory, steps clamped to the joint velocity limits."""
+        latent trajectory, followed within the arm's limits (:func:`lfdkit.robots.feasibility.clamp_to_limits`)."""
+        from lfdkit.robots.feasibility import Limits, clamp_to_limits
+
         if name not in self.repertoire_:
             raise InvalidArgument(f"no action {name!r} in the repertoire ({', '.join(self.repertoire_)})")
-        q = self.inv_tr(self.repertoire_[name])
-        vmax = robot.velocity_limits[robot.joint_index(self.joints_)] / fps
-        for t in range(1, len(q)):
-            q[t] = q[t - 1] + np.clip(q[t] - q[t - 1], -vmax, vmax)
+        q = clamp_to_limits(self.inv_tr(self.repertoire_[name]), fps, Limits.of(robot, self.joints_))
         return self.full_joints(q, robot)
 
     # ------------------------------------------------------------------ INV-Tr

@@ -20,19 +20,30 @@ from __future__ import annotations
 import copy
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from lfdkit.base import Model, Result
 from lfdkit.errors import DataError, InvalidArgument, ModelFileError
+from lfdkit.interact.demos import (
+    MARKERS,
+    VELOCITY_LAG,
+    Demo,
+    align_rates,
+    at_pair_rate,
+    demo_from_pair,
+    marker_positions,
+    phase_features,
+    posture_features,
+)
 from lfdkit.interact.frames import PairFrame, facing, pair_frame
 from lfdkit.interact.mesh import TOPOLOGIES, deform, marker_correlation, mesh_edges, segment_weights
 from lfdkit.interact.posture import KeyPoses, PostureSpace, fit_key_poses, segment_trajectory
-from lfdkit.interact.selection import EuclideanSelector, HMMSelector, PhaseHMMSelector, causal_velocity
+from lfdkit.interact.robot_arm import RobotArm
+from lfdkit.interact.selection import EuclideanSelector, HMMSelector, PhaseHMMSelector
 from lfdkit.motion.motion import Motion
-from lfdkit.motion.ops import at_rate
 from lfdkit.progress import bar
 
 __all__ = [
@@ -50,99 +61,6 @@ __all__ = [
 
 MODEL_KIND = "InteractionModel"
 SELECTORS = ("phase", "paper")
-#: frames over which the phase HMM's velocity feature is taken (0.1 s at 30 Hz)
-VELOCITY_LAG = 3
-#: the eight upper-body markers of each person (paper: six to eight per person)
-MARKERS = ["torso", "head", "r_shoulder", "l_shoulder", "r_elbow", "l_elbow", "r_hand", "l_hand"]
-_SYNONYMS = {
-    "torso": ["torso", "thorax", "pelvis", "root"],
-    "r_hand": ["r_hand", "r_wrist"],
-    "l_hand": ["l_hand", "l_wrist"],
-}
-
-
-def _marker_positions(m: Motion, markers: list[str], who: str) -> np.ndarray:
-    idx = []
-    for name in markers:
-        found = None
-        for cand in _SYNONYMS.get(name, [name]):
-            try:
-                found = m.joint_index(m.landmark_name(cand))
-                break
-            except Exception:  # noqa: BLE001 - try the next synonym
-                continue
-        if found is None:
-            raise DataError(
-                f"the {who} motion has no {name!r} marker (needs {', '.join(markers)}; joints: {', '.join(m.joints[:12])} ...)"
-            )
-        idx.append(found)
-    return m.positions[:, idx]
-
-
-@dataclass
-class Demo:
-    """One two-person demonstration in its pair frame: observed (T, No, 3), controlled (T, Nc, 3), metres."""
-
-    label: str
-    observed: np.ndarray
-    controlled: np.ndarray
-    fps: float
-    frame: PairFrame | None = None
-    meta: dict[str, Any] = field(default_factory=dict)
-
-
-def _at_rate(m: Motion, fps: float | None) -> Motion:
-    """The recordings' mean rate varies by 0.3 % around 30 Hz: within 2 % they are used as recorded."""
-    return at_rate(m, fps, rel_tol=0.02)
-
-
-def _align_rates(observed: Motion, controlled: Motion, fps: float | None) -> tuple[Motion, Motion]:
-    observed = _at_rate(observed, fps)
-    controlled = _at_rate(controlled, observed.fps)
-    if observed.n_frames != controlled.n_frames:
-        raise DataError(
-            f"the partners' recordings differ in length ({observed.n_frames} vs {controlled.n_frames} frames at "
-            f"{observed.fps:.1f} Hz): two-person demonstrations must be recorded together"
-        )
-    return observed, controlled
-
-
-def demo_from_pair(
-    observed: Motion, controlled: Motion, label: str, markers: list[str] | None = None, fps: float | None = 30.0
-) -> Demo:
-    """A demonstration from two simultaneous recordings (any formats): markers in the pair frame, both
-    partners resampled to ``fps`` (the paper's 30 Hz; the window H counts frames at this rate)."""
-    markers = markers or MARKERS
-    observed, controlled = _align_rates(observed, controlled, fps)
-    O = _marker_positions(observed, markers, "observed")
-    C = _marker_positions(controlled, markers, "controlled")
-    f = pair_frame(O, markers.index("torso"), C)
-    filled = list(controlled.source.get("filled_joints", []))
-    return Demo(label, f.apply(O), f.apply(C), float(observed.fps), f, {"filled_controlled": filled})
-
-
-def posture_features(P: np.ndarray, markers: list[str], use: list[str] | None = None) -> np.ndarray:
-    """Observed poses (T, N, 3) -> (T, 3N) features for the posture spaces: markers relative to the torso
-    in units of the person's arm length (both arms' shoulder-elbow-hand, per frame), so that people of
-    different sizes standing at different distances share one posture space."""
-    P = np.asarray(P, float)
-    if P.ndim == 2:
-        P = P[None]
-    ti = markers.index("torso")
-    length = np.zeros(len(P))
-    for s in "rl":
-        sh, el, ha = (markers.index(f"{s}_{n}") for n in ("shoulder", "elbow", "hand"))
-        length += np.linalg.norm(P[:, el] - P[:, sh], axis=1) + np.linalg.norm(P[:, ha] - P[:, el], axis=1)
-    rel = (P - P[:, ti : ti + 1]) / np.maximum(0.5 * length, 1e-6)[:, None, None]
-    if use is not None:
-        rel = rel[:, [markers.index(n) for n in use]]
-    return rel.reshape(len(P), -1)
-
-
-def phase_features(Z: np.ndarray) -> np.ndarray:
-    """Global-posture-space points (T, g) -> the phase HMM's features (T, 2g): position and causal velocity."""
-    return np.hstack([Z, causal_velocity(Z, VELOCITY_LAG)])
-
 
 class InteractionModel(Model):
     """The interaction model of paper 003 (section IV).
@@ -287,10 +205,10 @@ class InteractionModel(Model):
     def frame_for(self, observed: Motion, partner: Motion | None = None, frames: int = 10) -> PairFrame:
         """The pair frame of a new recording: toward the partner when given, else along the observed
         agent's facing direction (sign learned from the demonstrations)."""
-        O = _marker_positions(observed, self.markers_, "observed")
+        O = marker_positions(observed, self.markers_, "observed")
         ti = self.markers_.index("torso")
         if partner is not None:
-            return pair_frame(O, ti, _marker_positions(partner, self.markers_, "partner"), frames=frames)
+            return pair_frame(O, ti, marker_positions(partner, self.markers_, "partner"), frames=frames)
         f = facing(O[:frames], ti, self.markers_.index("r_shoulder"), self.markers_.index("l_shoulder"))
         return pair_frame(O, ti, direction=self.facing_sign_ * f, frames=frames)
 
@@ -362,51 +280,6 @@ class InteractionModel(Model):
         return m
 
 
-class _RobotArm:
-    """The controlled agent's gesture hand -> robot end-effector target (shoulder-aligned, scaled) -> IK."""
-
-    def __init__(self, robot, model: InteractionModel, side: str = "right") -> None:
-        from lfdkit.robots.ik import IKSolver, IKTask
-        from lfdkit.robots.retarget import ArmFrame
-
-        arm = robot.mapping.arms.get(side)
-        if arm is None:
-            raise InvalidArgument(f"robot {robot.name!r} has no {side} arm in its mapping")
-        self.robot, self.arm = robot, arm
-        s = side[0]
-        mk = model.markers_
-        self.i_sh, self.i_el, self.i_ha = mk.index(f"{s}_shoulder"), mk.index(f"{s}_elbow"), mk.index(f"{s}_hand")
-        C = np.concatenate([d.controlled for d in model.demos_])
-        reach_h = float(
-            np.median(np.linalg.norm(C[:, self.i_el] - C[:, self.i_sh], axis=1))
-            + np.median(np.linalg.norm(C[:, self.i_ha] - C[:, self.i_el], axis=1))
-        )
-        self.frame = ArmFrame.of(robot, arm, reach_h)
-        self.ik = IKSolver(
-            robot, [IKTask(arm["end_effector"], 1.0, 0.0)], joints=arm["joints"], iterations=2, posture_cost=1e-3
-        )
-        self.ik.reset()
-
-    def target(self, controlled: np.ndarray) -> np.ndarray:
-        """Controlled markers (Nc, 3) in the pair frame -> robot-world end-effector target (3,).
-
-        The robot stands where the controlled agent stands, facing the observed agent (-x of the pair
-        frame): pair (x, y, z) -> robot (forward, left, up) = (-x, -y, z), scaled by the reach ratio."""
-        v = controlled[self.i_ha] - controlled[self.i_sh]
-        f = self.frame
-        return f.virtual_shoulder + f.scale * (f.axes @ np.array([-v[0], -v[1], v[2]]))
-
-    def to_pair(self, ee: np.ndarray, controlled: np.ndarray) -> np.ndarray:
-        """Robot end-effector positions (T, 3) back in the pair frame, at the controlled agent's shoulder
-        (T, Nc, 3): the inverse of :meth:`target`, so the robot's hand can be drawn beside the human's."""
-        return controlled[:, self.i_sh] + self.frame.hand_offset(np.atleast_2d(ee)) * np.array([-1.0, -1.0, 1.0])
-
-    def solve(self, target: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
-        qpos = self.ik.solve({self.arm.end_effector: target}, dt)
-        q = self.robot.joints_of(qpos)
-        return q, self.ik.max_error({self.arm.end_effector: target})
-
-
 @dataclass(frozen=True)
 class ResponseStep(Result):
     """One :meth:`Responder.step`.
@@ -454,7 +327,7 @@ class Responder:
         self.topology = topology or model.topology
         if self.topology not in TOPOLOGIES:
             raise InvalidArgument(f"topology must be one of {', '.join(TOPOLOGIES)}, got {self.topology!r}")
-        self.arm = _RobotArm(robot, model, side) if robot is not None else None
+        self.arm = RobotArm(robot, model, side, fps) if robot is not None else None
         self.dt = 1.0 / fps
         self.reset()
 
@@ -467,7 +340,7 @@ class Responder:
         self._phase = copy.copy(self.model.phase_hmm_)
         self._phase.reset()
         if self.arm is not None:
-            self.arm.ik.reset()
+            self.arm.reset()
 
     def _match_frame(self, i: int) -> int:
         """The demonstration frame matching the recent window: subsequence DTW in L_i over the frames of
@@ -646,15 +519,15 @@ def prepare_observed(
     if not (np.isfinite(speed) and 0.1 <= speed <= 10):
         raise InvalidArgument(f"speed must be within 0.1..10, got {speed}")
     if partner is not None:
-        observed, partner = _align_rates(observed, partner, fps)
+        observed, partner = align_rates(observed, partner, fps)
     else:
-        observed = _at_rate(observed, fps)
+        observed = at_pair_rate(observed, fps)
     if abs(speed - 1.0) > 1e-9:
         observed = resample(observed, observed.fps / speed).copy(fps=observed.fps)
         partner = None if partner is None else resample(partner, partner.fps / speed).copy(fps=partner.fps)
     frame = model.frame_for(observed, partner)
-    O = frame.apply(_marker_positions(observed, model.markers_, "observed"))
-    P = None if partner is None else frame.apply(_marker_positions(partner, model.markers_, "partner"))
+    O = frame.apply(marker_positions(observed, model.markers_, "observed"))
+    P = None if partner is None else frame.apply(marker_positions(partner, model.markers_, "partner"))
     if offset is not None:
         O = O + np.asarray(offset, float)
         P = None if P is None else P + np.asarray(offset, float)

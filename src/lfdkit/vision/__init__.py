@@ -7,9 +7,10 @@ joints), :mod:`~lfdkit.vision.lift` (2-D candidates, foreshortening lift, smooth
 pipeline to robot angles is :mod:`lfdkit.systems.monocular`.
 """
 
+from lfdkit.vision.calibrate import calibrate
 from lfdkit.vision.detect import Detector, joint_positions
 from lfdkit.vision.render import Camera, SuitRenderer
-from lfdkit.vision.suit import JOINTS, PARTS, SuitModel, SuitSpec, calibrate
+from lfdkit.vision.suit import JOINTS, PARTS, SuitModel, SuitSpec
 
 __all__ = [
     "PARTS",

@@ -346,3 +346,39 @@ def smoothest_path(
             commit_at[committed] = t
             committed += 1
     return np.array(paths[0][1]), commit_at
+
+
+def fill_missing(
+    P: np.ndarray,
+    missing: np.ndarray,
+    ok: list[int],
+    body: BodyProportions,
+    peaks: np.ndarray,
+    focal: float,
+    centre: tuple[float, float],
+) -> None:
+    """Joints out of view (``missing`` (T, J)) get a stand-in for the robot, in place: their parent plus
+    the nearest seen frame's parent-to-joint vector (earlier first), else the bone hanging straight down.
+    They stay listed in ``missing``: a stand-in, not a measurement. A seen joint below a missing one (an
+    ankle under an unseen knee) is put back on its own camera ray at its bone's length from the stand-in,
+    on the side nearer the last seen direction."""
+    from lfdkit.vision.render import TRACKED
+
+    names = TRACKED + ["pelvis"]
+    j = {n: k for k, n in enumerate(names)}
+    for a, b in BONES:  # parents first: a missing knee is filled before its ankle
+        jb, ja = j[b], j[a]
+        if jb >= len(TRACKED):
+            continue
+        seen = [t for t in ok if not missing[t, jb] and np.isfinite(P[t, jb]).all()]
+        for t in ok:
+            if not missing[t, jb] and np.isfinite(P[t, jb]).all():
+                continue
+            src = max((u for u in seen if u < t), default=None)
+            src = min((u for u in seen if u > t), default=None) if src is None else src
+            v = P[src, jb] - P[src, ja] if src is not None else np.array([0.0, -body.length(a, b), 0.0])
+            if missing[t, jb]:
+                P[t, jb] = P[t, ja] + v
+            else:  # seen in 2-D, lost in 3-D with its parent
+                two = _on_ray(P[t, ja], camera_rays(peaks[t, jb], focal, centre), body.length(a, b))
+                P[t, jb] = min(two, key=lambda q: float(np.linalg.norm(q - P[t, ja] - v)))

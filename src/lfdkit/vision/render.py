@@ -186,3 +186,11 @@ class SuitRenderer:
         finally:
             r.close()
         return out, lab
+
+
+def truth_in_camera(truth: dict) -> np.ndarray:
+    """Renderer ground truth (``SuitRenderer.truth()`` or its .npz) -> camera-coordinate joints (T, J+1, 3)
+    of :data:`TRACKED` + pelvis (mid-hips), the layout :func:`track` returns."""
+    cam = (np.asarray(truth["joints3d"]) - truth["cam_pos"]) @ truth["cam_R"]
+    i = {n: k for k, n in enumerate(TRACKED)}
+    return np.concatenate([cam, 0.5 * (cam[:, i["l_hip"]] + cam[:, i["r_hip"]])[:, None]], axis=1)

@@ -41,24 +41,29 @@ def _ramp(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
 
 
 def _levenberg_marquardt(
-    fun: Callable[[np.ndarray], np.ndarray], q: np.ndarray, lo: np.ndarray, hi: np.ndarray, iters: int = 60
+    fun: Callable[[np.ndarray, int], np.ndarray], q: np.ndarray, lo: np.ndarray, hi: np.ndarray, iters: int = 60
 ) -> np.ndarray:
     """Independent small least-squares problems solved together: ``q`` (n, k) -> argmin |fun(q)[i]|^2 per row,
-    with box bounds by projection and a forward-difference Jacobian (k extra evaluations per iteration)."""
+    with box bounds by projection and a forward-difference Jacobian.
+
+    ``fun(Q, m)`` evaluates ``m`` stacked copies of the problems at once (Q (m n, k), row ``c n + i`` is
+    problem ``i``): the k perturbed points of the Jacobian are one call instead of k. Every row is computed
+    on its own, so the result is the same as k separate calls, bit for bit."""
     q = np.clip(q.copy(), lo, hi)
     n, k = q.shape
-    r = fun(q)
+    r = fun(q, 1)
     cost = np.sum(r * r, 1)
     lam = np.full(n, 1e-2)
     eye = np.eye(k)
     for _ in range(iters):
+        Rp = fun(np.concatenate([q + 1e-6 * eye[j] for j in range(k)]), k).reshape(k, n, -1)
         Jm = np.empty((n, r.shape[1], k))
         for j in range(k):
-            Jm[:, :, j] = (fun(q + 1e-6 * eye[j]) - r) / 1e-6
+            Jm[:, :, j] = (Rp[j] - r) / 1e-6
         A = np.einsum("nrk,nrl->nkl", Jm, Jm) + lam[:, None, None] * eye
         dq = -np.linalg.solve(A, np.einsum("nrk,nr->nk", Jm, r)[..., None])[..., 0]
         qn = np.clip(q + dq, lo, hi)
-        rn = fun(qn)
+        rn = fun(qn, 1)
         cn = np.sum(rn * rn, 1)
         ok = cn < cost
         q[ok], r[ok], cost[ok] = qn[ok], rn[ok], cn[ok]
@@ -201,7 +206,7 @@ class _Person:
             sub = frames[c0 : c0 + 8]
             qref = np.tile(prev, (len(sub), 1))
             sol[c0 : c0 + 8] = _levenberg_marquardt(
-                lambda qq, qref=qref, sub=sub: residual(qq, qref, sub), qref, lo, hi
+                lambda qq, m, qref=qref, sub=sub: residual(qq, np.tile(qref, (m, 1)), np.tile(sub, m)), qref, lo, hi
             )
             prev = sol[min(c0 + 8, len(frames)) - 1]
         for i, c in enumerate(cols):

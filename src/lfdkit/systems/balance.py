@@ -1,5 +1,6 @@
-"""Probabilistic Dynamic Balance (paper 002, III): a GP sensorimotor model learned from physics trials and
-constrained exploration for a stable, imitative action sequence.
+"""Paper 002, section III, Probabilistic Dynamic Balance: a GP sensorimotor model learned from physics
+trials and constrained exploration for a stable, imitative action sequence (the layers: the action space,
+the sensed state and the forward model in :mod:`lfdkit.balance`).
 
 The search is a sampling approximation of Eq. 2: candidate action sequences are drawn near the
 demonstration (the prior P(a | h) of Eq. 3, smooth perturbations with noise ``sigma_h`` per action
@@ -13,64 +14,24 @@ that kept the robot up is returned.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from scipy.stats import norm
 
 from lfdkit.balance.action_space import ActionSpace
+from lfdkit.balance.forward_model import ForwardModel
 from lfdkit.balance.sensing import StateReader
 from lfdkit.base import Result
 from lfdkit.errors import DataError, InvalidArgument
-from lfdkit.latent.gp import GPRegression
 from lfdkit.progress import bar
+from lfdkit.robots.feasibility import Limits, clamp_to_limits
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.sim import replay_physics
 from lfdkit.robots.trajectory import JointTrajectory
 
-__all__ = ["ForwardModel", "BalanceResult", "Rollout", "stabilize", "rollout"]
-
-
-class ForwardModel:
-    """GP of the state change: (s_{t-1}, a_t) -> s_t - s_{t-1}, on at most ``max_points`` transitions."""
-
-    def __init__(self, max_points: int = 400, seed: int = 0) -> None:
-        self.max_points, self.rng = max_points, np.random.default_rng(seed)
-        self.X: list[np.ndarray] = []
-        self.Y: list[np.ndarray] = []
-
-    def add(self, S: np.ndarray, A: np.ndarray) -> None:
-        """One trial: states (T, ds) and the actions (T, d) that produced them (s_t from a_t)."""
-        if len(S) < 2:
-            return
-        X, Y = np.hstack([S[:-1], A[1:]]), S[1:] - S[:-1]
-        ok = np.all(np.isfinite(X), 1) & np.all(np.isfinite(Y), 1) & (np.abs(X).max(1) < 50.0)  # drop blow-ups
-        if ok.sum() >= 2:
-            self.X.append(X[ok])
-            self.Y.append(Y[ok])
-
-    def fit(self) -> ForwardModel:
-        X, Y = np.concatenate(self.X), np.concatenate(self.Y)
-        if len(X) > self.max_points:  # a random subset of every trial's transitions (seeded)
-            keep = self.rng.choice(len(X), self.max_points, replace=False)
-            X, Y = X[keep], Y[keep]
-        try:
-            self.gp_ = GPRegression(max_iter=40, noise_init=0.01).fit(X, Y)
-        except DataError:  # ill-conditioned hyperparameters: fall back to fixed, well-conditioned ones
-            self.gp_ = GPRegression(optimize=False, noise_init=0.1, lengthscale_init=1.0).fit(X, Y)
-        return self
-
-    def predict(self, S: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Next states (M, ds) and per-output standard deviations (M, ds) for states (M, ds), actions (M, d)."""
-        mean, var = self.gp_.predict(np.hstack([S, A]), return_var=True)
-        sd = np.sqrt(np.maximum(var, 1e-12))[:, None] * self.gp_.y_std_[None]
-        return S + mean, sd
-
-    def error(self, S: np.ndarray, A: np.ndarray) -> float:
-        """RMS one-step prediction error on a held-out trial, per state dimension averaged."""
-        pred, _ = self.predict(S[:-1], A[1:])
-        return float(np.sqrt(np.mean((pred - S[1:]) ** 2)))
+__all__ = ["BalanceResult", "Rollout", "stabilize", "rollout"]
 
 
 @dataclass
@@ -134,6 +95,7 @@ def stabilize(
     n_basis: int = 6,
     seed: int = 0,
     skip_if_stable: bool = True,
+    extra_trials: int = 25,
     progress=None,
 ) -> BalanceResult:
     """Stabilise a humanoid joint trajectory (the PDB constrained exploration).
@@ -144,6 +106,9 @@ def stabilize(
         constraint on the GP's predictions, so the executed motion may touch the polygon's edge: the metrics
         give ``min_support_margin_m``, ``support_margin_p05_m`` and ``frames_below_margin``;
         max_tilt_deg : torso tilt bound
+    extra_trials : when no trial has stayed up after ``bootstrap + trials``, up to this many more constrained
+        trials until one does (0: the paper's fixed schedule; a hard motion, HOAP-2 lifting a leg, is
+        stabilised in 1 of 5 seeds by 25 trials)
     skip_if_stable : when the naive replay already stays up, return the input without exploring
         (``False``: run the trials anyway, as the paper's fixed schedule)
     progress : optional callable(i, n) after each trial (besides the progress bar of :mod:`lfdkit.progress`)
@@ -158,6 +123,8 @@ def stabilize(
     if bootstrap < 1 or trials < 0:
         raise InvalidArgument(f"need bootstrap >= 1 and trials >= 0, got {bootstrap}, {trials}")
     rng = np.random.default_rng(seed)
+    limits = Limits.of(robot, traj.joints)
+    traj = replace(traj, positions=clamp_to_limits(traj.positions, traj.fps, limits), meta=dict(traj.meta))
     Q = traj.positions
     space = ActionSpace(d).fit(Q)
     reader = StateReader(robot, space)
@@ -166,11 +133,9 @@ def stabilize(
     T, dd = A0.shape
 
     def to_traj(A: np.ndarray) -> JointTrajectory:
-        q = np.clip(
-            space.decode(A) + resid,
-            robot.lower[robot.joint_index(traj.joints)],
-            robot.upper[robot.joint_index(traj.joints)],
-        )
+        # every executed candidate within the joint position, velocity and acceleration limits: the result
+        # is feasible as it was verified in physics, not made feasible afterwards
+        q = clamp_to_limits(space.decode(A) + resid, traj.fps, limits)
         return JointTrajectory(q, traj.joints, traj.fps, traj.robot, traj.base_pos, traj.base_quat, dict(traj.meta))
 
     def imitation(A: np.ndarray) -> np.ndarray:  # log P(h | a), Eq. 3 up to a constant, per candidate
@@ -180,18 +145,25 @@ def stabilize(
     naive = rollout(robot, traj, reader)
     fm = ForwardModel(seed=seed)
     log: list[dict[str, Any]] = []
-    best = None  # (score, A, run)
+    best = None  # (score, A, run, executed trajectory)
 
-    def execute(A: np.ndarray, kind: str) -> None:
+    def feasible(A: np.ndarray) -> tuple[JointTrajectory, np.ndarray]:
+        """A candidate as it can be executed (within the limits) and its actions: what physics will see."""
+        executed = to_traj(A)
+        return executed, space.encode(executed.positions - resid)
+
+    def execute(A: np.ndarray, kind: str, executed: JointTrajectory | None = None) -> None:
         nonlocal best
-        run = rollout(robot, to_traj(A), reader)
+        if executed is None:
+            executed, A = feasible(A)
+        run = rollout(robot, executed, reader)
         end = T if run.fall_frame is None else min(T, run.fall_frame + 5)
         fm.add(run.S[:end], A[:end])
         score = float(imitation(A[None])[0])
         mmin = float(run.S[:, -2].min())
         log.append({"kind": kind, "fell": run.fell, "imitation": round(score, 4), "min_margin_m": round(mmin, 4)})
         if not run.fell and (best is None or score > best[0]):
-            best = (score, A, run)
+            best = (score, A, run, executed)
         pbar.update()
         if progress is not None:
             progress(len(log) - 1, bootstrap + trials)
@@ -208,15 +180,20 @@ def stabilize(
         }
     )
     if not naive.fell:
-        best = (0.0, A0, naive)
+        best = (0.0, A0, naive, traj)
         if skip_if_stable:
             bootstrap = trials = 0
-    pbar = bar(total=bootstrap + trials, desc="balance trials", unit="trial")
+    pbar = bar(total=bootstrap + trials, desc="balance trials", unit="trial")  # extra trials grow it
     for _ in range(bootstrap):
         execute(A0 + 3 * sigma_h * _smooth_noise(rng, 1, T, dd, n_basis)[0], "bootstrap")
     # constrained exploration
     s0 = naive.S[0]
-    for _ in range(trials):
+    budget = trials + max(0, int(extra_trials))
+    for k_trial in range(budget):
+        if k_trial >= trials and best is not None:  # the extra trials only until something stays up
+            break
+        if k_trial >= trials:
+            pbar.total += 1
         fm.fit()
         centre = best[1] if best is not None else A0
         widen = (
@@ -225,20 +202,23 @@ def stabilize(
         spread = widen * np.where(rng.random((candidates, 1, 1)) < 0.5, 1.0, 3.0)
         C = centre[None] + spread * sigma_h * _smooth_noise(rng, candidates, T, dd, n_basis)
         C[0] = centre
+        made = [feasible(c) for c in C]  # the GP judges each candidate as it will be executed
+        C = np.array([a for _, a in made])
         S = np.tile(s0, (candidates, 1))
         logc = np.zeros(candidates)
         for t in range(1, T):
             S, sd = fm.predict(S, C[:, t])
             logc += norm.logcdf((S[:, -2] - margin) / np.maximum(sd[:, -2], 1e-4))
             logc += norm.logcdf((np.deg2rad(max_tilt_deg) - S[:, -1]) / np.maximum(sd[:, -1], 1e-4))
-        execute(C[int(np.argmax(imitation(C) + logc))], "constrained")
+        k = int(np.argmax(imitation(C) + logc))
+        execute(C[k], "constrained", made[k][0])
     pbar.close()
     wall = time.perf_counter() - t_start
     if best is None:
-        A, run = A0, naive
+        run, out = naive, traj
     else:
-        _, A, run = best
-    out = to_traj(A)
+        _, _, run, out = best
+    out = replace(out, meta=dict(out.meta))
     out.meta.update(system="balance", stabilized=best is not None)
     metrics = {
         "fell": bool(run.fell),
