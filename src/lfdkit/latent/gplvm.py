@@ -342,7 +342,7 @@ class SharedGPLVM(Model):
                         dst.log_noise = src.log_noise
                         if src.log_w is not None:
                             dst.log_w = src.log_w.copy()
-                    m._optimize(X0, self.refine_iter)
+                    m._optimize(X0, self.refine_iter, trace_from=t0 if m is self else None)
                 if m is not self:
                     self.n_fev_ += m.n_fev_
                 prev, prev_rows = m, rows
@@ -379,11 +379,22 @@ class SharedGPLVM(Model):
             s.kernel, s.log_noise, s.log_w = k, ln, lw
         self._refresh()
 
-    def _optimize(self, X0: np.ndarray, max_iter: int) -> None:
+    def _optimize(self, X0: np.ndarray, max_iter: int, trace_from: float | None = None) -> None:
+        """L-BFGS from X0; with ``trace_from`` (a perf_counter time) records ``trace_``: (seconds since then,
+        log-likelihood) of every evaluation, for time-to-quality comparisons."""
         N = X0.shape[0]
+        fun = self._objective
+        if trace_from is not None:
+            self.trace_ = []
+
+            def fun(theta: np.ndarray, n: int) -> tuple[float, np.ndarray]:
+                f, g = self._objective(theta, n)
+                self.trace_.append((time.perf_counter() - trace_from, -f))
+                return f, g
+
         with single_blas_thread():
             res = minimize(
-                self._objective,
+                fun,
                 self._pack(X0),
                 args=(N,),
                 jac=True,
