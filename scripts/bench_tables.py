@@ -54,19 +54,18 @@ def threads() -> str:
 
 
 def balance() -> str:
+    """Per motion: the naive replay, the result of exploration seed 0, and the success rate over the seeds."""
     d = load("balance")
     rows = []
     for key, r in d["runs"].items():
         robot, motion = key.split("/", 1)
-        after = "-" if r["naive_fell"] is False and r["trials"] == 0 else ("**falls**" if r["fell"] else "**stable**")
-        if r["trials"] == 0:
-            after = "unchanged"
+        after = "unchanged" if r["trials"] == 0 else ("**falls**" if r["fell"] else "**stable**")
         rows.append([f"{robot} {motion.replace('_', ' ')}", str(r["frames"]), "falls" if r["naive_fell"] else "stands",
-                     after, _f(r["tracking_rmse_deg"], 1), f"{r['stable_trials']} / {r['trials']}",
-                     _f(r["min_support_margin_m"], 3), _f(r.get("frames_below_margin"), 2),
-                     _f(r["wall_s_per_100_frames"], 1)])  # fmt: skip
-    return _table(["robot / motion", "frames", "naive replay", "after", "tracking (deg)", "stable trials",
-                   "min CoP margin (m)", "frames below margin", "s per 100 frames"], rows)  # fmt: skip
+                     after, f"{r['stable_runs']} / {r['explore_seeds']}", _f(r["tracking_rmse_deg"], 1),
+                     f"{r['stable_trials']} / {r['trials']}", _f(r["min_support_margin_m"], 3),
+                     _f(r.get("frames_below_margin"), 2), _f(r["wall_s_per_100_frames"], 1)])  # fmt: skip
+    return _table(["robot / motion", "frames", "naive replay", "after (seed 0)", "stable over seeds", "tracking (deg)",
+                   "stable trials", "min CoP margin (m)", "frames below margin", "s per 100 frames"], rows)  # fmt: skip
 
 
 TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial import procrustes
 
-from lfdkit.errors import DataError, LfdError, ModelFileError
+from lfdkit.errors import DataError, InvalidArgument, LfdError, ModelFileError
 from lfdkit.latent import GPLVM, RBF, Bias, GPRegression, Linear, SharedGPLVM
 from lfdkit.latent.kernels import Sum
 from lfdkit.latent.sparse import SparseGPLVM
@@ -259,6 +259,27 @@ def test_sparse_gradient_and_fit(tmp_path):
     assert procrustes(Xt, sp.X_)[2] < 0.005
     sp.save(tmp_path / "s.npz")
     np.testing.assert_array_equal(SparseGPLVM.load(tmp_path / "s.npz").predict(Xt)[0], sp.predict(Xt)[0])
+    # projecting the training observations finds latent points that decode them as well as the fitted ones
+    Xp = sp.project(Y[::5])
+    assert np.sqrt(np.mean((sp.predict(Xp, return_var=False) - Y[::5]) ** 2)) <= 1.05 * np.sqrt(
+        np.mean((rec[::5] - Y[::5]) ** 2)
+    )
+    assert np.median(np.linalg.norm(Xp - sp.X_[::5], axis=1)) < 0.1 * np.ptp(sp.X_, axis=0).max()
+    with pytest.raises(InvalidArgument, match="dimensions"):
+        sp.project(Y[:, :2])
+
+
+def test_final_level_rounds_only_continue_while_they_gain():
+    """final_iter lets the finest multiscale level continue; the likelihood cannot get worse, and a huge
+    final_gain stops after the first round (same as no rounds)."""
+    _, Y = _known_latent(0)
+    base = GPLVM(2, min_points=40, refine_iter=10).fit(Y)
+    more = GPLVM(2, min_points=40, refine_iter=10, final_iter=60).fit(Y)
+    once = GPLVM(2, min_points=40, refine_iter=10, final_iter=60, final_gain=1e9).fit(Y)
+    assert more.log_likelihood_ >= base.log_likelihood_ - 1e-6
+    assert len(more.trace_) > len(base.trace_)
+    assert len(once.trace_) < len(more.trace_)
+    np.testing.assert_allclose(GPLVM(2, min_points=40, refine_iter=10).fit(Y).X_, base.X_)
 
 
 def test_back_constrained_gradient_and_constraint(tmp_path):

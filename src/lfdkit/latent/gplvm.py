@@ -116,6 +116,10 @@ class SharedGPLVM(Model):
         points and hyperparameters for ``refine_iter`` iterations. The model and its likelihood are
         the same; multiscale reaches better optima in a fraction of the evaluations at O(N^3) cost.
     min_points, refine_iter : multiscale settings
+    final_iter, final_gain : the finest level may continue past ``refine_iter`` (in rounds of ``refine_iter``,
+        up to ``final_iter`` in all) while a round gains more than ``final_gain`` x |log-likelihood|; for large
+        N, where 50 iterations leave that level short of its optimum (docs/latent.md). Default: no rounds
+    level_ratio : the factor between successive multiscale subset sizes (2: doubling)
     back_constraint : ``None`` (free latent points) or the lengthscale ``l`` of a back-constraint
         (Lawrence & Quinonero-Candela 2006): the latent points are a kernel regression of space 0's
         observations, ``x_n = sum_m a_m exp(-|y_n - y_m|^2 / (2 l^2 D))`` on the standardised data (D its
@@ -144,6 +148,9 @@ class SharedGPLVM(Model):
         refine_iter: int = 50,
         n_restarts: int = 2,
         back_constraint: float | None = None,
+        final_iter: int | None = None,
+        level_ratio: float = 2.0,
+        final_gain: float = 2e-3,
     ) -> None:
         check_back_constraint(back_constraint)  # stored as given (scikit-learn's clone compares by identity)
         self.back_constraint = back_constraint
@@ -158,6 +165,9 @@ class SharedGPLVM(Model):
         self.schedule = schedule
         self.min_points = min_points
         self.refine_iter = refine_iter
+        self.final_iter = final_iter
+        self.level_ratio = level_ratio
+        self.final_gain = final_gain
         self.n_restarts = n_restarts
 
     # ------------------------------------------------------------------ fitting
@@ -320,8 +330,9 @@ class SharedGPLVM(Model):
             self._optimize_restarts()
         else:
             sizes = [N]
-            while sizes[0] // 2 >= self.min_points:
-                sizes.insert(0, sizes[0] // 2)
+            r = float(self.level_ratio)
+            while int(sizes[0] / r) >= self.min_points:
+                sizes.insert(0, int(sizes[0] / r))
             prev: SharedGPLVM | None = None
             prev_rows = np.array([], dtype=int)
             for n in sizes:
@@ -342,7 +353,10 @@ class SharedGPLVM(Model):
                         dst.log_noise = src.log_noise
                         if src.log_w is not None:
                             dst.log_w = src.log_w.copy()
-                    m._optimize(X0, self.refine_iter, trace_from=t0 if m is self else None)
+                    if m is self:
+                        self._refine_final(X0, t0)
+                    else:
+                        m._optimize(X0, self.refine_iter)
                 if m is not self:
                     self.n_fev_ += m.n_fev_
                 prev, prev_rows = m, rows
@@ -350,6 +364,26 @@ class SharedGPLVM(Model):
         self._refresh()
         self.fit_time_ = time.perf_counter() - t0
         return self
+
+    def _refine_final(self, X0: np.ndarray, t0: float) -> None:
+        """The finest level: ``refine_iter`` iterations, then (when ``final_iter`` > ``refine_iter``) more in
+        rounds of ``refine_iter`` while a round still gains more than ``final_gain`` x |log-likelihood|, up to
+        ``final_iter`` in all. On the CMU walks 50 iterations leave the finest level of a large fit short of its
+        optimum; the rounds recover it where it matters and stop early where it does not (docs/latent.md).
+        The default (``final_iter=None``) is ``refine_iter`` alone, so every system's figures are unchanged."""
+        budget = self.final_iter if self.final_iter is not None else self.refine_iter
+        done = min(self.refine_iter, budget)
+        self._optimize(X0, done, trace_from=t0)
+        trace = list(self.trace_)
+        while done < budget:
+            before = self.log_likelihood_
+            step = min(self.refine_iter, budget - done)
+            self._optimize(self.X_, step, trace_from=t0)
+            trace += self.trace_
+            done += step
+            if self.log_likelihood_ - before <= self.final_gain * abs(self.log_likelihood_):
+                break
+        self.trace_ = trace
 
     def _clone_settings(self) -> SharedGPLVM:
         m = type(self).__new__(type(self))
@@ -651,6 +685,9 @@ class GPLVM(SharedGPLVM):
         refine_iter: int = 50,
         n_restarts: int = 2,
         back_constraint: float | None = None,
+        final_iter: int | None = None,
+        level_ratio: float = 2.0,
+        final_gain: float = 2e-3,
     ) -> None:
         super().__init__(
             latent_dim,
@@ -666,6 +703,9 @@ class GPLVM(SharedGPLVM):
             refine_iter=refine_iter,
             n_restarts=n_restarts,
             back_constraint=back_constraint,
+            final_iter=final_iter,
+            level_ratio=level_ratio,
+            final_gain=final_gain,
         )
 
     def fit(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:  # type: ignore[override]

@@ -211,6 +211,37 @@ class SparseGPLVM(Model):
         var = self.kernel_.Kdiag(X) - np.sum((Ks @ self._W) * Ks, 1) + self.noise_
         return mean, np.maximum(var, 1e-12)
 
+    def project(self, Y: np.ndarray, max_iter: int = 100) -> np.ndarray:
+        """Latent points (M, Q) of new observations Y (M, D): the nearest training point's, then refined by
+        maximising each point's predictive density ``ln N(y | mu(x), sigma^2(x) I)`` (analytic gradients)."""
+        self._check_is_fitted()
+        Y = np.atleast_2d(np.asarray(Y, float))
+        if Y.shape[1] != self.Yn_.shape[1]:
+            raise InvalidArgument(f"the model has {self.Yn_.shape[1]} dimensions, got {Y.shape[1]}")
+        Yn = (Y - self.mean_) / self.std_
+        d = np.sum(Yn**2, 1)[:, None] + np.sum(self.Yn_**2, 1)[None] - 2 * Yn @ self.Yn_.T
+        X0 = self.X_[np.argmin(d, axis=1)]
+        M, Q = X0.shape
+        D, k, Z = Yn.shape[1], self.kernel_, self.Z_
+
+        def f(x: np.ndarray) -> tuple[float, np.ndarray]:
+            X = x.reshape(M, Q)
+            Ks = k.K(X, Z)
+            mu = Ks @ self._alpha
+            KW = Ks @ self._W
+            var = np.maximum(k.Kdiag(X) - np.sum(KW * Ks, 1) + self.noise_, 1e-12)
+            r = Yn - mu
+            rr = np.sum(r * r, 1)
+            d_mu = -r / var[:, None]
+            d_var = 0.5 * D / var - 0.5 * rr / var**2
+            dKs = d_mu @ self._alpha.T - 2.0 * d_var[:, None] * KW
+            _, gX, _ = k.grads(X, Z, dKs)
+            _, gdiag = k.grads_diag(X, d_var)
+            return float(np.sum(0.5 * D * np.log(var) + 0.5 * rr / var)), (gX + gdiag).ravel()
+
+        res = minimize(f, X0.ravel(), jac=True, method="L-BFGS-B", options={"maxiter": max_iter})
+        return res.x.reshape(M, Q)
+
     def to_state(self) -> tuple[dict[str, np.ndarray], dict]:
         self._check_is_fitted()
         arrays = {"X": self.X_, "Z": self.Z_, "Yn": self.Yn_, "mean": self.mean_, "std": self.std_}
