@@ -17,6 +17,25 @@ CMU = SHARED / "data" / "cmu"
 INTERACTION = SHARED / "data" / "interaction" / "buetepage_hri" / "data4"
 
 
+def pytest_addoption(parser):
+    parser.addoption("--runslow", action="store_true", help="also run the tests marked slow (or LFDKIT_SLOW=1)")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: minutes-long end-to-end runs left out of the default suite")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Slow tests run with ``--runslow`` (or ``LFDKIT_SLOW=1``); the default suite stays under 10 minutes on
+    2 cores. Each slow test names the faster test that covers the same code in the default suite."""
+    if config.getoption("--runslow") or os.environ.get("LFDKIT_SLOW") == "1":
+        return
+    skip = pytest.mark.skip(reason="slow end-to-end run: python -m pytest --runslow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
+
+
 def _need(path: Path) -> Path:
     if not path.exists():
         pytest.skip(f"real data not present at {path} (the shared recordings live outside the repository)")

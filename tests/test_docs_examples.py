@@ -30,6 +30,11 @@ NOT_RUN = {
     "lfdkit demo": "tests/test_demo.py runs the demo",
     "python -m pytest": "this is the test suite",
 }
+#: sections whose examples take minutes and repeat a README section that the default suite runs
+SLOW = {
+    "balance.md::top": "the README's balance section runs the same CLI; tests/test_balance.py the API",
+    "hyperspace.md::top": "the README's hyperspace section runs the same CLI; tests/test_hyperspace.py the API",
+}
 #: shared CMU files the examples name by their bare names
 CMU_FILES = ["asfamc/35/35_01.amc", "asfamc/35/35_02.amc", "asfamc/35/35_05.amc", "asfamc/35/35.asf",
              "bvh/141_16.bvh", "bvh/16_11.bvh"]  # fmt: skip
@@ -91,7 +96,16 @@ def test_every_document_with_examples_is_covered():
     assert sum(len(b) for d, _, b in UNITS if d.name == "README.md") >= 11
 
 
-@pytest.mark.parametrize("doc, heading, found", UNITS, ids=[f"{d.name}::{h}" for d, h, _ in UNITS])
+def _param(d: Path, h: str, b: list) -> object:
+    key = f"{d.name}::{h}"
+    return pytest.param(d, h, b, id=key, marks=[pytest.mark.slow] if key in SLOW else [])
+
+
+def test_slow_sections_exist():
+    assert set(SLOW) <= {f"{d.name}::{h}" for d, h, _ in UNITS}
+
+
+@pytest.mark.parametrize("doc, heading, found", [_param(d, h, b) for d, h, b in UNITS])
 def test_examples_run(doc: Path, heading: str, found: list[tuple[str, str]], tmp_path: Path):
     if not CMU.exists():
         pytest.skip(f"real data not present at {CMU} (the examples use the shared recordings)")

@@ -371,6 +371,7 @@ def test_cli_retarget_report(cmu_dir, tmp_path):
     } <= set(rep["metrics"])
 
 
+@pytest.mark.slow  # a local Ray cluster starts in about a minute; the batch logic runs in the process engine's tests
 def test_batch_on_local_ray(cmu_dir, tmp_path):
     pytest.importorskip("ray", reason="Ray is an optional extra: pip install 'lfdkit[ray]'")
     from lfdkit.robots.batch import retarget_batch
