@@ -64,11 +64,46 @@ def balance() -> str:
                      after, f"{r['stable_runs']} / {r['explore_seeds']}", _f(r["tracking_rmse_deg"], 1),
                      f"{r['stable_trials']} / {r['trials']}", _f(r["min_support_margin_m"], 3),
                      _f(r.get("frames_below_margin"), 2), _f(r["wall_s_per_100_frames"], 1)])  # fmt: skip
+    sm = d["summary"]
     return _table(["robot / motion", "frames", "naive replay", "after (seed 0)", "stable over seeds", "tracking (deg)",
-                   "stable trials", "min CoP margin (m)", "frames below margin", "s per 100 frames"], rows)  # fmt: skip
+                   "stable trials", "min CoP margin (m)", "frames below margin", "s per 100 frames"], rows) + (
+        f"\nOne-leg balances: {sm['one_leg_naive_falls']} fall when replayed open loop, {sm['one_leg_falls_after']} "
+        f"fall after stabilisation (exploration seed 0), {sm['one_leg_stable_runs']} runs stable over the "
+        f"exploration seeds; max tracking {sm['max_tracking_rmse_deg']:.1f} degrees.\n")  # fmt: skip
 
 
-TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance}
+def interaction_lopo() -> str:
+    """Leave-one-pair-out: selection per selector, partner prediction per predictor, the robots."""
+    d = load("interaction_lopo")
+    sm = d["summary"]
+    names = {"ours": "phase HMM (ours)", "paper_hmm": "paper's HMM", "euclidean": "Euclidean"}
+    inter = list(sm["ours"]["per_interaction"])
+    rows = [[names[k], _f(sm[k]["mean_diagonal"], 3), " / ".join(_f(x, 2) for x in sm[k]["mean_diagonal_per_fold"]),
+             *(_f(sm[k]["per_interaction"][i], 2) for i in inter), _f(sm[k]["worst_run_accuracy"], 2),
+             _f(sm[k]["time_to_decision_mean"], 2), str(sm[k]["never_settled"]), _f(sm[k]["flips_mean"], 1)]
+            for k in names]  # fmt: skip
+    sel = _table(["selector", "mean diagonal", "per held-out pair", *inter, "worst recording",
+                  "time to decision", "never settled (of 32)", "flips"], rows)  # fmt: skip
+    pn = {"responder": "responder (online)", "nearest_demo_dtw": "nearest demonstration, DTW (offline)",
+          "mean_partner_oracle": "mean training partner (true label)"}  # fmt: skip
+    rows = [[pn[k], *(_f(sm[f"partner_{k}"]["arm_mse_m2"][i], 3) for i in inter),
+             _f(sm[f"partner_{k}"]["arm_mse_m2_mean"], 3), _f(sm[f"partner_{k}"]["contact_hand_error_m"], 3)]
+            for k in pn]  # fmt: skip
+    part = _table(["partner prediction", *(f"arm MSE {i} (m^2)" for i in inter), "mean (m^2)",
+                   "hand error, contact (m)"], rows)  # fmt: skip
+    rows = [[r.upper(), _f(sm[r]["robot_hand_vs_target_m"], 3), _f(sm[r]["robot_hand_vs_partner_contact_m"], 3),
+             str(sm[r]["joint_limit_violations"]), str(sm[r]["velocity_limit_violations"]),
+             _f(sm[r]["latency_ms_p50_median"], 2), _f(sm[r]["latency_ms_p99_max"], 2)]
+            for r in ("jaco", "nao") if r in sm]  # fmt: skip
+    rob = _table(["robot", "hand vs IK target (m)", "hand vs partner, contact (m)", "joint-limit violations",
+                  "velocity-limit violations", "step p50 (ms)", "step p99, worst recording (ms)"], rows)  # fmt: skip
+    chosen = "; ".join(f"pair {f['held_out_pair']}: features {'+'.join(f['settings']['features'])}, phase "
+                       f"{f['settings']['phase_len']}, floor {f['settings']['phase_floor']}, both ways "
+                       f"{f['settings']['both']}, K {f['settings']['k']}" for f in d["folds"])  # fmt: skip
+    return f"{sel}\n\n{part}\n\n{rob}\n\nSettings chosen on the training pairs: {chosen}.\n"
+
+
+TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, "interaction_lopo": interaction_lopo}
 
 
 # ---------------------------------------------------------------------------- documents

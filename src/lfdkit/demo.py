@@ -169,8 +169,10 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     m = res["metrics"]
     write_report(d / "report.json", "interaction", {"robot": "nao", "offset_m": [0, 0, 0.2]}, m)
     return {
-        "summary": f"interaction model of 3 two-person demonstrations; a hand-over 20 cm higher answered with hand "
-        f"error {m['hand_error_m']:.3f} m, p99 {m['latency_ms_p99']:.2f} ms/step",
+        "summary": f"interaction model of 3 two-person demonstrations; a hand-over 20 cm higher answered: hand "
+        f"{m['contact_hand_error_m']:.3f} m from the partner's at the hand-over ({m['hand_error_m']:.3f} m on "
+        f"average, {m['partner_placement_error_m']:.3f} m of it where the partner stands), "
+        f"p99 {m['latency_ms_p99']:.2f} ms/step",
         "metrics": m,
     }
 

@@ -24,6 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=[],
         help="interaction name per --pair (default: the folder name); pairs may share one",
     )
+    q.add_argument("--both-ways", action="store_true",
+                   help="each --pair also teaches the other direction (the controlled agent observed)")  # fmt: skip
     q.add_argument("--builtin", type=int, metavar="SEED", help="add the procedural hand-over, hand-shake and high-five")
     q.add_argument("--topology", choices=("correlation", "delaunay", "full"), default="correlation")
     q.add_argument("--window", type=int, default=30, help="pose history H (frames at --fps)")
@@ -37,6 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="HMM that picks the interaction: ordered phases (ours) or one state per interaction (paper)",
     )
     q.add_argument("--phase-len", type=int, default=15, help="phase HMM: frames per phase")
+    q.add_argument("--phase-floor", type=float, default=0.05, help="phase HMM: variance floor (x global variance)")
+    q.add_argument("--features", help="observed markers the posture spaces use, comma-separated "
+                   "(default r_elbow,r_hand; 'all': the eight markers)")  # fmt: skip
     q.add_argument("--fps", type=float, default=30.0)
     q.add_argument("--asf")
     q.add_argument("--out", required=True)
@@ -76,19 +81,26 @@ def _fit(args: argparse.Namespace) -> int:
     demos = []
     for i, (o, c) in enumerate(args.pair):
         label = args.label[i] if args.label else Path(o).resolve().parent.name
-        demos.append(demo_from_pair(load_motion(o, asf=args.asf), load_motion(c, asf=args.asf), label, fps=args.fps))
+        mo, mc = load_motion(o, asf=args.asf), load_motion(c, asf=args.asf)
+        demos.append(demo_from_pair(mo, mc, label, fps=args.fps))
+        if args.both_ways:
+            demos.append(demo_from_pair(mc, mo, label, fps=args.fps))
     if args.builtin is not None:
         from lfdkit.motion.synth import synth
 
         demos += [demo_from_pair(*synth(k, args.builtin), k, fps=args.fps) for k in PROCEDURAL]
     g = int(args.g_dim) if args.g_dim >= 1 else args.g_dim
+    features = None if args.features == "all" else tuple(args.features.split(",")) if args.features else None
+    extra = {} if features is None and args.features != "all" else {"features": features}
     model = InteractionModel(g_dim=g, l_dim=args.l_dim, k=args.k, window=args.window, topology=args.topology,
-                             selector=args.selector, phase_len=args.phase_len)  # fmt: skip
+                             selector=args.selector, phase_len=args.phase_len, phase_floor=args.phase_floor,
+                             **extra)  # fmt: skip
     model.fit(demos)
     model.save(args.out)
     metrics = {
         "interactions": model.interactions_,
         "demonstrations": model.labels_,
+        "features": list(model.features) if model.features else "all",
         "frames": [len(d.observed) for d in demos],
         "global_dim": model.G_.dim,
         "global_variance_explained": model.G_.explained_,
@@ -170,6 +182,7 @@ def _run(args: argparse.Namespace) -> int:
         if "selection_accuracy" in m
         else ""
     )
-    hand = f", hand error {m['hand_error_m']:.3f} m" if "hand_error_m" in m else ""
+    hand = (f", hand error {m['hand_error_m']:.3f} m ({m['contact_hand_error_m']:.3f} m at contact)"
+            if "hand_error_m" in m else "")  # fmt: skip
     log.info(f"responded to {m['frames']} frames{acc}{hand}, p99 {m['latency_ms_p99']:.2f} ms/step; wrote {args.out}")
     return 0

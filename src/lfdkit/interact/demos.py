@@ -68,9 +68,10 @@ def align_rates(observed: Motion, controlled: Motion, fps: float | None) -> tupl
     observed = at_pair_rate(observed, fps)
     controlled = at_pair_rate(controlled, observed.fps)
     if observed.n_frames != controlled.n_frames:
+        names = " and ".join(str(m.source.get("path", "(in memory)")) for m in (observed, controlled))
         raise DataError(
-            f"the partners' recordings differ in length ({observed.n_frames} vs {controlled.n_frames} frames at "
-            f"{observed.fps:.1f} Hz): two-person demonstrations must be recorded together"
+            f"the partners' recordings {names} differ in length ({observed.n_frames} vs {controlled.n_frames} "
+            f"frames at {observed.fps:.1f} Hz): two-person demonstrations must be recorded together"
         )
     return observed, controlled
 

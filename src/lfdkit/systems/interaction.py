@@ -583,7 +583,15 @@ def evaluate_run(
         metrics["phase_hmm_accuracy"] = float(np.mean(rep["phase"][sl] == k))
         metrics["paper_hmm_accuracy"] = float(np.mean(rep["paper"][sl] == k))
     if P is not None:
-        metrics["hand_error_m"] = float(np.mean(np.linalg.norm(rep["controlled"][sl, hand] - P[sl, hand], axis=1)))
+        C = rep["controlled"]
+        metrics["hand_error_m"] = float(np.mean(np.linalg.norm(C[sl, hand] - P[sl, hand], axis=1)))
+        # at the real hands' closest approach (the hand-over, the shake, the bump): what the answer is for
+        t = sl.start + int(np.argmin(np.linalg.norm(O[sl, hand] - P[sl, hand], axis=1)))
+        metrics["contact_hand_error_m"] = float(np.linalg.norm(C[t, hand] - P[t, hand]))
+        # where the partner stands is not in the observed person's motion: the adapted agent keeps the
+        # demonstration's placement, and at rest this offset is most of hand_error_m
+        ti = model.markers_.index("torso")
+        metrics["partner_placement_error_m"] = float(np.mean(np.linalg.norm(C[sl, ti] - P[sl, ti], axis=1)))
     metrics.update(
         robot_hand_error_m=float(np.mean(np.linalg.norm(rep["ee"][sl] - rep["ee_target"][sl], axis=1))),
         deformation_energy_before=float(np.mean(rep["energy_before"][sl])),
