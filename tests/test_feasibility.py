@@ -178,3 +178,27 @@ def test_cli_reports_carry_the_feasibility_keys(tmp_path):
     assert main(["retarget", str(tmp_path / "p.npz"), "--robot", "jaco", "--mode", "arm",
                  "--out", str(tmp_path / "e.npz"), "--on-infeasible", "error"]) == 2  # fmt: skip
     assert not (tmp_path / "e.npz").exists()
+
+
+def test_branch_flip_is_resolved_from_the_previous_solution():
+    """A frame whose IK lands on another elbow/wrist branch (a large joint jump) is re-solved as a
+    continuation from the previous frame: a small step that still reaches the target."""
+    from lfdkit.robots.ik import IKSolver, IKTask
+    from lfdkit.robots.retarget import BRANCH_JUMP_RAD, _resolve_on_branch
+
+    r = load_robot("jaco")
+    arm = r.mapping["arms"]["right"]
+    ik = IKSolver(r, [IKTask(arm.end_effector, 1.0, 0.0)], joints=arm["joints"], iterations=20,
+                  posture_cost=1e-3, velocity_limits=False)  # fmt: skip
+    q0 = r.neutral.copy()
+    q0[[r.joints.index(j) for j in arm.joints]] = np.asarray(arm.ik_start, float)
+    ik.reset(r.qpos(q0))
+    x0 = r.fk(np.array([q0]), [arm.end_effector])[0, 0]
+    a, b = {arm.end_effector: x0 + [0.0, 0.0, -0.05]}, {arm.end_effector: x0 + [0.0, 0.03, -0.06]}
+    prev = ik.solve(a, 1.0, iterations=60).copy()
+    ik.reset(r.qpos(r.neutral))  # the same target from a far-away start: another branch
+    jump = ik.solve(b, 1.0, iterations=80).copy()
+    assert np.abs(r.joints_of(jump) - r.joints_of(prev)).max() > BRANCH_JUMP_RAD
+    q, better = _resolve_on_branch(ik, r, prev, a, b, jump, 1 / 30, 20)
+    assert better and np.abs(r.joints_of(q) - r.joints_of(prev)).max() < 0.2
+    assert ik.max_error(b) < 0.005

@@ -353,23 +353,51 @@ def _arm(
     T = m.n_frames
     Q = np.empty((T, robot.n_joints))
     dt = 1.0 / m.fps
+    resolved = 0
+    prev = ik.qpos.copy()
     for t in range(T):
-        qpos = ik.solve(
-            {arm["end_effector"]: ee_t[t], arm["elbow"]: el_t[t]},
-            dt if t else 1.0,
-            iterations=iterations if t else max(30, iterations),
-        )
+        tgt = {arm["end_effector"]: ee_t[t], arm["elbow"]: el_t[t]}
+        qpos = ik.solve(tgt, dt if t else 1.0, iterations=iterations if t else max(30, iterations))
+        if t and np.abs(robot.joints_of(qpos) - Q[t - 1]).max() > BRANCH_JUMP_RAD:
+            before = {arm["end_effector"]: ee_t[t - 1], arm["elbow"]: el_t[t - 1]}
+            qpos, better = _resolve_on_branch(ik, robot, prev, before, tgt, qpos, dt, iterations)
+            resolved += better
         Q[t] = robot.joints_of(qpos)
+        prev = qpos.copy()
     bp, bq = robot.base_of(robot.qpos(robot.neutral))
     BP = None if bp is None else np.tile(bp, (T, 1))
     BQ = None if bq is None else np.tile(bq, (T, 1))
     traj = JointTrajectory(
-        Q, robot.joints, m.fps, robot.name, BP, BQ, {"arm_scale": k, "arm": side, "targets_clamped": clamped}
+        Q, robot.joints, m.fps, robot.name, BP, BQ,
+        {"arm_scale": k, "arm": side, "targets_clamped": clamped, "branch_resolves": resolved},
     )
     tracked = {arm["end_effector"]: ee_t}
     if arm.elbow_cost > 0:
         tracked[arm["elbow"]] = el_t
     return traj, tracked
+
+
+#: a joint moving more than this between two frames (rad) is taken for an IK branch flip (elbow, wrist)
+BRANCH_JUMP_RAD = 0.5
+
+
+def _resolve_on_branch(ik, robot: Robot, prev: np.ndarray, tgt_prev: dict, tgt: dict, q_jump: np.ndarray,
+                       dt: float, iterations: int, steps: int = 4) -> tuple[np.ndarray, bool]:
+    """Re-solve a frame whose solution jumped from the previous one: from the previous solution, follow the
+    targets from the previous frame's to this one's in ``steps`` warm-started solves (a continuation
+    stays on the branch it starts on). The continuation is kept when it moves less and reaches the targets
+    within 1 cm of the jump's error; else the jump (the branch change was needed to reach)."""
+    err_jump = ik.max_error(tgt)
+    q_prev = robot.joints_of(prev)
+    ik.qpos = prev.copy()
+    for a in np.linspace(1.0 / steps, 1.0, steps):
+        qpos = ik.solve({k: (1 - a) * tgt_prev[k] + a * tgt[k] for k in tgt}, dt / steps, iterations=iterations)
+    q_new = robot.joints_of(qpos)
+    if (np.abs(q_new - q_prev).max() < np.abs(robot.joints_of(q_jump) - q_prev).max()
+            and ik.max_error(tgt) <= err_jump + 0.01):  # fmt: skip
+        return qpos, True
+    ik.qpos = q_jump
+    return q_jump, False
 
 
 def _posture_costs(robot: Robot, default: float) -> np.ndarray:
