@@ -103,7 +103,102 @@ def interaction_lopo() -> str:
     return f"{sel}\n\n{part}\n\n{rob}\n\nSettings chosen on the training pairs: {chosen}.\n"
 
 
-TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, "interaction_lopo": interaction_lopo}
+def _maybe(name: str) -> dict | None:
+    return load(name) if (BENCH / f"{name}.json").exists() else None
+
+
+def _rng(xs, nd: int = 3) -> str:
+    xs = [x for x in xs if x is not None]
+    lo, hi = min(xs), max(xs)
+    return _f(lo, nd) if abs(hi - lo) < 10 ** -nd else f"{_f(lo, nd)}-{_f(hi, nd)}"
+
+
+def _gplvm_row() -> list[str] | None:
+    d = _maybe("gplvm_vs_gpy")
+    if d is None:
+        return None
+    rows = d["rows"]
+    if "pair" in rows[0]:  # per pair of subjects (issue 22's protocol)
+        w = d["worst"]
+        cells = [f"N = {n}: {v['ll_at_least_as_good']} / {v['pairs']} pairs with ll >= GPy (worst margin "
+                 f"{v['min_ll_margin']:+.0f}, pair {v['worst_pair_ll']}), speedup median {v['median_speedup']:.1f}x, "
+                 f"min {v['min_speedup']:.1f}x" for n, v in w.items()]  # fmt: skip
+        what = "GPLVM vs GPy, pairs of CMU subjects' walks (Q = 2, RBF-ARD)"
+    else:
+        cells = [f"N = {r['N']}: {r['lfdkit_s']} s vs GPy {r['gpy_s']} s ({r['speedup']}x), ll {r['lfdkit_ll']:.0f} vs "
+                 f"{r['gpy_ll']:.0f}" for r in rows if r["N"] >= 400]  # fmt: skip
+        what = "GPLVM vs GPy, CMU subject 35's walks (Q = 2)"
+    return [what, "`python bench/gplvm_vs_gpy.py`", "; ".join(cells), ">= 10x at 400, 30x at 1000, ll >= GPy",
+            "[latent](docs/latent.md)"]
+
+
+def readme() -> str:
+    """The README's benchmark table: one line per benchmark from its JSON, details in the linked doc."""
+    rows = []
+    if d := _maybe("load_fk"):
+        rows.append([f"AMC load + FK, {d['amc_frames']} frames", "`python bench/load_fk.py`",
+                     f"{d['amc_load_fk_s']} s ({d['amc_frames_per_s']} frames/s)", "< 1 s", "[motion](docs/motion.md)"])  # fmt: skip
+    if (g := _gplvm_row()) is not None:
+        rows.append(g)
+    if (d := _maybe("gplvm_vs_gpy")) and "sparse" in d:
+        sp = d["sparse"]
+        rows.append([f"sparse GPLVM, {sp['frames']} frames, M = {sp['inducing']}", "same script",
+                     f"{sp['fit_s']} s", "< 60 s", "[latent](docs/latent.md)"])  # fmt: skip
+    if d := _maybe("retarget_speed"):
+        r = d["robots"]
+        rows.append(["retargeting CMU walks (NAO / HOAP-2 full body, JACO arm)", "`python bench/retarget_speed.py`",
+                     " / ".join(f"{r[k]['single_process_fps']:.0f}" for k in ("nao", "hoap2", "jaco")) + " frames/s one "
+                     f"process; {sum(r[k]['joint_limit_violations'] for k in r)} limit violations",
+                     ">= 500 frames/s full body (GMR: 35-70)", "[robots](docs/robots.md)"])  # fmt: skip
+    if d := _maybe("gpcca_paper"):
+        r = d["robots"]
+        rows.append(["GPCCA, CMU 35: train 37 frames of 35_01, test 35_02/05 (NAO / HOAP-2)", "`python bench/gpcca_paper.py`",
+                     " / ".join(f"{r[k]['decomposed_rmse_deg']:.2f}" for k in ("nao", "hoap2")) + " deg (ridge "
+                     + " / ".join(f"{r[k]['ridge_rmse_deg']:.2f}" for k in ("nao", "hoap2")) + ", 1-NN "
+                     + " / ".join(f"{r[k]['nearest_neighbour_rmse_deg']:.2f}" for k in ("nao", "hoap2"))
+                     + f"), p99 {max(r[k]['latency_ms_p99_decomposed'] for k in r):.2f} ms",
+                     "<= 4 deg, better than both baselines", "[gpcca](docs/gpcca.md)"])  # fmt: skip
+    if d := _maybe("hyperspace_tables"):
+        r = d["robots"]
+        cfg = "new_demonstrator_paper_warp_bc2"
+        three = {k: r[k][cfg]["three_demonstrators"] for k in ("jaco", "nao")}
+        hrc = ", ".join(f"{k.upper()} " + " ".join(v["success"] for v in r[k]["hrc"].values()) for k in ("jaco", "nao"))
+        rows.append(["hyperspace, procedural actions of new demonstrators (warp + back-constraint)",
+                     "`python bench/hyperspace_tables.py`",
+                     "ERROR_Traj mean / max " + "; ".join(f"{k.upper()} {v['mean_error_traj_m']:.3f} / {v['max_error_traj_m']:.3f} m"
+                                                         for k, v in three.items()) + f"; HRC (drawer, closet, cabinet, 20 seeds) {hrc}",
+                     "<= 0.03 m; every HRC trial", "[hyperspace](docs/hyperspace.md)"])  # fmt: skip
+    if d := _maybe("balance"):
+        sm = d["summary"]
+        rows.append(["balance, one-leg balances on HOAP-2 and NAO that fall open loop", "`python bench/balance.py`",
+                     f"{sm['one_leg_falls_after']} of {sm['one_leg_naive_falls']} fall after; {sm['one_leg_stable_runs']} "
+                     f"stable over exploration seeds; tracking <= {sm['max_tracking_rmse_deg']:.1f} deg",
+                     "0 falls, <= 8 deg", "[balance](docs/balance.md)"])  # fmt: skip
+    if d := _maybe("monocular"):
+        c = d["clips"]
+        rows.append(["monocular, CMU 141_16 wave / 35_01 walk in the colour suit, 320x240", "`python bench/monocular.py`",
+                     " / ".join(f"{v['fps_end_to_end']:.0f}" for v in c.values()) + " fps, MPJPE "
+                     + " / ".join(f"{v['mpjpe_m']:.3f}" for v in c.values()) + " m",
+                     ">= 60 fps, <= 0.05 m", "[vision](docs/vision.md)"])  # fmt: skip
+    if d := _maybe("interaction_lopo"):
+        sm = d["summary"]
+        o = sm["ours"]
+        rows.append(["interaction, leave one pair out (4 real pairs, 32 online runs)", "`python bench/interaction_lopo.py`",
+                     f"selection {o['mean_diagonal']:.2f} (paper's HMM {sm['paper_hmm']['mean_diagonal']:.2f}, Euclidean "
+                     f"{sm['euclidean']['mean_diagonal']:.2f}), worst interaction {min(o['per_interaction'].values()):.2f}; "
+                     f"partner arm {sm['partner_responder']['arm_mse_m2_mean']:.3f} m^2 (nearest demonstration "
+                     f"{sm['partner_nearest_demo_dtw']['arm_mse_m2_mean']:.3f})",
+                     ">= 0.93, none < 0.85; <= 0.03 m^2", "[interaction](docs/interaction.md)"])  # fmt: skip
+    if d := _maybe("interaction_paper"):
+        lo, hi = d["spatial"]["topologies"]["correlation"]["meets_range_m"]
+        rows.append(["interaction, hand-over raised or lowered (correlation mesh)", "`python bench/interaction_paper.py`",
+                     f"meets the partner's hand from {lo * 100:+.0f} to {hi * 100:+.0f} cm (paper -25..+25)",
+                     "-35..+35 cm", "[interaction](docs/interaction.md)"])  # fmt: skip
+    return _table(["benchmark", "command", "measured (from docs/bench/*.json)", "target", "details"], rows)
+
+
+TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, "interaction_lopo": interaction_lopo,
+                                        "readme": readme}
 
 
 # ---------------------------------------------------------------------------- documents

@@ -125,114 +125,125 @@ def stabilize(
     rng = np.random.default_rng(seed)
     limits = Limits.of(robot, traj.joints)
     traj = replace(traj, positions=clamp_to_limits(traj.positions, traj.fps, limits), meta=dict(traj.meta))
-    Q = traj.positions
-    space = ActionSpace(d).fit(Q)
-    reader = StateReader(robot, space)
-    A0 = space.encode(Q)  # the demonstration in the action space
-    resid = Q - space.decode(A0)  # what the d components do not hold: kept as is
-    T, dd = A0.shape
-
-    def to_traj(A: np.ndarray) -> JointTrajectory:
-        # every executed candidate within the joint position, velocity and acceleration limits: the result
-        # is feasible as it was verified in physics, not made feasible afterwards
-        q = clamp_to_limits(space.decode(A) + resid, traj.fps, limits)
-        return JointTrajectory(q, traj.joints, traj.fps, traj.robot, traj.base_pos, traj.base_quat, dict(traj.meta))
-
-    def imitation(A: np.ndarray) -> np.ndarray:  # log P(h | a), Eq. 3 up to a constant, per candidate
-        z = (A - A0) / sigma_h
-        return -0.5 * np.sum(z * z, axis=(-1, -2)) / T
-
-    naive = rollout(robot, traj, reader)
-    fm = ForwardModel(seed=seed)
-    log: list[dict[str, Any]] = []
-    best = None  # (score, A, run, executed trajectory)
-
-    def feasible(A: np.ndarray) -> tuple[JointTrajectory, np.ndarray]:
-        """A candidate as it can be executed (within the limits) and its actions: what physics will see."""
-        executed = to_traj(A)
-        return executed, space.encode(executed.positions - resid)
-
-    def execute(A: np.ndarray, kind: str, executed: JointTrajectory | None = None) -> None:
-        nonlocal best
-        if executed is None:
-            executed, A = feasible(A)
-        run = rollout(robot, executed, reader)
-        end = T if run.fall_frame is None else min(T, run.fall_frame + 5)
-        fm.add(run.S[:end], A[:end])
-        score = float(imitation(A[None])[0])
-        mmin = float(run.S[:, -2].min())
-        log.append({"kind": kind, "fell": run.fell, "imitation": round(score, 4), "min_margin_m": round(mmin, 4)})
-        if not run.fell and (best is None or score > best[0]):
-            best = (score, A, run, executed)
-        pbar.update()
-        if progress is not None:
-            progress(len(log) - 1, bootstrap + trials)
-
-    # bootstrap: the demonstration itself and samples from the prior P(a | h)
-    n0 = T if naive.fall_frame is None else min(T, naive.fall_frame + 5)
-    fm.add(naive.S[:n0], A0[:n0])
-    log.append(
-        {
-            "kind": "naive",
-            "fell": naive.fell,
-            "imitation": 0.0,
-            "min_margin_m": round(float(naive.S[:, -2].min()), 4),
-        }
-    )
-    if not naive.fell:
-        best = (0.0, A0, naive, traj)
-        if skip_if_stable:
-            bootstrap = trials = 0
-    pbar = bar(total=bootstrap + trials, desc="balance trials", unit="trial")  # extra trials grow it
+    ex = _Exploration(robot, traj, limits, d, sigma_h, seed)
+    naive = ex.start()
+    if not naive.fell and skip_if_stable:
+        bootstrap = trials = 0
+    ex.pbar = bar(total=bootstrap + trials, desc="balance trials", unit="trial")  # extra trials grow it
+    ex.progress = (lambda i: progress(i, bootstrap + trials)) if progress is not None else None
+    # bootstrap: samples from the prior P(a | h) around the demonstration
     for _ in range(bootstrap):
-        execute(A0 + 3 * sigma_h * _smooth_noise(rng, 1, T, dd, n_basis)[0], "bootstrap")
-    # constrained exploration
-    s0 = naive.S[0]
-    budget = trials + max(0, int(extra_trials))
-    for k_trial in range(budget):
-        if k_trial >= trials and best is not None:  # the extra trials only until something stays up
+        ex.execute(ex.A0 + 3 * sigma_h * _smooth_noise(rng, 1, ex.T, ex.dd, n_basis)[0], "bootstrap")
+    # constrained exploration, then the extra trials only until something stays up
+    for k_trial in range(trials + max(0, int(extra_trials))):
+        if k_trial >= trials and ex.best is not None:
             break
         if k_trial >= trials:
-            pbar.total += 1
-        fm.fit()
-        centre = best[1] if best is not None else A0
-        widen = (
-            1.0 if best is not None else min(1.25 ** (len(log) - 1 - bootstrap), 3.0)
-        )  # nothing stable yet: look further
+            ex.pbar.total += 1
+        A, executed = ex.propose(rng, naive.S[0], candidates, n_basis, bootstrap, margin, max_tilt_deg)
+        ex.execute(A, "constrained", executed)
+    ex.pbar.close()
+    return ex.result(naive, time.perf_counter() - t_start, margin)
+
+
+class _Exploration:
+    """The state of one PDB exploration: the action space of the demonstration, the GP forward model fed
+    by every rollout, the trial log and the best stable trial so far."""
+
+    def __init__(self, robot: Robot, traj: JointTrajectory, limits: Limits, d: int, sigma_h: float, seed: int):
+        self.robot, self.traj, self.limits, self.sigma_h = robot, traj, limits, sigma_h
+        self.Q = traj.positions
+        self.space = ActionSpace(d).fit(self.Q)
+        self.reader = StateReader(robot, self.space)
+        self.A0 = self.space.encode(self.Q)  # the demonstration in the action space
+        self.resid = self.Q - self.space.decode(self.A0)  # what the d components do not hold: kept as is
+        self.T, self.dd = self.A0.shape
+        self.fm = ForwardModel(seed=seed)
+        self.log: list[dict[str, Any]] = []
+        self.best: tuple | None = None  # (score, A, run, executed trajectory)
+        self.pbar = None
+        self.progress = None
+
+    def imitation(self, A: np.ndarray) -> np.ndarray:
+        """log P(h | a), Eq. 3 up to a constant, per candidate (..., T, d)."""
+        z = (A - self.A0) / self.sigma_h
+        return -0.5 * np.sum(z * z, axis=(-1, -2)) / self.T
+
+    def feasible(self, A: np.ndarray) -> tuple[JointTrajectory, np.ndarray]:
+        """A candidate as it can be executed and its actions: every executed candidate is within the joint
+        position, velocity and acceleration limits, so the result is feasible as physics verified it."""
+        t = self.traj
+        q = clamp_to_limits(self.space.decode(A) + self.resid, t.fps, self.limits)
+        executed = JointTrajectory(q, t.joints, t.fps, t.robot, t.base_pos, t.base_quat, dict(t.meta))
+        return executed, self.space.encode(executed.positions - self.resid)
+
+    def start(self) -> Rollout:
+        """The naive replay: the first data of the forward model (and the best result if it stays up)."""
+        naive = rollout(self.robot, self.traj, self.reader)
+        n0 = self.T if naive.fall_frame is None else min(self.T, naive.fall_frame + 5)
+        self.fm.add(naive.S[:n0], self.A0[:n0])
+        self.log.append({"kind": "naive", "fell": naive.fell, "imitation": 0.0,
+                         "min_margin_m": round(float(naive.S[:, -2].min()), 4)})  # fmt: skip
+        if not naive.fell:
+            self.best = (0.0, self.A0, naive, self.traj)
+        return naive
+
+    def execute(self, A: np.ndarray, kind: str, executed: JointTrajectory | None = None) -> None:
+        """Roll a candidate out in physics, add it to the forward model, keep it if it is the best stable one."""
+        if executed is None:
+            executed, A = self.feasible(A)
+        run = rollout(self.robot, executed, self.reader)
+        end = self.T if run.fall_frame is None else min(self.T, run.fall_frame + 5)
+        self.fm.add(run.S[:end], A[:end])
+        score = float(self.imitation(A[None])[0])
+        mmin = float(run.S[:, -2].min())
+        self.log.append({"kind": kind, "fell": run.fell, "imitation": round(score, 4), "min_margin_m": round(mmin, 4)})
+        if not run.fell and (self.best is None or score > self.best[0]):
+            self.best = (score, A, run, executed)
+        self.pbar.update()
+        if self.progress is not None:
+            self.progress(len(self.log) - 1)
+
+    def propose(self, rng, s0: np.ndarray, candidates: int, n_basis: int, bootstrap: int, margin: float,
+                max_tilt_deg: float) -> tuple[np.ndarray, JointTrajectory]:  # fmt: skip
+        """The next trial: candidates around the best stable trial (or the demonstration, further out while
+        nothing has stayed up), each judged as it will be executed by the GP's probability of keeping the
+        CoP margin and the tilt bound at every frame, plus its imitation score."""
+        self.fm.fit()
+        centre = self.best[1] if self.best is not None else self.A0
+        widen = 1.0 if self.best is not None else min(1.25 ** (len(self.log) - 1 - bootstrap), 3.0)
         spread = widen * np.where(rng.random((candidates, 1, 1)) < 0.5, 1.0, 3.0)
-        C = centre[None] + spread * sigma_h * _smooth_noise(rng, candidates, T, dd, n_basis)
+        C = centre[None] + spread * self.sigma_h * _smooth_noise(rng, candidates, self.T, self.dd, n_basis)
         C[0] = centre
-        made = [feasible(c) for c in C]  # the GP judges each candidate as it will be executed
+        made = [self.feasible(c) for c in C]
         C = np.array([a for _, a in made])
         S = np.tile(s0, (candidates, 1))
         logc = np.zeros(candidates)
-        for t in range(1, T):
-            S, sd = fm.predict(S, C[:, t])
+        for t in range(1, self.T):
+            S, sd = self.fm.predict(S, C[:, t])
             logc += norm.logcdf((S[:, -2] - margin) / np.maximum(sd[:, -2], 1e-4))
             logc += norm.logcdf((np.deg2rad(max_tilt_deg) - S[:, -1]) / np.maximum(sd[:, -1], 1e-4))
-        k = int(np.argmax(imitation(C) + logc))
-        execute(C[k], "constrained", made[k][0])
-    pbar.close()
-    wall = time.perf_counter() - t_start
-    if best is None:
-        run, out = naive, traj
-    else:
-        _, _, run, out = best
-    out = replace(out, meta=dict(out.meta))
-    out.meta.update(system="balance", stabilized=best is not None)
-    metrics = {
-        "fell": bool(run.fell),
-        "naive_fell": bool(naive.fell),
-        "tracking_rmse_deg": float(np.rad2deg(np.sqrt(np.mean((out.positions - Q) ** 2)))),
-        "min_support_margin_m": float(run.S[:, -2].min()),
-        "support_margin_p05_m": float(np.percentile(run.S[:, -2], 5)),
-        "frames_below_margin": float(np.mean(run.S[:, -2] < margin)),  # the constraint is probabilistic
-        "required_margin_m": float(margin),
-        "trials": len(log) - 1,
-        "stable_trials": int(sum(not x["fell"] for x in log[1:])),
-        "wall_s": wall,
-        "wall_s_per_100_frames": wall * 100.0 / T,
-        "variance_explained": space.explained_,
-        "forward_model_points": int(sum(len(x) for x in fm.X)),
-    }
-    return BalanceResult(out, metrics, log, naive.qpos, run.qpos)
+        k = int(np.argmax(self.imitation(C) + logc))
+        return C[k], made[k][0]
+
+    def result(self, naive: Rollout, wall: float, margin: float) -> BalanceResult:
+        run, out = (naive, self.traj) if self.best is None else self.best[2:]
+        out = replace(out, meta=dict(out.meta))
+        out.meta.update(system="balance", stabilized=self.best is not None)
+        log, T = self.log, self.T
+        metrics = {
+            "fell": bool(run.fell),
+            "naive_fell": bool(naive.fell),
+            "tracking_rmse_deg": float(np.rad2deg(np.sqrt(np.mean((out.positions - self.Q) ** 2)))),
+            "min_support_margin_m": float(run.S[:, -2].min()),
+            "support_margin_p05_m": float(np.percentile(run.S[:, -2], 5)),
+            "frames_below_margin": float(np.mean(run.S[:, -2] < margin)),  # the constraint is probabilistic
+            "required_margin_m": float(margin),
+            "trials": len(log) - 1,
+            "stable_trials": int(sum(not x["fell"] for x in log[1:])),
+            "wall_s": wall,
+            "wall_s_per_100_frames": wall * 100.0 / T,
+            "variance_explained": self.space.explained_,
+            "forward_model_points": int(sum(len(x) for x in self.fm.X)),
+        }
+        return BalanceResult(out, metrics, log, naive.qpos, run.qpos)

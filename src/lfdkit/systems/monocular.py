@@ -39,6 +39,7 @@ from lfdkit.vision.lift import (
     forearm_cost,
     lift,
     sample_candidates,
+    smooth_peaks,
     smoothest_path,
 )
 from lfdkit.vision.render import TRACKED, focal_px, truth_in_camera
@@ -229,8 +230,6 @@ def lift_sequence(
     combined commands (the paper's formulation; the sum of their steps vs the step of the concatenation).
     ``level_ankles``: see :func:`lfdkit.vision.lift.lift`. The settings are ``config``'s (:class:`TrackerConfig`)
     with ``settings`` changed."""
-    from scipy.ndimage import gaussian_filter1d
-
     cfg = _config(config, settings)
     paths, smooth, leg_depth, forearm_prior = cfg.paths, cfg.smooth, cfg.leg_depth, cfg.forearm_prior
     perspective, limit_tolerance, separate_arms, level_ankles = (
@@ -238,24 +237,7 @@ def lift_sequence(
 
     samples = [None if c is None else np.array(c, float) for c in samples]
     ok = [t for t, c in enumerate(samples) if c is not None]
-    peaks = np.full((len(samples), len(TRACKED), 2), np.nan)
-    if ok:
-        peaks[ok] = np.array([samples[t][0] for t in ok])
-        if smooth > 0 and len(ok) > 1:
-            run = np.split(np.array(ok), np.flatnonzero(np.diff(ok) > 1) + 1)  # smooth within unbroken runs
-            for r in run:
-                seg = peaks[r]
-                filled = seg.copy()  # gaps (a joint out of view) bridged linearly, so they do not pull the rest
-                for jj in range(seg.shape[1]):
-                    for c in range(2):
-                        good = np.isfinite(seg[:, jj, c])
-                        if good.any() and not good.all():
-                            t = np.arange(len(seg))
-                            filled[:, jj, c] = np.interp(t, t[good], seg[good, jj, c])
-                sm = gaussian_filter1d(np.nan_to_num(filled), smooth, axis=0, mode="nearest")
-                peaks[r] = np.where(np.isnan(seg), np.nan, sm)
-        for t in ok:
-            samples[t][0] = peaks[t]
+    peaks = smooth_peaks(samples, len(TRACKED), smooth)
     cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth,
                                                          perspective=perspective, floor=floor, level_ankles=level_ankles)
                                                    for p in c]) for c in samples]  # fmt: skip
@@ -275,53 +257,10 @@ def lift_sequence(
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
     elif ok and separate_arms:
-        sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
-        every = candidate_commands(np.concatenate([cands[t] for t in ok]), arms, robot, limit_tolerance, names=_NAMES)[0]
         un = [[forearm_cost(cands[t], names, body, forearm_prior, side) for t in ok] for side in "lr"]
-        arm = arm_paths(np.split(every, sizes), un, arms, limit_tolerance, paths)
-        n = len(arms[0].joints)
-        chosen = np.full((len(cands), 2 * n), np.nan)
-        alone = np.full_like(chosen, np.nan)
-        for k, t in enumerate(ok):
-            (kl, ql), (kr, qr) = arm["path"][0][k], arm["path"][1][k]
-            poses[t], chosen[t] = cands[t][combined_candidate(kl, kr)], np.r_[ql, qr]
-            (bl, al), (br, ar) = arm["alone"][0][k], arm["alone"][1][k]
-            best[t], alone[t] = cands[t][combined_candidate(bl, br)], np.r_[al, ar]
-        extra = {
-            "arm_joints": [j for a in arms for j in a.joints],
-            "arm_commands": chosen,
-            "best_arm_commands": alone,
-            "commands_per_frame": arm["commands_per_frame"],
-            "pruned_fraction": arm["pruned_fraction"],
-            "frames_beyond_limits": arm["frames_beyond_limits"],
-        }
+        extra = _per_arm_paths(cands, ok, un, arms, robot, cfg, poses, best)
     elif ok:
-        nodes, pruned, beyond = [], [], 0
-        sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
-        every = candidate_commands(np.concatenate([cands[t] for t in ok]), arms, robot, limit_tolerance, names=_NAMES)
-        lo, hi = arm_limits(arms)
-        for k, (cmd, _, excess) in enumerate(zip(*(np.split(x, sizes) for x in every), strict=True)):
-            c, pose_of, kept, none_in = within_limits(cmd, np.arange(len(cmd)), excess, limit_tolerance, lo, hi)
-            pruned.append(1.0 - kept)
-            beyond += none_in
-            nodes.append((c, pose_of, unary[k][pose_of]))
-        choice, _ = smoothest_path([c for c, _, _ in nodes], paths, [u for _, _, u in nodes])
-        n_arm = nodes[0][0].shape[1]
-        chosen = np.full((len(cands), n_arm), np.nan)
-        alone = np.full_like(chosen, np.nan)
-        for k, t in enumerate(ok):
-            cmd, pose_of, u = nodes[k]
-            b = int(np.argmin(u))  # each frame's best candidate alone: the lowest prior cost, first on ties
-            poses[t], chosen[t] = cands[t][pose_of[choice[k]]], cmd[choice[k]]
-            best[t], alone[t] = cands[t][pose_of[b]], cmd[b]
-        extra = {
-            "arm_joints": [j for a in arms for j in a.joints],
-            "arm_commands": chosen,
-            "best_arm_commands": alone,
-            "commands_per_frame": float(np.mean([len(c) for c, _, _ in nodes])),
-            "pruned_fraction": float(np.mean(pruned)),
-            "frames_beyond_limits": beyond,
-        }
+        extra = _combined_arm_path(cands, ok, unary, arms, robot, cfg, poses, best)
     missing = np.zeros((len(cands), len(TRACKED)), bool)
     missing[ok] = np.isnan(peaks[ok]).any(axis=2)
     if missing.any():
@@ -338,6 +277,50 @@ def lift_sequence(
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
         **extra,
     }
+
+
+def _per_arm_paths(cands, ok, unary_lr, arms, robot, cfg, poses, best) -> dict[str, Any]:
+    """One smoothest path per arm over the candidates' arm-angle sets (fills ``poses``/``best`` in place)."""
+    sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
+    every = candidate_commands(np.concatenate([cands[t] for t in ok]), arms, robot, cfg.limit_tolerance,
+                               names=_NAMES)[0]  # fmt: skip
+    arm = arm_paths(np.split(every, sizes), unary_lr, arms, cfg.limit_tolerance, cfg.paths)
+    n = len(arms[0].joints)
+    chosen = np.full((len(cands), 2 * n), np.nan)
+    alone = np.full_like(chosen, np.nan)
+    for k, t in enumerate(ok):
+        (kl, ql), (kr, qr) = arm["path"][0][k], arm["path"][1][k]
+        poses[t], chosen[t] = cands[t][combined_candidate(kl, kr)], np.r_[ql, qr]
+        (bl, al), (br, ar) = arm["alone"][0][k], arm["alone"][1][k]
+        best[t], alone[t] = cands[t][combined_candidate(bl, br)], np.r_[al, ar]
+    return {"arm_joints": [j for a in arms for j in a.joints], "arm_commands": chosen, "best_arm_commands": alone,
+            "commands_per_frame": arm["commands_per_frame"], "pruned_fraction": arm["pruned_fraction"],
+            "frames_beyond_limits": arm["frames_beyond_limits"]}  # fmt: skip
+
+
+def _combined_arm_path(cands, ok, unary, arms, robot, cfg, poses, best) -> dict[str, Any]:
+    """One smoothest path over both arms' combined commands (the paper's formulation), within the limits."""
+    nodes, pruned, beyond = [], [], 0
+    sizes = np.cumsum([len(cands[t]) for t in ok])[:-1]  # one vectorised solve for the whole sequence
+    every = candidate_commands(np.concatenate([cands[t] for t in ok]), arms, robot, cfg.limit_tolerance, names=_NAMES)
+    lo, hi = arm_limits(arms)
+    for k, (cmd, _, excess) in enumerate(zip(*(np.split(x, sizes) for x in every), strict=True)):
+        c, pose_of, kept, none_in = within_limits(cmd, np.arange(len(cmd)), excess, cfg.limit_tolerance, lo, hi)
+        pruned.append(1.0 - kept)
+        beyond += none_in
+        nodes.append((c, pose_of, unary[k][pose_of]))
+    choice, _ = smoothest_path([c for c, _, _ in nodes], cfg.paths, [u for _, _, u in nodes])
+    n_arm = nodes[0][0].shape[1]
+    chosen = np.full((len(cands), n_arm), np.nan)
+    alone = np.full_like(chosen, np.nan)
+    for k, t in enumerate(ok):
+        cmd, pose_of, u = nodes[k]
+        b = int(np.argmin(u))  # each frame's best candidate alone: the lowest prior cost, first on ties
+        poses[t], chosen[t] = cands[t][pose_of[choice[k]]], cmd[choice[k]]
+        best[t], alone[t] = cands[t][pose_of[b]], cmd[b]
+    return {"arm_joints": [j for a in arms for j in a.joints], "arm_commands": chosen, "best_arm_commands": alone,
+            "commands_per_frame": float(np.mean([len(c) for c, _, _ in nodes])), "pruned_fraction": float(np.mean(pruned)),
+            "frames_beyond_limits": beyond}  # fmt: skip
 
 
 def robot_trajectory(res: dict[str, Any], robot: Robot, fps: float = 30.0, which: str = "path"):

@@ -26,6 +26,7 @@ from lfdkit.errors import InvalidArgument
 from lfdkit.vision.detect import JointMaps, map_peak
 
 __all__ = [
+    "smooth_peaks",
     "BodyProportions",
     "Floor",
     "BONES",
@@ -382,3 +383,32 @@ def fill_missing(
             else:  # seen in 2-D, lost in 3-D with its parent
                 two = _on_ray(P[t, ja], camera_rays(peaks[t, jb], focal, centre), body.length(a, b))
                 P[t, jb] = min(two, key=lambda q: float(np.linalg.norm(q - P[t, ja] - v)))
+
+
+def smooth_peaks(samples: list[np.ndarray | None], n_joints: int, sigma: float) -> np.ndarray:
+    """Each frame's first candidate (the map peaks, (J, 2) pixels) smoothed over time by a Gaussian of ``sigma``
+    frames within unbroken runs of tracked frames (a joint out of view, NaN, is bridged linearly so it does
+    not pull the rest, and stays NaN). Writes the smoothed peaks back into ``samples`` (each (N, J, 2) or
+    None = lost) and returns them, (T, J, 2) (NaN where lost or out of view)."""
+    from scipy.ndimage import gaussian_filter1d
+
+    ok = [t for t, c in enumerate(samples) if c is not None]
+    peaks = np.full((len(samples), n_joints, 2), np.nan)
+    if not ok:
+        return peaks
+    peaks[ok] = np.array([samples[t][0] for t in ok])
+    if sigma > 0 and len(ok) > 1:
+        for r in np.split(np.array(ok), np.flatnonzero(np.diff(ok) > 1) + 1):
+            seg = peaks[r]
+            filled = seg.copy()
+            for jj in range(seg.shape[1]):
+                for c in range(2):
+                    good = np.isfinite(seg[:, jj, c])
+                    if good.any() and not good.all():
+                        t = np.arange(len(seg))
+                        filled[:, jj, c] = np.interp(t, t[good], seg[good, jj, c])
+            sm = gaussian_filter1d(np.nan_to_num(filled), sigma, axis=0, mode="nearest")
+            peaks[r] = np.where(np.isnan(seg), np.nan, sm)
+    for t in ok:
+        samples[t][0] = peaks[t]
+    return peaks

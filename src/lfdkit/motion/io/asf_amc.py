@@ -169,21 +169,13 @@ def parse_asf(path: str | Path, *, scale: float | None = None) -> AsfSkeleton:
     scale : metres per file length unit; default from ``:units length`` (``0.0254 / length``)
     """
     path = str(path)
-    text = read_text(path)
-    lines = text.splitlines()
+    lines = read_text(path).splitlines()
     section = None
-    units = {"length": 1.0, "angle": "deg", "mass": 1.0}
-    root = {
-        "order": ["tx", "ty", "tz", "rx", "ry", "rz"],
-        "axis": "xyz",
-        "position": [0.0] * 3,
-        "orientation": [0.0] * 3,
-    }
-    raw_bones: list[tuple[int, dict]] = []
+    units: dict = {"length": 1.0, "angle": "deg", "mass": 1.0}
+    root: dict = {"order": ["tx", "ty", "tz", "rx", "ry", "rz"], "axis": "xyz", "position": [0.0] * 3,
+                  "orientation": [0.0] * 3}  # fmt: skip
+    bonedata = _BoneReader(path)
     hierarchy: list[tuple[int, list[str]]] = []
-    cur: dict | None = None
-    cur_line = 0
-    in_limits = False
     name = ""
     seen_sections = set()
     for ln, raw in enumerate(lines, start=1):
@@ -201,129 +193,171 @@ def parse_asf(path: str | Path, *, scale: float | None = None) -> AsfSkeleton:
             raise ParseError(path, f"unknown ASF section {key!r}", ln)
         tok = s.split()
         if section == "units":
-            if len(tok) != 2:
-                raise ParseError(path, f":units line must be 'key value', found {s!r}", ln)
-            if tok[0] == "angle":
-                if tok[1].lower() not in ("deg", "rad"):
-                    raise ParseError(path, f":units angle must be deg or rad, found {tok[1]!r}", ln)
-                units["angle"] = tok[1].lower()
-            else:
-                units[tok[0]] = to_float(tok[1], path, ln, f":units {tok[0]}")
-                if units[tok[0]] <= 0:
-                    raise ParseError(path, f":units {tok[0]} must be positive", ln)
+            _units_field(units, tok, s, path, ln)
         elif section == "root":
-            key = tok[0].lower()
-            if key == "order":
-                order = [t.lower() for t in tok[1:]]
-                if not order or any(o not in _ROT + _TRANS for o in order) or len(set(order)) != len(order):
-                    raise ParseError(path, f"root order must list distinct TX TY TZ RX RY RZ, found {s!r}", ln)
-                root["order"] = order
-            elif key == "axis":
-                if len(tok) != 2:
-                    raise ParseError(path, "root axis: expected one order such as XYZ", ln)
-                root["axis"] = _order(tok[1], path, ln)
-            elif key in ("position", "orientation"):
-                root[key] = floats(tok[1:], 3, path, ln, f"root {key}")
-            else:
-                raise ParseError(path, f"unknown root field {tok[0]!r}", ln)
+            _root_field(root, tok, s, path, ln)
         elif section == "bonedata":
-            key = tok[0].lower()
-            if key == "begin":
-                if cur is not None:
-                    raise ParseError(path, "'begin' inside a bone that was not ended", ln)
-                cur, cur_line, in_limits = {"limits": []}, ln, False
-                continue
-            if cur is None:
-                raise ParseError(path, f"bone field {tok[0]!r} outside begin/end", ln)
-            if key == "end":
-                raw_bones.append((cur_line, cur))
-                cur = None
-                continue
-            if s.startswith("("):
-                if not in_limits:
-                    raise ParseError(path, "limit interval outside a 'limits' field", ln)
-                cur["limits"].append((ln, s))
-                continue
-            in_limits = False
-            if key == "id":
-                continue
-            if key == "name":
-                if len(tok) != 2:
-                    raise ParseError(path, "bone name: expected one word", ln)
-                cur["name"] = tok[1]
-            elif key == "direction":
-                cur["direction"] = floats(tok[1:], 3, path, ln, "bone direction")
-            elif key == "length":
-                cur["length"] = floats(tok[1:], 1, path, ln, "bone length")[0]
-            elif key == "axis":
-                if len(tok) != 5:
-                    raise ParseError(path, "bone axis: expected 3 angles and an order", ln)
-                cur["axis"] = floats(tok[1:4], 3, path, ln, "bone axis")
-                cur["axis_order"] = _order(tok[4], path, ln)
-            elif key == "dof":
-                dof = [t.lower() for t in tok[1:]]
-                for d in dof:
-                    if d not in _ROT:
-                        raise ParseError(path, f"dof {d!r} is not supported (rx, ry, rz only)", ln)
-                if len(set(dof)) != len(dof):
-                    raise ParseError(path, "dof repeats a channel", ln)
-                cur["dof"] = dof
-            elif key == "limits":
-                in_limits = True
-                rest = s[len(tok[0]) :].strip()
-                if rest:
-                    cur["limits"].append((ln, rest))
-            elif key in ("bodymass", "cofmass"):
-                continue
-            else:
-                raise ParseError(path, f"unknown bone field {tok[0]!r}", ln)
+            bonedata.feed(tok, s, ln)
         elif section == "hierarchy":
-            key = tok[0].lower()
-            if key in ("begin", "end"):
-                continue
-            hierarchy.append((ln, tok))
+            if tok[0].lower() not in ("begin", "end"):
+                hierarchy.append((ln, tok))
         elif section in ("documentation", "version", "name"):
             continue
         else:
             raise ParseError(path, f"unexpected content before any section: {s!r}", ln)
-    if cur is not None:
-        raise ParseError(path, "file ends inside a bone (missing 'end')", cur_line)
+    bonedata.finish()
     for sec in ("bonedata", "hierarchy"):
         if sec not in seen_sections:
             raise ParseError(path, f"missing :{sec} section")
     ang = units["angle"]
     bones: dict[str, AsfBone] = {}
-    for ln, b in raw_bones:
-        for req in ("name", "direction", "length"):
-            if req not in b:
-                raise ParseError(path, f"bone has no {req!r}", ln)
-        if b["name"] in bones or b["name"] == "root":
+    for ln, b in bonedata.bones:
+        if b.get("name") in bones or b.get("name") == "root":
             raise ParseError(path, f"bone {b['name']!r} defined twice", ln)
-        d = np.array(b["direction"])
-        nrm = np.linalg.norm(d)
-        if b["length"] < 0:
-            raise ParseError(path, f"bone {b['name']!r}: negative length", ln)
-        d = d / nrm if nrm > 0 else d
-        dof = b.get("dof", [])
-        limits = None
-        if b["limits"]:
-            if len(b["limits"]) != len(dof):
-                raise ParseError(path, f"bone {b['name']!r}: {len(b['limits'])} limits for {len(dof)} dof", ln)
-            lim = []
-            for lln, txt in b["limits"]:
-                t = txt.replace("(", " ").replace(")", " ").split()
-                lo_hi = floats(t, 2, path, lln, "limits")
-                lim.append([_angle(v, ang) for v in lo_hi])
-            limits = np.array(lim)
-        bones[b["name"]] = AsfBone(
-            name=b["name"],
-            direction=d,
-            length=float(b["length"]),
-            axis=np.array([_angle(v, ang) for v in b.get("axis", [0.0, 0.0, 0.0])]),
-            axis_order=b.get("axis_order", "xyz"),
-            dof=dof,
-            limits=limits,
-        )
+        bone = _bone(b, ang, path, ln)
+        bones[bone.name] = bone
+    parents, order = _parent_map(hierarchy, bones, path)
+    unit_m = scale if scale is not None else INCH / units["length"]
+    return AsfSkeleton(
+        path=path,
+        bones=bones,
+        parents=parents,
+        order=order,
+        root_order=root["order"],
+        root_axis_order=root["axis"],
+        root_orientation=np.array([_angle(v, ang) for v in root["orientation"]]),
+        root_position=np.array(root["position"]),
+        length_unit_m=float(unit_m),
+        angle_unit=ang,
+        name=name,
+    )
+
+
+def _units_field(units: dict, tok: list[str], s: str, path: str, ln: int) -> None:
+    if len(tok) != 2:
+        raise ParseError(path, f":units line must be 'key value', found {s!r}", ln)
+    if tok[0] == "angle":
+        if tok[1].lower() not in ("deg", "rad"):
+            raise ParseError(path, f":units angle must be deg or rad, found {tok[1]!r}", ln)
+        units["angle"] = tok[1].lower()
+        return
+    units[tok[0]] = to_float(tok[1], path, ln, f":units {tok[0]}")
+    if units[tok[0]] <= 0:
+        raise ParseError(path, f":units {tok[0]} must be positive", ln)
+
+
+def _root_field(root: dict, tok: list[str], s: str, path: str, ln: int) -> None:
+    key = tok[0].lower()
+    if key == "order":
+        order = [t.lower() for t in tok[1:]]
+        if not order or any(o not in _ROT + _TRANS for o in order) or len(set(order)) != len(order):
+            raise ParseError(path, f"root order must list distinct TX TY TZ RX RY RZ, found {s!r}", ln)
+        root["order"] = order
+    elif key == "axis":
+        if len(tok) != 2:
+            raise ParseError(path, "root axis: expected one order such as XYZ", ln)
+        root["axis"] = _order(tok[1], path, ln)
+    elif key in ("position", "orientation"):
+        root[key] = floats(tok[1:], 3, path, ln, f"root {key}")
+    else:
+        raise ParseError(path, f"unknown root field {tok[0]!r}", ln)
+
+
+class _BoneReader:
+    """The :bonedata section line by line: ``bones`` collects (first line, raw fields) per begin/end block."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.bones: list[tuple[int, dict]] = []
+        self.cur: dict | None = None
+        self.cur_line = 0
+        self.in_limits = False
+
+    def feed(self, tok: list[str], s: str, ln: int) -> None:
+        path, key = self.path, tok[0].lower()
+        if key == "begin":
+            if self.cur is not None:
+                raise ParseError(path, "'begin' inside a bone that was not ended", ln)
+            self.cur, self.cur_line, self.in_limits = {"limits": []}, ln, False
+            return
+        cur = self.cur
+        if cur is None:
+            raise ParseError(path, f"bone field {tok[0]!r} outside begin/end", ln)
+        if key == "end":
+            self.bones.append((self.cur_line, cur))
+            self.cur = None
+            return
+        if s.startswith("("):
+            if not self.in_limits:
+                raise ParseError(path, "limit interval outside a 'limits' field", ln)
+            cur["limits"].append((ln, s))
+            return
+        self.in_limits = False
+        if key in ("id", "bodymass", "cofmass"):
+            return
+        if key == "name":
+            if len(tok) != 2:
+                raise ParseError(path, "bone name: expected one word", ln)
+            cur["name"] = tok[1]
+        elif key == "direction":
+            cur["direction"] = floats(tok[1:], 3, path, ln, "bone direction")
+        elif key == "length":
+            cur["length"] = floats(tok[1:], 1, path, ln, "bone length")[0]
+        elif key == "axis":
+            if len(tok) != 5:
+                raise ParseError(path, "bone axis: expected 3 angles and an order", ln)
+            cur["axis"] = floats(tok[1:4], 3, path, ln, "bone axis")
+            cur["axis_order"] = _order(tok[4], path, ln)
+        elif key == "dof":
+            dof = [t.lower() for t in tok[1:]]
+            for d in dof:
+                if d not in _ROT:
+                    raise ParseError(path, f"dof {d!r} is not supported (rx, ry, rz only)", ln)
+            if len(set(dof)) != len(dof):
+                raise ParseError(path, "dof repeats a channel", ln)
+            cur["dof"] = dof
+        elif key == "limits":
+            self.in_limits = True
+            rest = s[len(tok[0]) :].strip()
+            if rest:
+                cur["limits"].append((ln, rest))
+        else:
+            raise ParseError(path, f"unknown bone field {tok[0]!r}", ln)
+
+    def finish(self) -> None:
+        if self.cur is not None:
+            raise ParseError(self.path, "file ends inside a bone (missing 'end')", self.cur_line)
+
+
+def _bone(b: dict, ang: str, path: str, ln: int) -> AsfBone:
+    """One bone's raw fields (from :class:`_BoneReader`) checked and converted (angles to radians)."""
+    for req in ("name", "direction", "length"):
+        if req not in b:
+            raise ParseError(path, f"bone has no {req!r}", ln)
+    d = np.array(b["direction"])
+    nrm = np.linalg.norm(d)
+    if b["length"] < 0:
+        raise ParseError(path, f"bone {b['name']!r}: negative length", ln)
+    d = d / nrm if nrm > 0 else d
+    dof = b.get("dof", [])
+    limits = None
+    if b["limits"]:
+        if len(b["limits"]) != len(dof):
+            raise ParseError(path, f"bone {b['name']!r}: {len(b['limits'])} limits for {len(dof)} dof", ln)
+        lim = []
+        for lln, txt in b["limits"]:
+            t = txt.replace("(", " ").replace(")", " ").split()
+            lim.append([_angle(v, ang) for v in floats(t, 2, path, lln, "limits")])
+        limits = np.array(lim)
+    return AsfBone(name=b["name"], direction=d, length=float(b["length"]),
+                   axis=np.array([_angle(v, ang) for v in b.get("axis", [0.0, 0.0, 0.0])]),
+                   axis_order=b.get("axis_order", "xyz"), dof=dof, limits=limits)  # fmt: skip
+
+
+def _parent_map(
+    hierarchy: list[tuple[int, list[str]]], bones: dict[str, AsfBone], path: str
+) -> tuple[dict[str, str], list[str]]:
+    """The :hierarchy lines -> each bone's parent, and the bones in breadth-first order from the root."""
     parents: dict[str, str] = {}
     for ln, tok in hierarchy:
         par = tok[0]
@@ -342,20 +376,7 @@ def parse_asf(path: str | Path, *, scale: float | None = None) -> AsfSkeleton:
     if len(order) != len(bones):
         cyc = [b for b in bones if b not in order]
         raise ParseError(path, f"hierarchy has a cycle or is not connected to root: {', '.join(cyc)}")
-    unit_m = scale if scale is not None else INCH / units["length"]
-    return AsfSkeleton(
-        path=path,
-        bones=bones,
-        parents=parents,
-        order=order,
-        root_order=root["order"],
-        root_axis_order=root["axis"],
-        root_orientation=np.array([_angle(v, ang) for v in root["orientation"]]),
-        root_position=np.array(root["position"]),
-        length_unit_m=float(unit_m),
-        angle_unit=ang,
-        name=name,
-    )
+    return parents, order
 
 
 def load_asf(path: str | Path, *, scale: float | None = None) -> Motion:

@@ -12,6 +12,7 @@ are recognised the same way) and records the choice in ``motion.source["scale"]`
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -55,16 +56,68 @@ def load_bvh(path: str | Path, *, scale: float | str = "auto") -> Motion:
         (``"m"``, ``"cm"``, ``"mm"``, ``"inch"``, ``"cmu"``)
     """
     path = str(path)
-    text = read_text(path)
-    lines = text.splitlines()
-    names: list[str] = []
-    parents: list[int] = []
-    offsets: list[list[float]] = []
-    chans: list[list[str]] = []
+    lines = read_text(path).splitlines()
+    h, i = _parse_hierarchy(lines, path)
+    data, dt = _parse_motion(lines, i, path, sum(len(c) for c in h.chans))
+    off = np.array(h.offsets)
+    par = np.array(h.parents)
+    unit, s = _scale(off, par, scale)
+    names, chans = h.names, h.chans
+    J = len(names)
+    A = Y_UP_TO_Z_UP
+    L, channels, chan_names, extra_pos = _local_rotations(data, names, chans, s)
+    offsets_m = (off * s) @ A.T
+    root_t = offsets_m[0] + extra_pos[:, 0] @ A.T
+    skel_offsets = offsets_m.copy()
+    skel_offsets[0] = 0.0
+    dof = {names[j]: [c[0] + ("r" if c.endswith("rotation") else "t") for c in chans[j]] for j in range(J) if chans[j]}
+    skel = Skeleton(names, par, skel_offsets, convention="bvh", dof=dof)
+    if np.any(extra_pos[:, 1:] != 0):
+        positions = _positions_with_joint_translations(par, chans, L, root_t, skel_offsets, extra_pos)
+    else:
+        positions, _ = forward_kinematics(skel, L, root_t)
+    src = {"path": path, "format": "bvh", "scale": s, "unit": unit, "channel_order": [c for c in chans]}
+    fps = 1.0 / dt
+    if abs(fps - round(fps)) < 0.01 * fps / 100:  # "0.008333" means 120 Hz
+        fps = float(round(fps))
+    return Motion(positions=positions, joints=names, fps=fps, skeleton=skel, local_rotations=L, root_translation=root_t,
+                  channels=channels, channel_names=chan_names, source=src)  # fmt: skip
+
+
+@dataclass
+class _Hierarchy:
+    """The HIERARCHY section: per joint its name, parent index (-1: root), OFFSET (3,) and channel names."""
+
+    names: list[str] = field(default_factory=list)
+    parents: list[int] = field(default_factory=list)
+    offsets: list[list[float]] = field(default_factory=list)
+    chans: list[list[str]] = field(default_factory=list)
+
+
+def _channels(tok: list[str], joint: str, path: str, ln: int) -> list[str]:
+    if len(tok) < 2:
+        raise ParseError(path, "CHANNELS needs a count", ln)
+    try:
+        cnt = int(tok[1])
+    except ValueError:
+        raise ParseError(path, f"CHANNELS count must be an integer, found {tok[1]!r}", ln) from None
+    cl = [t.lower() for t in tok[2:]]
+    if cnt != len(cl):
+        raise ParseError(path, f"CHANNELS of {joint!r} says {cnt} but lists {len(cl)}", ln)
+    for c in cl:
+        if c not in _CHANNELS:
+            raise ParseError(path, f"unknown channel {c!r}", ln)
+    if len(set(cl)) != len(cl):
+        raise ParseError(path, "channel repeated", ln)
+    return cl
+
+
+def _parse_hierarchy(lines: list[str], path: str) -> tuple[_Hierarchy, int]:
+    """The joints of the HIERARCHY section, and the index of the line after ``MOTION``."""
+    h = _Hierarchy()
     stack: list[int] = []
     pending: tuple[str, bool] | None = None  # (name, is_end_site) awaiting "{"
-    i = 0
-    n = len(lines)
+    i, n = 0, len(lines)
     while i < n and not lines[i].strip():
         i += 1
     if i >= n or lines[i].strip().upper() != "HIERARCHY":
@@ -80,7 +133,7 @@ def load_bvh(path: str | Path, *, scale: float | str = "auto") -> Motion:
         tok = s.split()
         key = tok[0].upper()
         if key in ("ROOT", "JOINT"):
-            if key == "ROOT" and (names and not stack and current == -1) is False and stack:
+            if key == "ROOT" and (h.names and not stack and current == -1) is False and stack:
                 raise ParseError(path, "ROOT inside another joint", ln)
             if key == "JOINT" and not stack:
                 raise ParseError(path, "JOINT outside ROOT", ln)
@@ -90,19 +143,19 @@ def load_bvh(path: str | Path, *, scale: float | str = "auto") -> Motion:
         elif key == "END":
             if not stack:
                 raise ParseError(path, "End Site outside a joint", ln)
-            pending = (names[stack[-1]] + "_End", True)
+            pending = (h.names[stack[-1]] + "_End", True)
         elif key == "{":
             if pending is None:
                 raise ParseError(path, "'{' without a joint", ln)
             nm, _ = pending
-            if nm in names:
+            if nm in h.names:
                 raise ParseError(path, f"joint name {nm!r} used twice", ln)
-            names.append(nm)
-            parents.append(stack[-1] if stack else -1)
-            offsets.append([])
-            chans.append([])
-            stack.append(len(names) - 1)
-            current = len(names) - 1
+            h.names.append(nm)
+            h.parents.append(stack[-1] if stack else -1)
+            h.offsets.append([])
+            h.chans.append([])
+            stack.append(len(h.names) - 1)
+            current = len(h.names) - 1
             pending = None
         elif key == "}":
             if not stack:
@@ -112,25 +165,11 @@ def load_bvh(path: str | Path, *, scale: float | str = "auto") -> Motion:
         elif key == "OFFSET":
             if current < 0:
                 raise ParseError(path, "OFFSET outside a joint", ln)
-            offsets[current] = floats(tok[1:], 3, path, ln, f"OFFSET of {names[current]!r}")
+            h.offsets[current] = floats(tok[1:], 3, path, ln, f"OFFSET of {h.names[current]!r}")
         elif key == "CHANNELS":
             if current < 0:
                 raise ParseError(path, "CHANNELS outside a joint", ln)
-            if len(tok) < 2:
-                raise ParseError(path, "CHANNELS needs a count", ln)
-            try:
-                cnt = int(tok[1])
-            except ValueError:
-                raise ParseError(path, f"CHANNELS count must be an integer, found {tok[1]!r}", ln) from None
-            cl = [t.lower() for t in tok[2:]]
-            if cnt != len(cl):
-                raise ParseError(path, f"CHANNELS of {names[current]!r} says {cnt} but lists {len(cl)}", ln)
-            for c in cl:
-                if c not in _CHANNELS:
-                    raise ParseError(path, f"unknown channel {c!r}", ln)
-            if len(set(cl)) != len(cl):
-                raise ParseError(path, "channel repeated", ln)
-            chans[current] = cl
+            h.chans[current] = _channels(tok, h.names[current], path, ln)
         elif key == "MOTION":
             if stack:
                 raise ParseError(path, "MOTION before the hierarchy is closed (missing '}')", ln)
@@ -139,17 +178,22 @@ def load_bvh(path: str | Path, *, scale: float | str = "auto") -> Motion:
             raise ParseError(path, f"unexpected {tok[0]!r} in HIERARCHY", ln)
     else:
         raise ParseError(path, "no MOTION section", n)
-    if not names:
+    if not h.names:
         raise ParseError(path, "no joints in HIERARCHY")
     if pending is not None:
         raise ParseError(path, "joint declared without a '{' block")
-    for j, o in enumerate(offsets):
+    for j, o in enumerate(h.offsets):
         if len(o) != 3:
-            raise ParseError(path, f"joint {names[j]!r} has no OFFSET")
-    if sum(1 for p in parents if p < 0) != 1:
+            raise ParseError(path, f"joint {h.names[j]!r} has no OFFSET")
+    if sum(1 for p in h.parents if p < 0) != 1:
         raise ParseError(path, "BVH must have exactly one ROOT")
+    return h, i
 
-    # MOTION header
+
+def _parse_motion(lines: list[str], i: int, path: str, C: int) -> tuple[np.ndarray, float]:
+    """The MOTION section from line index ``i``: channel values (T, C) in file units, and the frame time (s)."""
+    n = len(lines)
+
     def header(prefix: str) -> tuple[str, int]:
         nonlocal i
         while i < n and not lines[i].strip():
@@ -173,7 +217,6 @@ def load_bvh(path: str | Path, *, scale: float | str = "auto") -> Motion:
     dt = to_float(v, path, ln, "Frame Time")
     if dt <= 0:
         raise ParseError(path, "Frame Time must be positive", ln)
-    C = sum(len(c) for c in chans)
     data_lines = [(k + 1, lines[k]) for k in range(i, n) if lines[k].strip()]
     if len(data_lines) < T:
         raise ParseError(path, f"Frames: says {T} but only {len(data_lines)} data lines follow (truncated file)", n)
@@ -188,33 +231,40 @@ def load_bvh(path: str | Path, *, scale: float | str = "auto") -> Motion:
         for lnk, s in data_lines:
             floats(s.split(), C, path, lnk, "MOTION frame")
         raise ParseError(path, "malformed MOTION data")  # pragma: no cover
-    data = data.reshape(T, C)
+    return data.reshape(T, C), dt
 
-    # units
-    off = np.array(offsets)
-    J = len(names)
-    par = np.array(parents)
+
+def _scale(off: np.ndarray, par: np.ndarray, scale: float | str) -> tuple[str, float]:
+    """(unit name, metres per file unit) from the ``scale`` argument; ``"auto"`` guesses from the rest pose's
+    height in file units."""
+    J = len(off)
     rest = np.zeros((J, 3))
     for j in range(J):
         rest[j] = off[j] + (rest[par[j]] if par[j] >= 0 else 0.0)
     height_units = float(np.ptp(rest[:, 1])) if J > 1 else 0.0
     if isinstance(scale, str):
         if scale == "auto":
-            unit, s = guess_scale(height_units)
-        else:
-            table = {u: f for u, f, _ in _UNIT_GUESSES}
-            if scale not in table:
-                raise InvalidArgument(f"unknown BVH unit {scale!r}; valid: auto, {', '.join(table)}, or a number")
-            unit, s = scale, table[scale]
-    else:
-        unit, s = "custom", float(scale)
-        if not (np.isfinite(s) and s > 0):
-            raise InvalidArgument(f"BVH scale must be a positive number, got {scale}")
+            return guess_scale(height_units)
+        table = {u: f for u, f, _ in _UNIT_GUESSES}
+        if scale not in table:
+            raise InvalidArgument(f"unknown BVH unit {scale!r}; valid: auto, {', '.join(table)}, or a number")
+        return scale, table[scale]
+    s = float(scale)
+    if not (np.isfinite(s) and s > 0):
+        raise InvalidArgument(f"BVH scale must be a positive number, got {scale}")
+    return "custom", s
+
+
+def _local_rotations(
+    data: np.ndarray, names: list[str], chans: list[list[str]], s: float
+) -> tuple[np.ndarray, np.ndarray, list[str], np.ndarray]:
+    """Channel values (T, C) -> local rotations (T, J, 3, 3) in the z-up frame, channels (T, C) in radians and
+    metres with their names, and per-joint position channels (T, J, 3) in metres (file axes)."""
+    T, J = len(data), len(names)
     A = Y_UP_TO_Z_UP
     L = np.broadcast_to(np.eye(3), (T, J, 3, 3)).copy()
-    root_t = np.zeros((T, 3))
     chan_names: list[str] = []
-    channels = np.empty((T, C))
+    channels = np.empty_like(data)
     extra_pos = np.zeros((T, J, 3))
     col = 0
     for j in range(J):
@@ -233,54 +283,29 @@ def load_bvh(path: str | Path, *, scale: float | str = "auto") -> Motion:
                 chan_names.append(f"{names[j]}.t{ax}")
             col += 1
         L[:, j] = A @ R @ A.T
-    offsets_m = (off * s) @ A.T
-    root_t = offsets_m[0] + extra_pos[:, 0] @ A.T
-    skel_offsets = offsets_m.copy()
-    skel_offsets[0] = 0.0
-    skel = Skeleton(
-        names,
-        par,
-        skel_offsets,
-        convention="bvh",
-        dof={
-            names[j]: [c[0] + ("r" if c.endswith("rotation") else "t") for c in chans[j]] for j in range(J) if chans[j]
-        },
-    )
-    if np.any(extra_pos[:, 1:] != 0):
-        # position channels on non-root joints: per-frame offsets, computed joint by joint
-        G = np.empty((T, J, 3, 3))
-        P = np.empty((T, J, 3))
-        for j in range(J):
-            p = par[j]
-            if p < 0:
-                G[:, j] = L[:, j]
-                P[:, j] = root_t
-                continue
-            G[:, j] = G[:, p] @ L[:, j]
-            o = (
-                skel_offsets[j] + extra_pos[:, j] @ A.T
-                if chans[j] and any(c.endswith("position") for c in chans[j])
-                else skel_offsets[j]
-            )
-            P[:, j] = P[:, p] + np.einsum("tij,tj->ti", G[:, p], np.broadcast_to(o, (T, 3)))
-        positions = P
-    else:
-        positions, _ = forward_kinematics(skel, L, root_t)
-    src = {"path": path, "format": "bvh", "scale": s, "unit": unit, "channel_order": [c for c in chans]}
-    fps = 1.0 / dt
-    if abs(fps - round(fps)) < 0.01 * fps / 100:  # "0.008333" means 120 Hz
-        fps = float(round(fps))
-    return Motion(
-        positions=positions,
-        joints=names,
-        fps=fps,
-        skeleton=skel,
-        local_rotations=L,
-        root_translation=root_t,
-        channels=channels,
-        channel_names=chan_names,
-        source=src,
-    )
+    return L, channels, chan_names, extra_pos
+
+
+def _positions_with_joint_translations(
+    par: np.ndarray, chans: list[list[str]], L: np.ndarray, root_t: np.ndarray, skel_offsets: np.ndarray,
+    extra_pos: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """Forward kinematics (T, J, 3) when non-root joints have position channels (per-frame offsets)."""
+    A = Y_UP_TO_Z_UP
+    T, J = L.shape[:2]
+    G = np.empty((T, J, 3, 3))
+    P = np.empty((T, J, 3))
+    for j in range(J):
+        p = par[j]
+        if p < 0:
+            G[:, j] = L[:, j]
+            P[:, j] = root_t
+            continue
+        G[:, j] = G[:, p] @ L[:, j]
+        moves = chans[j] and any(c.endswith("position") for c in chans[j])
+        o = skel_offsets[j] + extra_pos[:, j] @ A.T if moves else skel_offsets[j]
+        P[:, j] = P[:, p] + np.einsum("tij,tj->ti", G[:, p], np.broadcast_to(o, (T, 3)))
+    return P
 
 
 def _matrix_to_zyx(R: np.ndarray) -> np.ndarray:
