@@ -13,7 +13,9 @@ Shared GPLVM vs MRD: human joint angles and NAO joints (reference retargeting) o
 models unscaled RBF per view, 2-D; MRD (a variational model) is scored by the exact log-likelihood of
 its latent means under its own kernels (the quantity lfdkit maximises), beside its own bound.
 
-Usage: ``python bench/gplvm_vs_gpy.py [--sizes 400 1000] [--pairs 02,05 ...] [--gpy-cache F] [--out F]``.
+Usage: ``python bench/gplvm_vs_gpy.py [--sizes 400 1000] [--pairs 02,05 ...] [--gpy-cache F] [--final-iter K]
+[--skip mrd heldout sparse] [--out F]``. ``--final-iter 150 --sizes 1000 --skip mrd heldout sparse --out
+docs/bench/gplvm_final_iter.json`` measures the finest level run further (docs/latent.md).
 ``--gpy-cache`` reuses GPy's rows for the same data (they do not depend on lfdkit).
 """
 
@@ -70,11 +72,11 @@ def run_gpy(Y: np.ndarray) -> dict:
     return {"gpy_s": round(s, 2), "gpy_ll": round(float(m.log_likelihood()), 2)}
 
 
-def run_lfdkit(Y: np.ndarray, target: float | None) -> dict:
+def run_lfdkit(Y: np.ndarray, target: float | None, final_iter: int | None = None) -> dict:
     from lfdkit.latent import GPLVM
 
     t = time.perf_counter()
-    m = GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0).fit(Y)
+    m = GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0, final_iter=final_iter).fit(Y)
     s = time.perf_counter() - t
     row = {"lfdkit_s": round(s, 2), "lfdkit_ll": round(m.log_likelihood_, 2), "lfdkit_evals": m.n_fev_,
            "lfdkit_levels": getattr(m, "levels_", None)}  # fmt: skip
@@ -85,7 +87,7 @@ def run_lfdkit(Y: np.ndarray, target: float | None) -> dict:
     return row
 
 
-def gplvm_rows(sizes: list[int], chosen: list[tuple[str, str]], cache: dict) -> list[dict]:
+def gplvm_rows(sizes: list[int], chosen: list[tuple[str, str]], cache: dict, final_iter: int | None = None) -> list[dict]:
     rows = []
     for pair in chosen:
         for n in sizes:
@@ -93,7 +95,9 @@ def gplvm_rows(sizes: list[int], chosen: list[tuple[str, str]], cache: dict) -> 
             key = f"{pair[0]}+{pair[1]}/{n}/{Y.shape[1]}"
             g = cache.get(key) or run_gpy(Y)
             cache[key] = g
-            row = {"pair": "+".join(pair), "N": n, "D": Y.shape[1], **g, **run_lfdkit(Y, g["gpy_ll"])}
+            row = {"pair": "+".join(pair), "N": n, "D": Y.shape[1], **g, **run_lfdkit(Y, g["gpy_ll"], final_iter)}
+            if final_iter is not None:
+                row["final_iter"] = final_iter
             row["speedup"] = round(row["gpy_s"] / row["lfdkit_s"], 1)
             row["ll_at_least_as_good"] = bool(row["lfdkit_ll"] >= row["gpy_ll"])
             if row.get("lfdkit_s_to_gpy_ll"):
@@ -133,6 +137,8 @@ def main() -> None:
     ap.add_argument("--pairs", nargs="*", help="pairs like 02,05 (default: every shared subject, two at a time)")
     ap.add_argument("--gpy-cache", help="JSON of GPy rows to reuse (written back)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["gplvm", "mrd", "heldout", "sparse"])
+    ap.add_argument("--final-iter", type=int, help="lfdkit's GPLVM(final_iter=...): the finest level continues "
+                    "while it gains (default: off, the library's default)")  # fmt: skip
     ap.add_argument("--out")
     a = ap.parse_args()
     need(CMU)
@@ -143,7 +149,7 @@ def main() -> None:
     res: dict = {"benchmark": "gplvm_vs_gpy", "machine": machine(), "gpy_version": md.version("GPy"),
                  "protocol": __doc__.split("\n\n")[1].replace("\n", " ")}  # fmt: skip
     if "gplvm" not in a.skip:
-        rows = gplvm_rows(a.sizes, chosen, cache)
+        rows = gplvm_rows(a.sizes, chosen, cache, a.final_iter)
         res.update(rows=rows, worst=worst(rows))
         if a.gpy_cache:
             Path(a.gpy_cache).write_text(json.dumps(cache, indent=1))

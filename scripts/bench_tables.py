@@ -132,6 +132,96 @@ def _gplvm_row() -> list[str] | None:
             "[latent](docs/latent.md)"]
 
 
+def gplvm() -> str:
+    """GPLVM vs GPy per pair of subjects, the worst pair per N, and the other parts of the bench."""
+    d = load("gplvm_vs_gpy")
+    rows = [[r["pair"], str(r["N"]), _f(r["gpy_s"], 1), _f(r["gpy_ll"], 0), _f(r["lfdkit_s"], 1), _f(r["lfdkit_ll"], 0),
+             _f(r["speedup"], 1) + "x", "yes" if r["ll_at_least_as_good"] else "**no**",
+             _f(r.get("lfdkit_s_to_gpy_ll"), 1)] for r in d["rows"]]  # fmt: skip
+    out = [_table(["subjects", "N", "GPy (s)", "GPy ll", "lfdkit (s)", "lfdkit ll", "speedup", "ll >= GPy",
+                   "lfdkit s to GPy's ll"], rows)]  # fmt: skip
+    for n, w in d["worst"].items():
+        out.append(f"N = {n}: {w['ll_at_least_as_good']} of {w['pairs']} pairs with a log-likelihood at least GPy's "
+                   f"(worst margin {w['min_ll_margin']:+.0f}, pair {w['worst_pair_ll']}); speedup median "
+                   f"{w['median_speedup']:.1f}x, min {w['min_speedup']:.1f}x.")  # fmt: skip
+    if m := d.get("mrd"):
+        out.append(f"Shared GPLVM vs GPy's MRD ({m['frames']} frames, {m['dims'][0]} + {m['dims'][1]} dims): "
+                   f"{m['lfdkit_s']} s vs {m['gpy_mrd_s']} s ({m['speedup']}x); exact log-likelihood {m['lfdkit_ll']} "
+                   f"vs {m['gpy_mrd_exact_ll_at_its_means']} at MRD's latent means (its bound {m['gpy_mrd_bound']}).")  # fmt: skip
+    if h := d.get("heldout"):
+        g = h["gpcca_cross_subject"]
+        out.append(f"Held-out subjects ({len(h['rows'])}, {h['train_frames']} training frames of the others): joint-angle "
+                   f"reconstruction GPLVM {h['gplvm_mean_deg']} deg mean / {h['gplvm_worst_deg']} worst, sparse "
+                   f"{h['sparse_mean_deg']} / {h['sparse_worst_deg']}; GPCCA (trained on 35_01) on other subjects "
+                   f"{g['mean_deg']} deg mean / {g['worst_deg']} worst.")  # fmt: skip
+    if sp := d.get("sparse"):
+        for name, c in sp.items():
+            if isinstance(c, dict) and "fit_s" in c:
+                out.append(f"Sparse GPLVM, {name.replace('_', ' ')}: {c['frames']} frames in {c['fit_s']} s, peak "
+                           f"memory {c.get('peak_rss_gib', float('nan')):.2f} GiB, relative reconstruction RMSE "
+                           f"{c['relative_reconstruction_rmse']}.")  # fmt: skip
+    return "\n\n".join(out) + "\n"
+
+
+def gplvm_final_iter() -> str:
+    """The finest multiscale level run further (``final_iter``), beside the default fit and GPy, per pair."""
+    d, base = load("gplvm_final_iter"), {(r["pair"], r["N"]): r for r in load("gplvm_vs_gpy")["rows"]}
+    rows = []
+    for r in d["rows"]:
+        b = base.get((r["pair"], r["N"]), {})
+        rows.append([r["pair"], str(r["N"]), _f(r["gpy_ll"], 0), _f(b.get("lfdkit_ll"), 0), _f(r["lfdkit_ll"], 0),
+                     _f(r["gpy_s"], 1), _f(r["lfdkit_s"], 1), _f(r["speedup"], 1) + "x",
+                     "yes" if r["ll_at_least_as_good"] else "**no**"])  # fmt: skip
+    k = d["rows"][0].get("final_iter")
+    return _table(["subjects", "N", "GPy ll", "lfdkit ll (default)", f"lfdkit ll (final_iter={k})", "GPy (s)",
+                   "lfdkit (s)", "speedup", "ll >= GPy"], rows) + "\n"
+
+
+def feasibility() -> str:
+    """Per robot: what the limits layer found in the retargeted clips and what it wrote."""
+    d = load("feasibility")
+    rows = [[k.upper(), v["mode"], str(v["clips"]), str(v["clips_needing_retiming"]), str(v["input_velocity_violations"]),
+             str(v["joint_limit_violations"] + v["velocity_limit_violations"] + v["acceleration_limit_violations"]),
+             f"{v['max_required_time_scale']:.2f} / {v['its_applied_time_scale']:.2f} ({v['worst_clip']})",
+             str(v["branch_resolves"]), f"{100 * v['overhead_fraction']:.1f} %"] for k, v in d["robots"].items()]  # fmt: skip
+    return _table(["robot", "mode", "clips", "needed re-timing", "input velocity violations", "violations written",
+                   "worst: required / applied time scale", "branch re-solves", "layer time / retargeting time"],
+                  rows) + "\n"  # fmt: skip
+
+
+def hyperspace() -> str:
+    """ERROR_Traj per action and model, each robot, new demonstrators (the lowest per robot and row in bold)."""
+    d = load("hyperspace_tables")["robots"]
+    cfgs = {"paper-hyper": "new_demonstrator_paper", "learned": "new_demonstrator_learned",
+            "warp": "new_demonstrator_paper_warp", "warp + bc": "new_demonstrator_paper_warp_bc2"}  # fmt: skip
+    robots = ("jaco", "nao")
+    head = ["action"] + [f"{r.upper()} {c}" for r in robots for c in cfgs]
+
+    def cells(get, fmt) -> list[str]:
+        out = []
+        for r in robots:
+            vals = [get(d[r][k]) for k in cfgs.values()]
+            lo = min(v if isinstance(v, float) else v[0] for v in vals)
+            for v in vals:
+                key = v if isinstance(v, float) else v[0]
+                out.append(f"**{fmt(v)}**" if key == lo else fmt(v))
+        return out
+
+    def one(v):
+        return f"{v:.3f}"
+
+    acts = list(d["jaco"]["new_demonstrator_paper"]["actions"])
+    rows = [[a.replace("cmu_141_16_wave", "CMU 141_16 wave (real clip)"),
+             *cells(lambda c, a=a: c["actions"][a]["error_traj_m"], one)] for a in acts]  # fmt: skip
+    for label, key, nd in (("three new demonstrators, ERROR_Traj mean / max (m)", "error_traj_m", 3),
+                           ("ERROR_Latent, three demonstrators: mean / max", "error_latent", 2),
+                           ("path length / the wrist's, three demonstrators: mean / max", "path_length_ratio", 2)):
+        rows.append([label, *cells(lambda c, k=key: (c["three_demonstrators"][f"mean_{k}"], c["three_demonstrators"][f"max_{k}"]),
+                                   lambda v, nd=nd: f"{v[0]:.{nd}f} / {v[1]:.{nd}f}")])  # fmt: skip
+    hrc = "; ".join(f"{r.upper()} " + ", ".join(f"{k} {v['success']}" for k, v in d[r]["hrc"].items()) for r in robots)
+    return _table(head, rows) + f"\n\nHRC, 20 seeds each (paper-hyper model): {hrc}.\n"
+
+
 def readme() -> str:
     """The README's benchmark table: one line per benchmark from its JSON, details in the linked doc."""
     rows = []
@@ -142,14 +232,27 @@ def readme() -> str:
         rows.append(g)
     if (d := _maybe("gplvm_vs_gpy")) and "sparse" in d:
         sp = d["sparse"]
-        rows.append([f"sparse GPLVM, {sp['frames']} frames, M = {sp['inducing']}", "same script",
-                     f"{sp['fit_s']} s", "< 60 s", "[latent](docs/latent.md)"])  # fmt: skip
+        if "corpus_20000" in sp:
+            c = sp["corpus_20000"]
+            rows.append([f"sparse GPLVM, {c['frames']} frames, M = 100", "same script",
+                         f"{c['fit_s']} s, peak memory {c['peak_rss_gib']:.2f} GiB", "< 60 s, < 2 GiB",
+                         "[latent](docs/latent.md)"])  # fmt: skip
+        else:
+            rows.append([f"sparse GPLVM, {sp['frames']} frames, M = {sp['inducing']}", "same script",
+                         f"{sp['fit_s']} s", "< 60 s", "[latent](docs/latent.md)"])  # fmt: skip
     if d := _maybe("retarget_speed"):
         r = d["robots"]
         rows.append(["retargeting CMU walks (NAO / HOAP-2 full body, JACO arm)", "`python bench/retarget_speed.py`",
                      " / ".join(f"{r[k]['single_process_fps']:.0f}" for k in ("nao", "hoap2", "jaco")) + " frames/s one "
                      f"process; {sum(r[k]['joint_limit_violations'] for k in r)} limit violations",
                      ">= 500 frames/s full body (GMR: 35-70)", "[robots](docs/robots.md)"])  # fmt: skip
+    if d := _maybe("feasibility"):
+        r = d["robots"]
+        bad = sum(v["joint_limit_violations"] + v["velocity_limit_violations"] + v["acceleration_limit_violations"]
+                  for v in r.values())  # fmt: skip
+        rows.append([f"limits layer, {d['clips']} clips (CMU + procedural) to NAO, HOAP-2, JACO", "`python bench/feasibility.py`",
+                     f"{bad} violations written; layer time {max(100 * v['overhead_fraction'] for v in r.values()):.1f} % "
+                     "of retargeting at most", "0; <= 10 %", "[robots](docs/robots.md)"])  # fmt: skip
     if d := _maybe("gpcca_paper"):
         r = d["robots"]
         rows.append(["GPCCA, CMU 35: train 37 frames of 35_01, test 35_02/05 (NAO / HOAP-2)", "`python bench/gpcca_paper.py`",
@@ -198,7 +301,9 @@ def readme() -> str:
 
 
 TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, "interaction_lopo": interaction_lopo,
-                                        "readme": readme}
+                                        "readme": readme, "gplvm": gplvm,
+                                        "gplvm_final_iter": gplvm_final_iter, "feasibility": feasibility,
+                                        "hyperspace": hyperspace}
 
 
 # ---------------------------------------------------------------------------- documents

@@ -196,27 +196,15 @@ def run_task(
     acts = [c["actuator"] for c in scene.compartments.values()]
     saved = m.actuator_gainprm[acts].copy(), m.actuator_biasprm[acts].copy()
     try:
-        return _simulate(scene, scenario, joint_paths, rng=rng, fps=fps, human_s=human_s,
-                         detection_delay_s=detection_delay_s, detection_noise=detection_noise,
-                         time_limit_s=time_limit_s, press_s=press_s, frames_cb=frames_cb)  # fmt: skip
+        return _simulate(scene, scenario, joint_paths, rng, fps, human_s, detection_delay_s, detection_noise,
+                         time_limit_s, press_s, frames_cb)  # fmt: skip
     finally:  # the human lets go by zeroing the compartments' actuator gains: give the scene back as it was
         m.actuator_gainprm[acts], m.actuator_biasprm[acts] = saved
 
 
-def _simulate(
-    scene: Scene,
-    scenario: str,
-    joint_paths: dict[str, np.ndarray],
-    *,
-    rng: np.random.Generator,
-    fps: float = 30.0,
-    human_s: float = 1.0,
-    detection_delay_s: float | None = None,
-    detection_noise: float = 0.01,
-    time_limit_s: float = 12.0,
-    press_s: float = 0.4,
-    frames_cb=None,
-) -> TaskResult:
+def _simulate(scene: Scene, scenario: str, joint_paths: dict[str, np.ndarray], rng: np.random.Generator, fps: float,
+              human_s: float, detection_delay_s: float | None, detection_noise: float, time_limit_s: float,
+              press_s: float, frames_cb) -> TaskResult:  # fmt: skip
     """The trial itself (:func:`run_task` restores the scene's actuator gains afterwards)."""
     if not (np.isfinite(press_s) and press_s >= 0):
         raise InvalidArgument(f"press_s must be >= 0 seconds, got {press_s}")
