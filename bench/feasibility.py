@@ -69,7 +69,8 @@ def main() -> None:
             "clips": len(rows),
             "input_velocity_violations": int(sum(r["input_velocity_limit_violations"] for r in rows)),
             "input_position_violations": int(sum(r["input_joint_limit_violations"] for r in rows)),
-            "clips_needing_retiming": int(sum(r["required_time_scale"] > 1.0 for r in rows)),
+            "clips_needing_retiming": int(sum(r["input_velocity_limit_violations"] + r["input_acceleration_limit_violations"] > 0
+                                              for r in rows)),
             "velocity_limit_violations": int(sum(r["velocity_limit_violations"] for r in rows)),
             "acceleration_limit_violations": int(sum(r["acceleration_limit_violations"] for r in rows)),
             "joint_limit_violations": int(sum(r["joint_limit_violations"] for r in rows)),
