@@ -222,6 +222,33 @@ def hyperspace() -> str:
     return _table(head, rows) + f"\n\nHRC, 20 seeds each (paper-hyper model): {hrc}.\n"
 
 
+def hyperspace_limits() -> str:
+    """What limits the hyperspace goals: the mapped reproduction beside the robot's own joints through its
+    latent space, and the map's residual on its own training pairs (paper model and warp + bc)."""
+    d = load("hyperspace_tables")["robots"]
+    cols = [(r, c) for r in ("jaco", "nao") for c in ("new_demonstrator_paper", "new_demonstrator_paper_warp_bc2")]
+    name = {"new_demonstrator_paper": "paper", "new_demonstrator_paper_warp_bc2": "warp + bc"}
+    seeds = [a for a in d["jaco"]["new_demonstrator_paper"]["actions"] if a != "cmu_141_16_wave"]
+
+    def span(r, c, key):
+        v = [d[r][c]["actions"][a][key] for a in seeds]
+        return f"{min(v):.3f}-{max(v):.3f}"
+
+    def three(r, c, key, nd=3):
+        t = d[r][c]["three_demonstrators"]
+        return f"{t['mean_' + key]:.{nd}f} / {t['max_' + key]:.{nd}f}"
+
+    rows = [["ERROR_Traj, seed 999, five actions (m)", *(span(r, c, "error_traj_m") for r, c in cols)],
+            ["the robot's own joints through its latent space and INV-Tr, same five (m)",
+             *(span(r, c, "error_traj_own_joints_m") for r, c in cols)],
+            ["the same, three demonstrators: mean / max (m)", *(three(r, c, "error_traj_own_joints_m") for r, c in cols)],
+            ["ERROR_Latent on the map's own training correspondences (`map_residual_latent`)",
+             *(f"{d[r][c]['map_residual_latent']:.2f}" for r, c in cols)],
+            ["ERROR_Latent squared (`error_latent_sq`, Eq. 16 as printed), three demonstrators: mean / max",
+             *(three(r, c, "error_latent_sq", 2) for r, c in cols)]]  # fmt: skip
+    return _table(["", *(f"{r.upper()} {name[c]}" for r, c in cols)], rows) + "\n"
+
+
 def readme() -> str:
     """The README's benchmark table: one line per benchmark from its JSON, details in the linked doc."""
     rows = []
@@ -303,7 +330,8 @@ def readme() -> str:
 TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, "interaction_lopo": interaction_lopo,
                                         "readme": readme, "gplvm": gplvm,
                                         "gplvm_final_iter": gplvm_final_iter, "feasibility": feasibility,
-                                        "hyperspace": hyperspace}
+                                        "hyperspace": hyperspace,
+                                        "hyperspace_limits": hyperspace_limits}
 
 
 # ---------------------------------------------------------------------------- documents
