@@ -1,0 +1,369 @@
+"""Paper 003, runtime (section V): the online :class:`Responder` (one ``step`` per observed pose: selection,
+the demonstration frame, the interaction mesh deformed to the live pose, robot IK), :func:`replay` over a
+recording and :func:`evaluate_run` (the ``lfdkit interact run`` metrics). The model it runs is
+:class:`lfdkit.systems.interaction.InteractionModel`."""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections import deque
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lfdkit.base import Result
+from lfdkit.errors import DataError, InvalidArgument
+from lfdkit.interact.demos import VELOCITY_LAG, align_rates, at_pair_rate, marker_positions, posture_features
+from lfdkit.interact.mesh import TOPOLOGIES, deform, mesh_edges
+from lfdkit.interact.robot_arm import RobotArm
+from lfdkit.motion.motion import Motion
+from lfdkit.progress import bar
+
+if TYPE_CHECKING:
+    from lfdkit.systems.interaction import InteractionModel
+
+__all__ = ["Responder", "ResponseStep", "Replay", "replay", "prepare_observed", "evaluate_run"]
+
+
+@dataclass(frozen=True)
+class ResponseStep(Result):
+    """One :meth:`Responder.step`.
+
+    label : the chosen interaction (the model's selector); phase_label : the phase HMM's choice;
+        baseline_label : the Euclidean baseline's (the paper's HMM: :meth:`Responder.paper_label`)
+    posterior : (n_interactions,) the selector's P(interaction)
+    demo, frame : the demonstration followed (the chosen interaction's most probable one) and its matched frame
+    controlled : (Nc, 3) m, the controlled agent's markers adapted to the live pose (pair frame)
+    energy_before, energy_after : the interaction mesh's deformation energy before / after adaptation
+    q : (n,) rad robot joint command; ee_target : (3,) m its end-effector target (robot world frame);
+        ik_error_m : the IK's remaining position error (None without a robot)
+    """
+
+    label: str
+    posterior: np.ndarray
+    phase_label: str
+    baseline_label: str
+    demo: int
+    frame: int
+    controlled: np.ndarray
+    energy_before: float
+    energy_after: float
+    q: np.ndarray | None = None
+    ee_target: np.ndarray | None = None
+    ik_error_m: float | None = None
+
+
+class Responder:
+    """Online responses: ``step(observed_pose)`` with the observed markers (No, 3) in the pair frame -> a
+    :class:`ResponseStep` (the robot's joint command with a robot)."""
+
+    def __init__(
+        self,
+        model: InteractionModel,
+        robot=None,
+        *,
+        side: str = "right",
+        topology: str | None = None,
+        fps: float = 30.0,
+        velocity_weight: float = 1.0,
+    ) -> None:
+        self.model = model
+        self.velocity_weight = velocity_weight
+        self.topology = topology or model.topology
+        if self.topology not in TOPOLOGIES:
+            raise InvalidArgument(f"topology must be one of {', '.join(TOPOLOGIES)}, got {self.topology!r}")
+        self.arm = RobotArm(robot, model, side, fps) if robot is not None else None
+        self.dt = 1.0 / fps
+        self.reset()
+
+    def reset(self) -> None:
+        H = self.model.window
+        self._poses: deque[np.ndarray] = deque(maxlen=H)
+        self._feats: deque[np.ndarray] = deque(maxlen=H)
+        self._last: tuple[int, int] | None = None
+        self._z: deque[np.ndarray] = deque(maxlen=VELOCITY_LAG + 1)
+        self._phase = copy.copy(self.model.phase_hmm_)
+        self._phase.reset()
+        if self.arm is not None:
+            self.arm.reset()
+
+    def _match_frame(self, i: int) -> int:
+        """The demonstration frame matching the recent window: subsequence DTW in L_i over the frames of
+        the phase HMM's most probable phase widened by the window; with the paper's selector, segment
+        matching (Euclidean) first and, once locked on interaction i, the search stays near the last
+        match (the demonstration runs forward)."""
+        from dtaidistance.subsequence.dtw import subsequence_alignment
+
+        m = self.model
+        WL = m.local_[i].transform(np.array(self._feats))
+        ZL = m.demo_L_[i]
+        H = len(WL)
+        if H < 3:
+            return int(np.argmin(np.sum((ZL - WL[-1]) ** 2, axis=1)))
+        if m.selector == "phase":  # the phase HMM knows where in the demonstration we are
+            p0, p1 = self._phase.phase_frames(i)
+            a, b = max(p0 - H, 0), min(p1 + H, len(ZL))
+        elif self._last is not None and self._last[0] == i:
+            t0 = self._last[1]
+            a, b = max(t0 - H - 5, 0), min(t0 + 2 * m.window, len(ZL))
+        else:
+            starts = m.seg_starts_[i]
+            tail = WL[-min(H, 10) :]
+            d = np.sqrt(np.sum((tail[:, None] - ZL[None]) ** 2, axis=2))  # (k, T_i)
+            s = int(np.argmin(np.minimum.reduceat(d, starts, axis=1).mean(0)))  # segment matching
+            a = max(int(starts[s]) - H, 0)
+            b = min((int(starts[s + 1]) if s + 1 < len(starts) else len(ZL)) + H, len(ZL))
+        if self.velocity_weight > 0:  # shape + motion: the hold at another height still reads as a hold
+            c = self.velocity_weight * m.vel_scale_[i]
+            WL = np.hstack([WL[1:], c * np.diff(WL, axis=0)])
+            ZLv = np.hstack([ZL[1:], c * np.diff(ZL, axis=0)])
+            a = max(a - 1, 0)
+            match = subsequence_alignment(WL, ZLv[a : b - 1], use_c=True).best_match()
+            return a + 1 + int(match.segment[1])
+        match = subsequence_alignment(WL, ZL[a:b], use_c=True).best_match()
+        return a + int(match.segment[1])
+
+    def paper_label(self) -> str:
+        """The paper's HMM's choice for the current window of key poses (for comparisons; with
+        ``selector="phase"`` the step itself does not compute it: 0.2 ms of a 3 ms budget)."""
+        return self.model.interactions_[self.model.choose(self._paper_posterior())[0]]
+
+    def _paper_posterior(self) -> np.ndarray:
+        """The paper's HMM posterior per demonstration over the window's key poses (from the window's features)."""
+        m = self.model
+        return m.hmm_.posterior(m.keys_.assign(m.G_.transform(np.array(self._feats))))
+
+    def step(self, observed_pose: np.ndarray) -> ResponseStep:
+        m = self.model
+        pose = np.asarray(observed_pose, float)
+        if pose.ndim != 2 or pose.shape[1] != 3:
+            raise DataError(f"an observed pose must be (n_markers, 3), got {pose.shape}")
+        m.check_markers(len(pose))
+        self._poses.append(pose)
+        feat = posture_features(pose, m.markers_, m._use)
+        self._feats.append(feat[0])
+        z = m.G_.transform(feat)
+        self._z.append(z[0])
+        post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
+        post_demo = post_phase if m.selector == "phase" else self._paper_posterior()
+        c, i = m.choose(post_demo)  # interaction c, followed through its demonstration i
+        c_phase = c if m.selector == "phase" else m.choose(post_phase)[0]
+        t = self._match_frame(i)
+        self._last = (i, t)
+        demo = m.demos_[i]
+        starts = m.seg_starts_[i]
+        seg = int(np.searchsorted(starts, t, side="right") - 1)
+        edges = mesh_edges(demo.observed[t], demo.controlled[t], self.topology, m.seg_corr_[i][seg])
+        X, e0, e1 = deform(
+            demo.observed[t], demo.controlled[t], pose, edges, m.seg_w_[i][seg], weight_scale=m.weight_scale
+        )
+        q = tgt = err = None
+        if self.arm is not None:
+            tgt = self.arm.target(X)
+            q, err = self.arm.solve(tgt, self.dt)
+        label, baseline = m.interactions_[c], m.labels_[m.euclid_.select(z[0])]
+        return ResponseStep(label, m.by_interaction(post_demo), m.interactions_[c_phase], baseline, i, t, X, e0, e1,
+                            q, tgt, err)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Replay(Result):
+    """A :class:`Responder` run over a recording (:func:`replay`), per frame (T rows).
+
+    labels, phase, paper, baseline : (T,) interaction indices into ``model.interactions_`` chosen by the
+        model's selector, the phase HMM, the paper's HMM and the Euclidean baseline
+    demos, frames : (T,) the demonstration followed and its matched frame
+    controlled : (T, Nc, 3) m adapted controlled markers (pair frame)
+    energy_before, energy_after : (T,) deformation energies; latency_ms : (T,) the step's wall time
+    q : (T, n) rad; ee, ee_target : (T, 3) m robot end effector and its target (robot world frame); ee_pair :
+        (T, 3) m the end effector mapped back into the pair frame (None without a robot)
+    """
+
+    labels: np.ndarray
+    phase: np.ndarray
+    paper: np.ndarray
+    baseline: np.ndarray
+    demos: np.ndarray
+    frames: np.ndarray
+    controlled: np.ndarray
+    energy_before: np.ndarray
+    energy_after: np.ndarray
+    latency_ms: np.ndarray
+    q: np.ndarray | None = None
+    ee_target: np.ndarray | None = None
+    ee: np.ndarray | None = None
+    ee_pair: np.ndarray | None = None
+
+
+def replay(
+    model: InteractionModel,
+    observed: np.ndarray,
+    *,
+    robot=None,
+    side: str = "right",
+    topology: str | None = None,
+    fps: float = 30.0,
+    velocity_weight: float = 1.0,
+) -> Replay:
+    """Run a :class:`Responder` over an observed trajectory (T, No, 3) in the pair frame: a :class:`Replay`."""
+    r = Responder(model, robot, side=side, topology=topology, fps=fps, velocity_weight=velocity_weight)
+    T = len(observed)
+    lab = {n: i for i, n in enumerate(model.interactions_)}
+    out: dict[str, list] = {
+        k: []
+        for k in (
+            "labels",
+            "phase",
+            "paper",
+            "baseline",
+            "demos",
+            "frames",
+            "controlled",
+            "energy_before",
+            "energy_after",
+            "latency_ms",
+            "q",
+            "ee_target",
+        )
+    }
+    for t in bar(range(T), desc="responding", unit="frame"):
+        t0 = time.perf_counter()
+        s = r.step(observed[t])
+        out["latency_ms"].append((time.perf_counter() - t0) * 1e3)
+        out["labels"].append(lab[s.label])
+        out["baseline"].append(lab[s.baseline_label])
+        out["phase"].append(lab[s.phase_label])
+        out["paper"].append(lab[r.paper_label()])  # after the timing: not part of the step
+        for k in ("demos", "frames", "controlled", "energy_before", "energy_after"):
+            out[k].append(getattr(s, {"frames": "frame", "demos": "demo"}.get(k, k)))
+        if robot is not None:
+            out["q"].append(s.q)
+            out["ee_target"].append(s.ee_target)
+    res = {k: np.array(v) for k, v in out.items() if v}
+    if robot is not None:
+        arm = robot.mapping["arms"][side]
+        res["ee"] = robot.fk(res["q"], [arm["end_effector"]])[:, 0]
+        res["ee_pair"] = r.arm.to_pair(res["ee"], res["controlled"])
+    return Replay(**res)
+
+
+def prepare_observed(
+    model: InteractionModel,
+    observed: Motion,
+    partner: Motion | None = None,
+    *,
+    offset: np.ndarray | None = None,
+    speed: float = 1.0,
+    fps: float = 30.0,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """A new recording as the responder sees it: markers (T, No, 3) in its pair frame at ``fps``, played
+    ``speed`` times faster and shifted by ``offset`` (3,) metres in the pair frame; the partner's markers
+    likewise (shifted too: the meeting point moves with the observed agent), or None."""
+    from lfdkit.motion.ops import resample
+
+    if not (np.isfinite(speed) and 0.1 <= speed <= 10):
+        raise InvalidArgument(f"speed must be within 0.1..10, got {speed}")
+    if partner is not None:
+        observed, partner = align_rates(observed, partner, fps)
+    else:
+        observed = at_pair_rate(observed, fps)
+    if abs(speed - 1.0) > 1e-9:
+        observed = resample(observed, observed.fps / speed).copy(fps=observed.fps)
+        partner = None if partner is None else resample(partner, partner.fps / speed).copy(fps=partner.fps)
+    frame = model.frame_for(observed, partner)
+    O = frame.apply(marker_positions(observed, model.markers_, "observed"))
+    P = None if partner is None else frame.apply(marker_positions(partner, model.markers_, "partner"))
+    if offset is not None:
+        O = O + np.asarray(offset, float)
+        P = None if P is None else P + np.asarray(offset, float)
+    return O, P
+
+
+def _segment(spec: str | None, T: int) -> slice:
+    if spec is None:
+        return slice(0, T)
+    try:
+        a, b = (int(x) for x in spec.split(":"))
+    except ValueError:
+        raise InvalidArgument(f"segment must be START:END frames, got {spec!r}") from None
+    if not 0 <= a < b <= T:
+        raise InvalidArgument(f"segment {a}:{b} is outside the recording's {T} frames")
+    return slice(a, b)
+
+
+def evaluate_run(
+    model: InteractionModel,
+    observed: Motion,
+    robot,
+    *,
+    partner: Motion | None = None,
+    truth_label: str | None = None,
+    segment: str | None = None,
+    offset: np.ndarray | None = None,
+    speed: float = 1.0,
+    side: str = "right",
+    topology: str | None = None,
+) -> dict[str, Any]:
+    """Respond to a recording with a robot and score it (the ``lfdkit interact run`` metrics).
+
+    Returns ``metrics``, ``trajectory`` (robot JointTrajectory), ``replay`` (per-frame arrays),
+    ``observed`` / ``partner`` (pair-frame markers).
+    """
+    from lfdkit.robots.trajectory import JointTrajectory
+
+    if truth_label is not None and truth_label not in model.interactions_:
+        raise InvalidArgument(
+            f"--truth-label {truth_label!r} is not one of the model's interactions {model.interactions_}"
+        )
+    O, P = prepare_observed(model, observed, partner, offset=offset, speed=speed)
+    rep = replay(model, O, robot=robot, side=side, topology=topology)
+    sl = _segment(segment, len(O))
+    lat = rep["latency_ms"][5:] if len(O) > 10 else rep["latency_ms"]
+    hand = model.markers_.index(f"{side[0]}_hand")
+    metrics: dict[str, Any] = {"frames": int(len(O))}
+    if truth_label is not None:
+        k = model.interactions_.index(truth_label)
+        metrics["selection_accuracy"] = float(np.mean(rep["labels"][sl] == k))
+        metrics["baseline_accuracy"] = float(np.mean(rep["baseline"][sl] == k))
+        metrics["phase_hmm_accuracy"] = float(np.mean(rep["phase"][sl] == k))
+        metrics["paper_hmm_accuracy"] = float(np.mean(rep["paper"][sl] == k))
+    if P is not None:
+        C = rep["controlled"]
+        metrics["hand_error_m"] = float(np.mean(np.linalg.norm(C[sl, hand] - P[sl, hand], axis=1)))
+        # at the real hands' closest approach (the hand-over, the shake, the bump): what the answer is for
+        t = sl.start + int(np.argmin(np.linalg.norm(O[sl, hand] - P[sl, hand], axis=1)))
+        metrics["contact_hand_error_m"] = float(np.linalg.norm(C[t, hand] - P[t, hand]))
+        # where the partner stands is not in the observed person's motion: the adapted agent keeps the
+        # demonstration's placement, and at rest this offset is most of hand_error_m
+        ti = model.markers_.index("torso")
+        metrics["partner_placement_error_m"] = float(np.mean(np.linalg.norm(C[sl, ti] - P[sl, ti], axis=1)))
+    metrics.update(
+        robot_hand_error_m=float(np.mean(np.linalg.norm(rep["ee"][sl] - rep["ee_target"][sl], axis=1))),
+        deformation_energy_before=float(np.mean(rep["energy_before"][sl])),
+        deformation_energy_after=float(np.mean(rep["energy_after"][sl])),
+        latency_ms_p50=float(np.percentile(lat, 50)),
+        latency_ms_p99=float(np.percentile(lat, 99)),
+        joint_limit_violations=int(robot.limit_violations(rep["q"])),
+        interactions_selected={
+            model.interactions_[i]: int(n)
+            for i, n in enumerate(np.bincount(rep["labels"][sl], minlength=model.n_interactions))
+        },
+    )
+    traj = JointTrajectory(
+        rep["q"],
+        robot.joints,
+        30.0,
+        robot.name,
+        meta={"system": "interaction", "labels": [model.interactions_[i] for i in rep["labels"]]},
+    )
+    return {
+        "metrics": metrics,
+        "trajectory": traj,
+        "replay": rep,
+        "observed": O,
+        "partner": P,
+        "hand": hand,
+        "model": model,
+    }
