@@ -107,27 +107,14 @@ def _maybe(name: str) -> dict | None:
     return load(name) if (BENCH / f"{name}.json").exists() else None
 
 
-def _rng(xs, nd: int = 3) -> str:
-    xs = [x for x in xs if x is not None]
-    lo, hi = min(xs), max(xs)
-    return _f(lo, nd) if abs(hi - lo) < 10 ** -nd else f"{_f(lo, nd)}-{_f(hi, nd)}"
-
-
 def _gplvm_row() -> list[str] | None:
     d = _maybe("gplvm_vs_gpy")
     if d is None:
         return None
-    rows = d["rows"]
-    if "pair" in rows[0]:  # per pair of subjects (issue 22's protocol)
-        w = d["worst"]
-        cells = [f"N = {n}: {v['ll_at_least_as_good']} / {v['pairs']} pairs with ll >= GPy (worst margin "
-                 f"{v['min_ll_margin']:+.0f}, pair {v['worst_pair_ll']}), speedup median {v['median_speedup']:.1f}x, "
-                 f"min {v['min_speedup']:.1f}x" for n, v in w.items()]  # fmt: skip
-        what = "GPLVM vs GPy, pairs of CMU subjects' walks (Q = 2, RBF-ARD)"
-    else:
-        cells = [f"N = {r['N']}: {r['lfdkit_s']} s vs GPy {r['gpy_s']} s ({r['speedup']}x), ll {r['lfdkit_ll']:.0f} vs "
-                 f"{r['gpy_ll']:.0f}" for r in rows if r["N"] >= 400]  # fmt: skip
-        what = "GPLVM vs GPy, CMU subject 35's walks (Q = 2)"
+    cells = [f"N = {n}: {v['ll_at_least_as_good']} / {v['pairs']} pairs with ll >= GPy (worst margin "
+             f"{v['min_ll_margin']:+.0f}, pair {v['worst_pair_ll']}), speedup median {v['median_speedup']:.1f}x, "
+             f"min {v['min_speedup']:.1f}x" for n, v in d["worst"].items()]  # fmt: skip
+    what = "GPLVM vs GPy, pairs of CMU subjects' walks (Q = 2, RBF-ARD)"
     return [what, "`python bench/gplvm_vs_gpy.py`", "; ".join(cells), ">= 10x at 400, 30x at 1000, ll >= GPy",
             "[latent](docs/latent.md)"]
 
@@ -258,15 +245,10 @@ def readme() -> str:
     if (g := _gplvm_row()) is not None:
         rows.append(g)
     if (d := _maybe("gplvm_vs_gpy")) and "sparse" in d:
-        sp = d["sparse"]
-        if "corpus_20000" in sp:
-            c = sp["corpus_20000"]
-            rows.append([f"sparse GPLVM, {c['frames']} frames, M = 100", "same script",
-                         f"{c['fit_s']} s, peak memory {c['peak_rss_gib']:.2f} GiB", "< 60 s, < 2 GiB",
-                         "[latent](docs/latent.md)"])  # fmt: skip
-        else:
-            rows.append([f"sparse GPLVM, {sp['frames']} frames, M = {sp['inducing']}", "same script",
-                         f"{sp['fit_s']} s", "< 60 s", "[latent](docs/latent.md)"])  # fmt: skip
+        c = d["sparse"]["corpus_20000"]
+        rows.append([f"sparse GPLVM, {c['frames']} frames, M = 100", "same script",
+                     f"{c['fit_s']} s, peak memory {c['peak_rss_gib']:.2f} GiB", "< 60 s, < 2 GiB",
+                     "[latent](docs/latent.md)"])  # fmt: skip
     if d := _maybe("retarget_speed"):
         r = d["robots"]
         rows.append(["retargeting CMU walks (NAO / HOAP-2 full body, JACO arm)", "`python bench/retarget_speed.py`",

@@ -127,15 +127,10 @@ def nearest_demo_partner(
 
 def mean_partner(partners: Sequence[np.ndarray], length: int) -> np.ndarray:
     """The mean of several partner segments (T_i, N, 3), each linearly time-normalised to ``length`` frames."""
-    out = []
-    for P in partners:
-        P = np.asarray(P, float)
-        s = np.linspace(0, len(P) - 1, length)
-        lo = np.floor(s).astype(int)
-        hi = np.minimum(lo + 1, len(P) - 1)
-        w = (s - lo)[:, None, None]
-        out.append((1 - w) * P[lo] + w * P[hi])
-    return np.mean(out, axis=0)
+    from scipy.interpolate import interp1d
+
+    return np.mean([interp1d(np.linspace(0, 1, len(P)), np.asarray(P, float), axis=0)(np.linspace(0, 1, length))
+                    for P in partners], axis=0)  # fmt: skip
 
 
 def select_labels(model, observed: np.ndarray) -> np.ndarray:
