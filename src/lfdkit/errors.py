@@ -17,6 +17,7 @@ __all__ = [
     "ModelFileError",
     "DownloadError",
     "MissingDependency",
+    "ConnectionFailed",
     "require",
     "EXTRAS",
 ]
@@ -54,6 +55,10 @@ class ModelFileError(LfdError):
 
 class DownloadError(LfdError):
     """A download failed or returned something that is not the expected file."""
+
+
+class ConnectionFailed(LfdError):
+    """A network peer (the live responder server) could not be reached, refused, or closed the session."""
 
 
 class MissingDependency(LfdError):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from lfdkit.cli.common import add_feasibility_arg, feasible
+from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory
 from lfdkit.progress import log
 
 
@@ -28,6 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--video", help="naive replay | stabilised replay, side by side (.mp4/.gif)")
     p.add_argument("--report")
     add_feasibility_arg(p)
+    add_rosbag_arg(p)
     p.set_defaults(func=_run)
 
 
@@ -50,7 +51,7 @@ def _run(args: argparse.Namespace) -> int:
         extra_trials=args.extra_trials,
     )
     traj_out, feas = feasible(res.trajectory, robot, args)  # within the limits by construction: a check
-    traj_out.save(args.out)
+    save_trajectory(traj_out, args)
     if args.video:
         from lfdkit.robots.sim import render_trajectory, write_video
         from lfdkit.viz.frames import captioned_side_by_side

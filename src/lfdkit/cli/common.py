@@ -74,3 +74,18 @@ def stretch_frames(frames, n: int):
     if len(frames) == n or len(frames) == 0:
         return frames
     return frames[np.clip(np.round(np.linspace(0, len(frames) - 1, n)).astype(int), 0, len(frames) - 1)]
+
+
+def add_rosbag_arg(p: argparse.ArgumentParser) -> None:
+    """``--rosbag DIR``: also write the robot trajectory as a ROS 2 bag (MCAP), :mod:`lfdkit.robots.rosbag`."""
+    p.add_argument("--rosbag", metavar="DIR", help="also write the trajectory as a ROS 2 bag (MCAP storage) in the "
+                   "new directory DIR: /joint_states, /joint_trajectory (needs lfdkit[ros])")  # fmt: skip
+
+
+def save_trajectory(traj, args: argparse.Namespace) -> None:
+    """Write ``traj`` to ``args.out`` (format by extension) and, with ``--rosbag``, as a ROS 2 bag."""
+    traj.save(args.out)
+    if getattr(args, "rosbag", None):
+        from lfdkit.robots.rosbag import write_rosbag
+
+        write_rosbag(traj, args.rosbag)

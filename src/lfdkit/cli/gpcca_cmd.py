@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from lfdkit.cli.common import add_feasibility_arg, feasible, scale_arg, stretch_frames
+from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory, scale_arg, stretch_frames
 from lfdkit.errors import InvalidArgument
 from lfdkit.progress import log
 
@@ -48,6 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--gate", type=float, default=2.0, help="hold a segment below this x its prior certainty")
     q.add_argument("--report")
     add_feasibility_arg(q)
+    add_rosbag_arg(q)
     q.set_defaults(func=_imitate)
 
 
@@ -116,7 +117,7 @@ def _imitate(args: argparse.Namespace) -> int:
     traj, metrics, extra = evaluate(model, motion, robot, controller=ctl)
     traj, feas = feasible(traj, robot, args)
     metrics.update(feas)
-    traj.save(args.out)
+    save_trajectory(traj, args)
     if args.plot:
         from lfdkit.viz.gpcca_plots import plot_certainty_maps
 

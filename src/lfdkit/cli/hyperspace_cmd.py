@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from lfdkit.cli.common import add_feasibility_arg, feasible, scale_arg, stretch_frames
+from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory, scale_arg, stretch_frames
 from lfdkit.progress import log
 
 
@@ -52,6 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--plot", help="both latent spaces with the repertoire and this action (PNG, paper Fig. 5/6)")
     q.add_argument("--report")
     add_feasibility_arg(q)
+    add_rosbag_arg(q)
     q.set_defaults(func=_imitate)
 
 
@@ -120,7 +121,7 @@ def _imitate(args: argparse.Namespace) -> int:
     q = hs.full_joints(out["joints"], robot)
     traj = JointTrajectory(q, robot.joints, 30.0, robot.name, meta={"system": "hyperspace", "source": args.motion})
     traj, feas = feasible(traj, robot, args)
-    traj.save(args.out)
+    save_trajectory(traj, args)
     if args.plot:
         from lfdkit.viz.hyperspace_plots import plot_latent_spaces
 

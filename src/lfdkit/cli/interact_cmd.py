@@ -1,11 +1,11 @@
-"""``lfdkit interact fit|run`` (paper 003): interaction models from two-person demonstrations."""
+"""``lfdkit interact fit|run`` (and ``serve|stream``, :mod:`lfdkit.cli.live_cmd`; paper 003): interaction models from two-person demonstrations."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from lfdkit.cli.common import add_feasibility_arg, feasible, stretch_frames
+from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory, stretch_frames
 from lfdkit.progress import log
 
 PROCEDURAL = ("handover", "handshake", "high_five")
@@ -65,7 +65,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--plot", help="hand heights: observed, partner, demonstration, adapted, robot (Fig. 8)")
     q.add_argument("--report")
     add_feasibility_arg(q)
+    add_rosbag_arg(q)
     q.set_defaults(func=_run)
+    from lfdkit.cli import live_cmd
+
+    live_cmd.register(s)
 
 
 def _fit(args: argparse.Namespace) -> int:
@@ -158,7 +162,7 @@ def _run(args: argparse.Namespace) -> int:
     )
     traj, feas = feasible(res["trajectory"], robot, args)
     res["metrics"].update(feas)
-    traj.save(args.out)
+    save_trajectory(traj, args)
     if args.plot:
         from lfdkit.viz.interaction_plots import plot_hand_heights
 

@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lfdkit.cli.common import add_feasibility_arg, feasible, print_json, scale_arg, size_arg, stretch_frames
+from lfdkit.cli.common import (
+    add_feasibility_arg,
+    add_rosbag_arg,
+    feasible,
+    print_json,
+    save_trajectory,
+    scale_arg,
+    size_arg,
+    stretch_frames,
+)
 from lfdkit.progress import log
 
 
@@ -39,6 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--video", help="MP4 of the retargeted motion (one motion), the human skeleton beside the robot")
     p.add_argument("--report", help="JSON report")
     add_feasibility_arg(p)
+    add_rosbag_arg(p)
     p.set_defaults(func=_retarget)
 
     p = sub.add_parser("replay", help="play a trajectory on its robot (kinematic or physics) into a video")
@@ -134,7 +144,7 @@ def _retarget(args: argparse.Namespace) -> int:
     res = retarget(motion, robot, mode=args.mode, side=args.side, fps=args.fps)
     traj, feas = feasible(res.trajectory, robot, args)
     if args.out:
-        traj.save(args.out)
+        save_trajectory(traj, args)
     if args.video:
         from lfdkit.robots.sim import render_trajectory, write_video
         from lfdkit.viz.frames import captioned_side_by_side

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lfdkit.cli.common import add_feasibility_arg, feasible
+from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory
 from lfdkit.progress import log
 
 
@@ -91,6 +91,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it, the robot beside it (.mp4)")
     q.add_argument("--report")
     add_feasibility_arg(q)
+    add_rosbag_arg(q)
     q.set_defaults(func=_imitate)
 
 
@@ -264,7 +265,7 @@ def _imitate(args: argparse.Namespace) -> int:
     traj = robot_trajectory(res, robot, 30.0)
     traj.meta.update(system="monocular", lost_frames=res["lost"])
     written, feas = feasible(traj, robot, args)
-    written.save(args.out)
+    save_trajectory(written, args)
     if args.overlay:
         from lfdkit.robots.sim import write_video
         from lfdkit.viz.vision_plots import overlay_with_robot

@@ -12,7 +12,7 @@ import numpy as np
 
 from lfdkit.errors import DataError
 
-__all__ = ["PairFrame", "pair_frame", "facing"]
+__all__ = ["PairFrame", "pair_frame", "facing", "recording_frame"]
 
 
 @dataclass(frozen=True)
@@ -66,3 +66,21 @@ def pair_frame(
     else:
         raise DataError("pair_frame needs the partner's poses or a direction toward the partner")
     return _frame(o, x)
+
+
+def recording_frame(
+    observed: np.ndarray,
+    markers: list[str],
+    partner: np.ndarray | None = None,
+    *,
+    facing_sign: float = 1.0,
+    frames: int = 10,
+) -> PairFrame:
+    """The pair frame of a recording's markers (T, J, 3) named ``markers``: toward the partner's torso when
+    ``partner`` (T, J, 3) is given, else along the observed agent's facing direction times ``facing_sign``
+    (the side the demonstrations' partners stood on, learned by the interaction model)."""
+    ti = markers.index("torso")
+    if partner is not None:
+        return pair_frame(observed, ti, partner, frames=frames)
+    f = facing(np.asarray(observed, float)[:frames], ti, markers.index("r_shoulder"), markers.index("l_shoulder"))
+    return pair_frame(observed, ti, direction=facing_sign * f, frames=frames)

@@ -184,10 +184,15 @@ class JointTrajectory:
     @classmethod
     def load(cls, path: str | Path) -> JointTrajectory:
         """Read ``.npz``, ``.json``, ``.csv`` or ROS 2 ``.yaml`` (a JointTrajectory message, with the floating
-        base from ``NAME.base.yaml`` when present), as written by :meth:`save`."""
+        base from ``NAME.base.yaml`` when present), as written by :meth:`save`, or a ROS 2 bag directory
+        (``--rosbag``, :func:`lfdkit.robots.rosbag.read_rosbag`)."""
         p = Path(path)
         if not p.exists():
             raise FormatError(f"{p}: no such file")
+        if p.is_dir() and (p / "metadata.yaml").exists():  # a ROS 2 bag (lfdkit.robots.rosbag)
+            from lfdkit.robots.rosbag import read_rosbag
+
+            return read_rosbag(p)
         ext = p.suffix.lower()
         try:
             if ext == ".npz":

@@ -31,8 +31,8 @@ from lfdkit.interact.demos import (
     phase_features,
     posture_features,
 )
-from lfdkit.interact.frames import PairFrame, facing, pair_frame
-from lfdkit.interact.mesh import TOPOLOGIES, marker_correlation, segment_weights
+from lfdkit.interact.frames import PairFrame, facing, recording_frame
+from lfdkit.interact.mesh import TOPOLOGIES, marker_correlation, mesh_edges, segment_weights
 from lfdkit.interact.posture import KeyPoses, PostureSpace, fit_key_poses, segment_trajectory
 from lfdkit.interact.selection import EuclideanSelector, HMMSelector, PhaseHMMSelector
 from lfdkit.motion.motion import Motion
@@ -205,11 +205,28 @@ class InteractionModel(Model):
         """The pair frame of a new recording: toward the partner when given, else along the observed
         agent's facing direction (sign learned from the demonstrations)."""
         O = marker_positions(observed, self.markers_, "observed")
-        ti = self.markers_.index("torso")
-        if partner is not None:
-            return pair_frame(O, ti, marker_positions(partner, self.markers_, "partner"), frames=frames)
-        f = facing(O[:frames], ti, self.markers_.index("r_shoulder"), self.markers_.index("l_shoulder"))
-        return pair_frame(O, ti, direction=self.facing_sign_ * f, frames=frames)
+        P = None if partner is None else marker_positions(partner, self.markers_, "partner")
+        return recording_frame(O, self.markers_, P, facing_sign=self.facing_sign_, frames=frames)
+
+    def frame_edges(self, i: int, t: int, topology: str) -> np.ndarray:
+        """The interaction mesh's edges (E, 2) of demonstration ``i``'s frame ``t``, computed once per frame
+        (a pure function of the demonstration: every live session shares them)."""
+        cache = self.__dict__.setdefault("_edges", {})
+        key = (topology, i, t)
+        if key not in cache:
+            d, starts = self.demos_[i], self.seg_starts_[i]
+            seg = int(np.searchsorted(starts, t, side="right") - 1)
+            cache[key] = mesh_edges(d.observed[t], d.controlled[t], topology, self.seg_corr_[i][seg])
+        return cache[key]
+
+    def warm_edges(self, topology: str | None = None) -> int:
+        """Compute every demonstration frame's mesh edges now (a server's memory is then flat from its first
+        session, and no first visit of a frame costs a step more); returns the number of frames."""
+        topology = topology or self.topology
+        for i, d in enumerate(self.demos_):
+            for t in range(len(d.observed)):
+                self.frame_edges(i, t, topology)
+        return sum(len(d.observed) for d in self.demos_)
 
     def check_markers(self, n_markers: int) -> None:
         if n_markers != len(self.markers_):

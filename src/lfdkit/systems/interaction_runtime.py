@@ -16,7 +16,7 @@ import numpy as np
 from lfdkit.base import Result
 from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.interact.demos import VELOCITY_LAG, align_rates, at_pair_rate, marker_positions, posture_features
-from lfdkit.interact.mesh import TOPOLOGIES, deform, mesh_edges
+from lfdkit.interact.mesh import TOPOLOGIES, deform
 from lfdkit.interact.robot_arm import RobotArm
 from lfdkit.motion.motion import Motion
 from lfdkit.progress import bar
@@ -25,6 +25,23 @@ if TYPE_CHECKING:
     from lfdkit.systems.interaction import InteractionModel
 
 __all__ = ["Responder", "ResponseStep", "Replay", "replay", "prepare_observed", "evaluate_run"]
+
+
+def _match_end(query: np.ndarray, series: np.ndarray) -> int:
+    """The last series index of the best subsequence-DTW match of ``query`` (k, d) in ``series`` (n, d):
+    dtaidistance's ``best_match().segment[1]``, without tracing the match's path back in Python (a quarter
+    of the step's time) unless the best end could be a one-frame match, which ``best_match`` skips."""
+    from dtaidistance.subsequence.dtw import subsequence_alignment
+
+    sa = subsequence_alignment(query, series, use_c=True)
+    sa.align()
+    i = int(np.argmin(sa.matching))
+    cost = sa.paths[-1, i + 1]  # accumulated squared distance of the best path ending on frame i
+    # ... of the path that stays on frame i (length 1): every step but the first is off the diagonal
+    one_frame = np.sum((query - series[i]) ** 2) + (len(query) - 1) * sa.settings.penalty**2
+    if not np.isfinite(cost) or np.isclose(cost, one_frame, rtol=1e-9, atol=1e-12):
+        return int(sa.best_match().segment[1])
+    return i
 
 
 @dataclass(frozen=True)
@@ -94,7 +111,6 @@ class Responder:
         the phase HMM's most probable phase widened by the window; with the paper's selector, segment
         matching (Euclidean) first and, once locked on interaction i, the search stays near the last
         match (the demonstration runs forward)."""
-        from dtaidistance.subsequence.dtw import subsequence_alignment
 
         m = self.model
         WL = m.local_[i].transform(np.array(self._feats))
@@ -120,10 +136,8 @@ class Responder:
             WL = np.hstack([WL[1:], c * np.diff(WL, axis=0)])
             ZLv = np.hstack([ZL[1:], c * np.diff(ZL, axis=0)])
             a = max(a - 1, 0)
-            match = subsequence_alignment(WL, ZLv[a : b - 1], use_c=True).best_match()
-            return a + 1 + int(match.segment[1])
-        match = subsequence_alignment(WL, ZL[a:b], use_c=True).best_match()
-        return a + int(match.segment[1])
+            return a + 1 + _match_end(WL, ZLv[a : b - 1])
+        return a + _match_end(WL, ZL[a:b])
 
     def paper_label(self) -> str:
         """The paper's HMM's choice for the current window of key poses (for comparisons; with
@@ -155,7 +169,7 @@ class Responder:
         demo = m.demos_[i]
         starts = m.seg_starts_[i]
         seg = int(np.searchsorted(starts, t, side="right") - 1)
-        edges = mesh_edges(demo.observed[t], demo.controlled[t], self.topology, m.seg_corr_[i][seg])
+        edges = m.frame_edges(i, t, self.topology)
         X, e0, e1 = deform(
             demo.observed[t], demo.controlled[t], pose, edges, m.seg_w_[i][seg], weight_scale=m.weight_scale
         )

@@ -1,0 +1,166 @@
+"""Live responder under load (issue 26): ``lfdkit interact serve`` in its own process, 8 clients at 30 Hz.
+
+The model is fitted on pairs 2-4 of the shared real recordings (every interaction, both partners); the
+clients stream pair 1's eight observed people (each recording looped, in the pair frame; half of the clients
+send the binary pose), beside a garbage client (every kind of bad message, then an oversized one that closes
+its connection; it reconnects) and a flaky client (drops its connection mid-stream, no close handshake,
+reconnects). Measured: round-trip p50/p99 over every good client's frames, sessions lost, the server's
+resident memory each second (flat = no unbounded queue), and the replies of each of pair 1's recordings
+streamed in lock-step against an offline ``evaluate_run`` of the same files (the labels and the joint
+commands).
+
+Usage: ``python bench/live_load.py [--seconds 60] [--robot jaco] [--out FILE]`` (about 2 minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import INTERACTION, emit, need  # noqa: E402
+
+REAL = ("waving", "shaking", "rocket", "parachute")
+REC = {1: 0, 2: 0, 3: 1, 4: 0}
+GOALS = {"latency_ms_p99": 5.0, "lost_sessions": 0, "rss_growth_mib": 5.0, "identical_replies": True}
+
+
+def _files(pair: int, kind: str) -> tuple[Path, Path]:
+    return tuple(INTERACTION / kind / f"pair_{pair}_rec_{REC[pair]}_user_{u}.txt" for u in (1, 2))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_port(port: int, proc: subprocess.Popen, timeout: float = 120.0) -> None:
+    end = time.time() + timeout
+    while time.time() < end:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the server exited ({proc.returncode}): {proc.stderr.read().decode()[-2000:]}")
+        try:
+            socket.create_connection(("127.0.0.1", port), 0.2).close()
+            return
+        except OSError:
+            time.sleep(0.2)
+    raise RuntimeError("the server did not listen")
+
+
+def _rss_mib(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--clients", type=int, default=8)
+    ap.add_argument("--robot", default="jaco")
+    ap.add_argument("--out")
+    a = ap.parse_args()
+    need(INTERACTION)
+    from lfdkit.live.client import stream
+    from lfdkit.live.loadtest import run_load
+    from lfdkit.motion.io import load_motion
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.interaction import InteractionModel, demo_from_pair, evaluate_run, prepare_observed
+
+    demos = []
+    for p in (2, 3, 4):
+        for k in REAL:
+            x, y = (load_motion(f) for f in _files(p, k))
+            demos += [demo_from_pair(x, y, k), demo_from_pair(y, x, k)]
+    model = InteractionModel().fit(demos)
+    robot = load_robot(a.robot)
+    tmp = Path(tempfile.mkdtemp())
+    model.save(tmp / "model.npz")
+    held = [(k, who, [load_motion(f) for f in _files(1, k)][:: 1 if who == 1 else -1]) for k in REAL for who in (1, 2)]
+    markers = [prepare_observed(model, o, p)[0] for _, _, (o, p) in held]
+
+    port = _free_port()
+    env = {**os.environ, "LFDKIT_THREADS": "1", "PYTHONUNBUFFERED": "1"}
+    cmd = [sys.executable, "-m", "lfdkit", "interact", "serve", "--model", str(tmp / "model.npz"), "--robot", a.robot,
+           "--port", str(port)]  # fmt: skip
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        _wait_port(port, proc)
+        url = f"ws://127.0.0.1:{port}"
+        # the replies of a streamed recording against an offline run of the same files (lock-step: no drops)
+        same = []
+        for (kind, who, (o, p)) in held:
+            s = stream(url, o, p, rate=0)
+            off = evaluate_run(model, o, robot, partner=p)
+            Q = np.array([r["q"] for r in s.replies])
+            labels = [r["interaction"] for r in s.replies]
+            same.append({"recording": f"{kind}/pair_1 user_{who}", "frames": len(Q),
+                         "labels_identical": labels == off["trajectory"].meta["labels"],
+                         "max_abs_q_diff_rad": float(np.abs(Q - off["trajectory"].positions).max())})  # fmt: skip
+        # one client alone: the step's round trip without contention from other sessions
+        solo = run_load(url, markers[0], clients=1, seconds=min(10.0, a.seconds), faults=False).metrics()
+        rss: list[tuple[float, float]] = []
+        stop = threading.Event()
+
+        def sample() -> None:
+            t0 = time.perf_counter()
+            while not stop.is_set():
+                rss.append((time.perf_counter() - t0, _rss_mib(proc.pid)))
+                stop.wait(1.0)
+
+        th = threading.Thread(target=sample, daemon=True)
+        th.start()
+        # the eight held-out recordings one after the other, looped; client k starts at the k-th eighth
+        loop = np.concatenate(markers)
+        rep = run_load(url, loop, clients=a.clients, seconds=a.seconds, binary=True)
+        stop.set()
+        th.join()
+        alive = proc.poll() is None
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    m = rep.metrics()
+    R = np.array(rss)
+    steady = R[R[:, 0] >= 0.2 * R[-1, 0]]  # after the first fifth: sessions are open, caches warm
+    growth = float(steady[-1, 1] - steady[0, 1])
+    slope = float(np.polyfit(steady[:, 0], steady[:, 1], 1)[0] * 60) if len(steady) > 2 else 0.0
+    identical = all(s["labels_identical"] and s["max_abs_q_diff_rad"] < 1e-9 for s in same)
+    result = {
+        "benchmark": "live_load",
+        "robot": robot.name,
+        "model": {"trained_on": "pairs 2-4, both partners", "interactions": model.interactions_},
+        "clients": a.clients,
+        "hz": 30.0,
+        "seconds": a.seconds,
+        "load": m,
+        "per_client": rep.per_client,
+        "solo": {k: solo[k] for k in ("latency_ms_p50", "latency_ms_p99", "replies")},
+        "server_rss_mib": {"start": float(R[0, 1]), "end": float(R[-1, 1]), "max": float(R[:, 1].max()),
+                           "growth_after_warmup": growth, "slope_mib_per_min": slope,
+                           "every_10_s": [round(float(v), 2) for v in R[::10, 1]]},  # fmt: skip
+        "server_alive_after": alive,
+        "streamed_vs_offline": same,
+        "goals": GOALS,
+        "met": {
+            "latency_ms_p99": m["latency_ms_p99"] <= GOALS["latency_ms_p99"],
+            "lost_sessions": m["lost_sessions"] == 0 and m["garbage_answered_right"] and alive,
+            "rss_growth_mib": growth <= GOALS["rss_growth_mib"],
+            "identical_replies": identical,
+        },
+    }
+    emit(result, a.out)
+
+
+if __name__ == "__main__":
+    main()

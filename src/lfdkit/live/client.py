@@ -1,0 +1,162 @@
+"""``lfdkit interact stream``: play a recording of the observed person to a responder server, one pose per
+frame at its real rate (or faster), and collect the replies with their round-trip times."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lfdkit.base import Result
+from lfdkit.errors import ConnectionFailed, DataError, InvalidArgument, require
+from lfdkit.interact.demos import align_rates, at_pair_rate, marker_positions
+from lfdkit.interact.frames import recording_frame
+from lfdkit.live.protocol import encode_pose_binary
+from lfdkit.motion.motion import Motion
+
+__all__ = ["StreamReport", "stream", "stream_markers", "recording_markers"]
+
+
+@dataclass(frozen=True)
+class StreamReport(Result):
+    """A streamed recording. ``replies``: the server's reply messages in frame order (dicts of
+    :mod:`lfdkit.live.protocol`); ``errors``: its error messages; ``latency_ms``: (replies,) round trips."""
+
+    frames_sent: int
+    replies: list[dict] = field(repr=False)
+    dropped: int
+    errors: list[dict] = field(repr=False)
+    latency_ms: np.ndarray = field(repr=False)
+    hello: dict = field(repr=False)
+
+    def metrics(self) -> dict:
+        lat = self.latency_ms
+        return {
+            "frames_sent": self.frames_sent,
+            "replies": len(self.replies),
+            "dropped": self.dropped,
+            "errors": len(self.errors),
+            "latency_ms_p50": float(np.percentile(lat, 50)) if len(lat) else None,
+            "latency_ms_p99": float(np.percentile(lat, 99)) if len(lat) else None,
+            "interactions_selected": {k: sum(r["interaction"] == k for r in self.replies) for k in self.hello["interactions"]},
+        }
+
+
+def recording_markers(hello: dict, observed: Motion, partner: Motion | None = None) -> tuple[np.ndarray, dict]:
+    """The observed person's markers (T, n, 3) m at the server's rate in the recording's coordinates, and the
+    start message with the pair frame an offline ``lfdkit interact run`` of the same files would use."""
+    fps, names = float(hello["fps"]), list(hello["markers"])
+    if partner is not None:
+        observed, partner = align_rates(observed, partner, fps)
+    else:
+        observed = at_pair_rate(observed, fps)
+    O = marker_positions(observed, names, "observed")
+    P = None if partner is None else marker_positions(partner, names, "partner")
+    frame = recording_frame(O, names, P, facing_sign=float(hello["facing_sign"]))
+    return O, {"type": "start", "origin": frame.origin.tolist(), "R": frame.R.tolist()}
+
+
+async def _connect(url: str, token: str | None):
+    require("websockets", "the stream client")
+    from websockets.asyncio.client import connect
+
+    from websockets.exceptions import InvalidStatus, InvalidURI
+
+    headers = {"Authorization": f"Bearer {token}"} if token else None
+    try:
+        return await connect(url, additional_headers=headers, compression=None, max_size=2**20, open_timeout=10)
+    except InvalidStatus as e:
+        code = e.response.status_code
+        why = " (a wrong or missing --token)" if code == 401 else ""
+        raise ConnectionFailed(f"{url} refused the session: HTTP {code}{why}") from None
+    except InvalidURI:
+        raise InvalidArgument(f"not a WebSocket URL: {url!r} (ws://HOST:PORT)") from None
+    except (OSError, TimeoutError) as e:
+        raise ConnectionFailed(f"cannot reach {url}: {e.strerror or e} (is lfdkit interact serve running?)") from None
+
+
+async def stream_markers(
+    url: str,
+    markers: np.ndarray | None = None,
+    *,
+    observed: Motion | None = None,
+    partner: Motion | None = None,
+    rate: float = 1.0,
+    token: str | None = None,
+    binary: bool = False,
+    settle_s: float = 2.0,
+) -> StreamReport:
+    """Stream poses to ``url``: ``markers`` (T, n, 3) in the pair frame, or a recording (``observed``, with the
+    pair frame computed from it as offline, ``partner`` optional). ``rate`` 1: the real rate, 2: twice as fast,
+    0: lock-step (each pose after the previous reply; nothing can be dropped)."""
+    if not (rate == 0 or 0.05 <= rate <= 100):
+        raise InvalidArgument(f"rate must be 0 (lock-step) or within 0.05..100, got {rate}")
+    from websockets.exceptions import ConnectionClosed
+
+    ws = await _connect(url, token)
+    try:
+        hello = json.loads(await ws.recv())
+        if hello.get("type") != "hello":
+            raise DataError(f"{url} is not an lfdkit responder (first message {str(hello)[:80]!r})")
+        if observed is not None:
+            O, start = recording_markers(hello, observed, partner)
+        elif markers is not None:
+            O, start = np.asarray(markers, float), {"type": "start", "frame": "pair"}
+        else:
+            raise InvalidArgument("give markers or a recording")
+        if O.ndim != 3 or O.shape[1:] != (len(hello["markers"]), 3):
+            raise DataError(f"markers must be (T, {len(hello['markers'])}, 3), got {O.shape}")
+        await ws.send(json.dumps(start))
+        fps = float(hello["fps"])
+        sent: dict[float, float] = {}
+        replies: list[dict] = []
+        errors: list[dict] = []
+        lat: list[float] = []
+        dropped = 0
+        got_reply = asyncio.Event()
+
+        async def receive() -> None:
+            nonlocal dropped
+            async for data in ws:
+                now = time.perf_counter()
+                msg = json.loads(data)
+                if msg.get("type") == "reply":
+                    lat.append((now - sent.pop(msg["t"], now)) * 1e3)
+                    replies.append(msg)
+                    dropped = max(dropped, int(msg.get("dropped", 0)))
+                elif msg.get("type") == "error":
+                    errors.append(msg)
+                got_reply.set()
+
+        rx = asyncio.create_task(receive())
+        t0 = time.perf_counter()
+        for i, pose in enumerate(O):
+            t = i / fps
+            if rate > 0:
+                delay = t0 + t / rate - time.perf_counter()
+                if delay > 0:
+                    await asyncio.sleep(delay)
+            got_reply.clear()
+            sent[t] = time.perf_counter()
+            await ws.send(encode_pose_binary(t, pose) if binary else json.dumps({"type": "pose", "t": t, "markers": pose.tolist()}))
+            if rate == 0:
+                await asyncio.wait_for(got_reply.wait(), 30)
+        end = time.perf_counter() + settle_s  # the last replies
+        while len(replies) + len(errors) + dropped < len(O) and time.perf_counter() < end:
+            await asyncio.sleep(0.005)
+        rx.cancel()
+    except ConnectionClosed as e:
+        why = f"{e.rcvd.code} {e.rcvd.reason}" if e.rcvd else "no close frame"
+        raise ConnectionFailed(f"{url} closed the session ({why})") from None
+    finally:
+        await ws.close()
+    dropped = max(dropped, len(O) - len(replies) - len(errors))
+    return StreamReport(len(O), replies, dropped, errors, np.array(lat), hello)
+
+
+def stream(url: str, observed: Motion, partner: Motion | None = None, **kw) -> StreamReport:
+    """:func:`stream_markers` of a recording, from synchronous code."""
+    return asyncio.run(stream_markers(url, observed=observed, partner=partner, **kw))

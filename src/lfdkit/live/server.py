@@ -1,0 +1,232 @@
+"""``lfdkit interact serve``: the online responder behind a WebSocket (the ``websockets`` package, extra ``live``).
+
+Each connection is a :class:`~lfdkit.live.session.Session`. A reader task parses messages and keeps only the
+newest unanswered pose (a one-slot mailbox: a pose superseded before its turn is dropped and counted), so no
+queue grows with a slow server; websockets' own buffer is bounded (``max_queue``, then TCP back-pressure).
+A bad message gets an error reply for its session only; an oversized one closes that connection (1009);
+any other failure in a session closes that session (1011) and the server goes on.
+
+The responder is CPU-bound and runs in the event loop's thread (one step at a time across sessions): at the
+step's cost (about a millisecond with IK) that is what keeps the round trip short on two cores; threads would
+only share the GIL.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import itertools
+import json
+import logging
+import threading
+from dataclasses import dataclass, field
+from http import HTTPStatus
+from pathlib import Path
+
+from lfdkit.errors import InvalidArgument, require
+from lfdkit.live.protocol import Pose, ProtocolError, Start, parse_message
+from lfdkit.live.session import Session
+
+__all__ = ["ServerConfig", "ResponderServer", "ServerStats"]
+
+log = logging.getLogger("lfdkit.live")
+
+
+@dataclass(frozen=True)
+class ServerConfig:
+    """``host``/``port`` (0: any free port), ``token`` (clients must send it), ``record_dir`` (one ROS 2 bag
+    per session), ``max_message_bytes`` (larger messages close the connection), ``side`` (the robot's arm)."""
+
+    host: str = "127.0.0.1"
+    port: int = 8765
+    token: str | None = None
+    record_dir: str | None = None
+    max_message_bytes: int = 16384
+    side: str = "right"
+    fps: float = 30.0
+
+
+@dataclass
+class ServerStats:
+    """Totals over the server's life (also logged per session)."""
+
+    sessions: int = 0
+    active: int = 0
+    answered: int = 0
+    dropped: int = 0
+    errors: int = 0
+    failed_sessions: int = 0
+    unauthorized: int = 0
+    closed: list[dict] = field(default_factory=list)
+
+
+class _Latest:
+    """A one-slot mailbox: ``put`` replaces an unanswered pose (counted in ``dropped``)."""
+
+    def __init__(self) -> None:
+        self.item: Pose | None = None
+        self.ready = asyncio.Event()
+
+    def put(self, pose: Pose) -> bool:
+        replaced = self.item is not None
+        self.item = pose
+        self.ready.set()
+        return replaced
+
+    def clear(self) -> bool:
+        had = self.item is not None
+        self.item = None
+        self.ready.clear()
+        return had
+
+    async def take(self) -> Pose:
+        while self.item is None:
+            self.ready.clear()
+            await self.ready.wait()
+        pose, self.item = self.item, None
+        self.ready.clear()
+        return pose
+
+
+class ResponderServer:
+    """The server: ``await serve_forever()``, or ``start_in_thread()`` / ``stop()`` (tests, notebooks)."""
+
+    def __init__(self, model, robot, config: ServerConfig | None = None) -> None:
+        require("websockets", "the live responder server")
+        self.model, self.robot = model, robot
+        self.config = config or ServerConfig()
+        if self.config.record_dir is not None:
+            require("rosbags", "recording sessions as ROS 2 bags")
+            Path(self.config.record_dir).mkdir(parents=True, exist_ok=True)
+        if not 1024 <= self.config.max_message_bytes <= 2**24:
+            raise InvalidArgument(f"max message size must be 1 KiB..16 MiB, got {self.config.max_message_bytes}")
+        model.warm_edges()  # every session shares them: computed once, before the first client
+        self.stats = ServerStats()
+        self._ids = itertools.count(1)
+        self._server = None
+        self._thread: threading.Thread | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._stop: asyncio.Event | None = None
+        self.port: int | None = None
+
+    # ------------------------------------------------------------------ http
+    def _check_token(self, connection, request):
+        tok = self.config.token
+        if tok is None:
+            return None
+        from urllib.parse import parse_qs, urlsplit
+
+        given = request.headers.get("Authorization", "").removeprefix("Bearer ").strip()
+        given = given or (parse_qs(urlsplit(request.path).query).get("token") or [""])[0]
+        if hmac.compare_digest(given.encode(), tok.encode()):
+            return None
+        self.stats.unauthorized += 1
+        return connection.respond(HTTPStatus.UNAUTHORIZED, "a valid token is required (Authorization: Bearer TOKEN or ?token=)\n")
+
+    # ------------------------------------------------------------------ sessions
+    def _session(self, sid: str) -> Session:
+        rec = None
+        if self.config.record_dir is not None:
+            from lfdkit.robots.rosbag import BagRecorder
+
+            rec = BagRecorder(Path(self.config.record_dir) / f"session-{sid}", self.robot.joints)
+        return Session(self.model, self.robot, side=self.config.side, session_id=sid, recorder=rec, fps=self.config.fps)
+
+    async def _handler(self, ws) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        sid = f"{next(self._ids):04d}"
+        st = self.stats
+        st.sessions += 1
+        st.active += 1
+        session = self._session(sid)
+        box = _Latest()
+        lock = asyncio.Lock()
+
+        async def send(msg: dict) -> None:
+            async with lock:
+                await ws.send(json.dumps(msg))
+
+        async def work() -> None:
+            while True:
+                pose = await box.take()
+                reply = session.answer(pose)
+                st.answered += 1
+                await send(reply)
+
+        worker = asyncio.create_task(work())
+        reason = "client closed"
+        try:
+            await send(session.hello())
+            async for data in ws:
+                if worker.done():  # the responder failed: end this session only
+                    break
+                try:
+                    msg = parse_message(data, session.model.markers_)
+                    if isinstance(msg, Pose):
+                        session.accept(msg)
+                        if box.put(msg):
+                            session.stats.dropped += 1
+                            st.dropped += 1
+                    else:
+                        if isinstance(msg, Start) and box.clear():  # a pose of the previous person
+                            session.stats.dropped += 1
+                            st.dropped += 1
+                        session.control(msg)
+                except ProtocolError as e:
+                    session.stats.errors += 1
+                    st.errors += 1
+                    await send(session.refused(e))
+        except ConnectionClosed as e:
+            reason = f"connection closed ({e.rcvd.code if e.rcvd else 'no close frame'})"
+        finally:
+            failed = worker.done() and not worker.cancelled() and worker.exception() is not None
+            if failed:
+                st.failed_sessions += 1
+                reason = f"session failed: {type(worker.exception()).__name__}: {worker.exception()}"
+                log.error("session %s: %s", sid, reason)
+                await ws.close(1011, "responder failed")
+            worker.cancel()
+            session.close()
+            st.active -= 1
+            s = session.stats
+            st.closed.append({"session": sid, "answered": s.answered, "dropped": s.dropped, "errors": s.errors, "reason": reason})
+            if len(st.closed) > 1000:  # bounded: the server may run for days
+                del st.closed[:-1000]
+            log.info("session %s: %d answered, %d dropped, %d refused; %s", sid, s.answered, s.dropped, s.errors, reason)
+
+    # ------------------------------------------------------------------ running
+    async def _run(self, started: threading.Event | None = None) -> None:
+        from websockets.asyncio.server import serve
+
+        c = self.config
+        self._stop = asyncio.Event()
+        self._loop = asyncio.get_running_loop()
+        async with serve(self._handler, c.host, c.port, max_size=c.max_message_bytes, max_queue=8,
+                         compression=None, process_request=self._check_token) as server:  # fmt: skip
+            self._server = server
+            self.port = next(iter(server.sockets)).getsockname()[1]
+            log.info("serving %s on ws://%s:%d (%d markers at %g Hz, robot %s)", ", ".join(self.model.interactions_),
+                     c.host, self.port, len(self.model.markers_), c.fps, self.robot.name)  # fmt: skip
+            if started is not None:
+                started.set()
+            await self._stop.wait()
+
+    async def serve_forever(self) -> None:
+        """Serve until cancelled (Ctrl-C) or :meth:`stop`."""
+        await self._run()
+
+    def start_in_thread(self, timeout: float = 30.0) -> int:
+        """Serve from a background thread; returns the port once it listens."""
+        started = threading.Event()
+        self._thread = threading.Thread(target=lambda: asyncio.run(self._run(started)), daemon=True)
+        self._thread.start()
+        if not started.wait(timeout):
+            raise RuntimeError("the server did not start")
+        return int(self.port)
+
+    def stop(self) -> None:
+        if self._loop is not None and self._stop is not None:
+            self._loop.call_soon_threadsafe(self._stop.set)
+        if self._thread is not None:
+            self._thread.join(10)
