@@ -103,6 +103,32 @@ def interaction_lopo() -> str:
     return f"{sel}\n\n{part}\n\n{rob}\n\nSettings chosen on the training pairs: {chosen}.\n"
 
 
+def live_load() -> str:
+    """The responder server under load: round trips, the step, faults, memory, streamed vs offline."""
+    d = load("live_load")
+    m, rss, met, g = d["load"], d["server_rss_mib"], d["met"], d["goals"]
+    ok = {True: "met", False: "**not met**"}
+    same = d["streamed_vs_offline"]
+    rows = [
+        [f"round trip, {d['clients']} clients at {d['hz']:.0f} Hz, {d['seconds']:.0f} s ({m['replies']} replies)",
+         f"p50 {_f(m['latency_ms_p50'])} / p99 {_f(m['latency_ms_p99'])} / max {_f(m['latency_ms_max'], 1)} ms",
+         f"p99 <= {g['latency_ms_p99']:.0f} ms", ok[met["latency_ms_p99"]]],
+        ["the server's step alone (same frames)", f"p50 {_f(m['server_step_ms_p50'])} / p99 {_f(m['server_step_ms_p99'])} ms",
+         "-", "-"],
+        ["one client alone (round trip)", f"p50 {_f(d['solo']['latency_ms_p50'])} / p99 {_f(d['solo']['latency_ms_p99'])} ms",
+         "-", "-"],
+        ["good sessions lost (garbage client: every error code right; flaky client)",
+         f"{m['lost_sessions']} of {d['clients']}; {m['oversized_closes']} oversized closes, {m['reconnects']} reconnects, "
+         f"{m['dropped']} poses dropped", "0", ok[met["lost_sessions"]]],
+        ["server memory after the first fifth of the run", f"{_f(rss['growth_after_warmup'], 1)} MiB growth "
+         f"({_f(rss['start'], 0)} -> {_f(rss['end'], 0)} MiB)", f"<= {g['rss_growth_mib']:.0f} MiB", ok[met["rss_growth_mib"]]],
+        [f"streamed vs offline interact run ({len(same)} held-out recordings, lock-step)",
+         f"labels identical in {sum(s['labels_identical'] for s in same)}; max joint difference "
+         f"{max(s['max_abs_q_diff_rad'] for s in same):.1e} rad", "identical", ok[met["identical_replies"]]],
+    ]  # fmt: skip
+    return _table(["measure", "measured", "goal", ""], rows) + f"\n\nRobot {d['robot']}; commit {str(d['commit'])[:7]}.\n"
+
+
 def _maybe(name: str) -> dict | None:
     return load(name) if (BENCH / f"{name}.json").exists() else None
 
@@ -301,6 +327,12 @@ def readme() -> str:
                      f"partner arm {sm['partner_responder']['arm_mse_m2_mean']:.3f} m^2 (nearest demonstration "
                      f"{sm['partner_nearest_demo_dtw']['arm_mse_m2_mean']:.3f})",
                      ">= 0.93, none < 0.85; <= 0.03 m^2", "[interaction](docs/interaction.md)"])  # fmt: skip
+    if d := _maybe("live_load"):
+        m = d["load"]
+        rows.append([f"live responder server, {d['clients']} clients at 30 Hz + garbage + flaky client ({d['robot'].upper()})",
+                     "`python bench/live_load.py`", f"round trip p50 {m['latency_ms_p50']:.2f} / p99 {m['latency_ms_p99']:.2f} ms; "
+                     f"{m['lost_sessions']} sessions lost; memory +{d['server_rss_mib']['growth_after_warmup']:.1f} MiB",
+                     "p99 <= 5 ms; 0 lost; flat", "[live](docs/live.md)"])  # fmt: skip
     if d := _maybe("interaction_paper"):
         lo, hi = d["spatial"]["topologies"]["correlation"]["meets_range_m"]
         rows.append(["interaction, hand-over raised or lowered (correlation mesh)", "`python bench/interaction_paper.py`",
@@ -313,7 +345,7 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "readme": readme, "gplvm": gplvm,
                                         "gplvm_final_iter": gplvm_final_iter, "feasibility": feasibility,
                                         "hyperspace": hyperspace,
-                                        "hyperspace_limits": hyperspace_limits}
+                                        "hyperspace_limits": hyperspace_limits, "live_load": live_load}
 
 
 # ---------------------------------------------------------------------------- documents

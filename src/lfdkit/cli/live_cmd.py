@@ -28,6 +28,7 @@ def register(s: argparse._SubParsersAction) -> None:
     q.add_argument("--partner", help="the partner's file of the same recording: the pair frame as interact run takes it")
     q.add_argument("--rate", type=float, default=1.0, help="1: real time, 2: twice as fast, 0: lock-step")
     q.add_argument("--token")
+    q.add_argument("--wait", type=float, default=0.0, metavar="S", help="keep trying to connect for S seconds")
     q.add_argument("--binary", action="store_true", help="send the compact binary pose instead of JSON")
     q.add_argument("--asf")
     q.add_argument("--out", help="the replies, one JSON line per frame")
@@ -72,7 +73,7 @@ def _stream(args: argparse.Namespace) -> int:
 
     observed = load_motion(args.recording, asf=args.asf)
     partner = load_motion(args.partner, asf=args.asf) if args.partner else None
-    rep = stream(args.url, observed, partner, rate=args.rate, token=args.token, binary=args.binary)
+    rep = stream(args.url, observed, partner, rate=args.rate, token=args.token, binary=args.binary, wait_s=args.wait)
     if args.out:
         Path(args.out).write_text("".join(json.dumps(r) + "\n" for r in rep.replies))
     if args.rosbag:

@@ -59,10 +59,21 @@ def recording_markers(hello: dict, observed: Motion, partner: Motion | None = No
     return O, {"type": "start", "origin": frame.origin.tolist(), "R": frame.R.tolist()}
 
 
+async def _connect_waiting(url: str, token: str | None, wait_s: float):
+    """:func:`_connect`, retried for up to ``wait_s`` seconds while nothing listens (a server still starting)."""
+    end = time.perf_counter() + wait_s
+    while True:
+        try:
+            return await _connect(url, token)
+        except ConnectionFailed as e:
+            if "cannot reach" not in str(e) or time.perf_counter() >= end:
+                raise
+            await asyncio.sleep(0.25)
+
+
 async def _connect(url: str, token: str | None):
     require("websockets", "the stream client")
     from websockets.asyncio.client import connect
-
     from websockets.exceptions import InvalidStatus, InvalidURI
 
     headers = {"Authorization": f"Bearer {token}"} if token else None
@@ -88,15 +99,17 @@ async def stream_markers(
     token: str | None = None,
     binary: bool = False,
     settle_s: float = 2.0,
+    wait_s: float = 0.0,
 ) -> StreamReport:
     """Stream poses to ``url``: ``markers`` (T, n, 3) in the pair frame, or a recording (``observed``, with the
     pair frame computed from it as offline, ``partner`` optional). ``rate`` 1: the real rate, 2: twice as fast,
-    0: lock-step (each pose after the previous reply; nothing can be dropped)."""
+    0: lock-step (each pose after the previous reply; nothing can be dropped). ``wait_s``: keep trying to
+    connect that long while nothing listens yet."""
     if not (rate == 0 or 0.05 <= rate <= 100):
         raise InvalidArgument(f"rate must be 0 (lock-step) or within 0.05..100, got {rate}")
     from websockets.exceptions import ConnectionClosed
 
-    ws = await _connect(url, token)
+    ws = await _connect_waiting(url, token, wait_s)
     try:
         hello = json.loads(await ws.recv())
         if hello.get("type") != "hello":

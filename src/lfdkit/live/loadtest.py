@@ -33,12 +33,14 @@ GARBAGE: list[tuple[str | bytes, str]] = [
 
 @dataclass(frozen=True)
 class LoadReport(Result):
-    """``latency_ms``: every good client's round trips (ms); ``per_client``: frames sent, replies and errors
+    """``latency_ms``: every good client's round trips (ms); ``server_ms``: the server's time in the step of
+    each (the rest of a round trip is the network stack and waiting for other sessions' steps); ``per_client``: frames sent, replies and errors
     per good client; ``lost_sessions``: good sessions that ended early, got an error or missed replies;
     ``garbage_replies``: error codes answered to the garbage client, ``garbage_expected`` what they should be;
     ``reconnects``: the flaky and garbage clients' successful reconnections."""
 
     latency_ms: np.ndarray = field(repr=False)
+    server_ms: np.ndarray = field(repr=False)
     per_client: list[dict]
     lost_sessions: int
     garbage_replies: list[str]
@@ -57,6 +59,8 @@ class LoadReport(Result):
             "latency_ms_p50": float(np.percentile(lat, 50)),
             "latency_ms_p99": float(np.percentile(lat, 99)),
             "latency_ms_max": float(lat.max()),
+            "server_step_ms_p50": float(np.percentile(self.server_ms, 50)),
+            "server_step_ms_p99": float(np.percentile(self.server_ms, 99)),
             "lost_sessions": self.lost_sessions,
             "garbage_answered_right": self.garbage_replies == self.garbage_expected,
             "oversized_closes": self.oversized_closes,
@@ -80,6 +84,7 @@ async def _good(url: str, markers: np.ndarray, hz: float, seconds: float, token,
     n = int(seconds * hz)
     sent: dict[float, float] = {}
     lat: list[float] = []
+    step: list[float] = []
     out = {"sent": 0, "replies": 0, "errors": 0, "dropped": 0, "closed_early": False}
 
     async def receive() -> None:
@@ -87,6 +92,7 @@ async def _good(url: str, markers: np.ndarray, hz: float, seconds: float, token,
             msg = json.loads(data)
             if msg["type"] == "reply":
                 lat.append((time.perf_counter() - sent.pop(msg["t"])) * 1e3)
+                step.append(msg["server_ms"])
                 out["replies"] += 1
                 out["dropped"] = max(out["dropped"], msg["dropped"])
             else:
@@ -114,7 +120,7 @@ async def _good(url: str, markers: np.ndarray, hz: float, seconds: float, token,
     out["closed_early"] |= rx.done() and out["replies"] + out["dropped"] < n
     rx.cancel()
     await ws.close()
-    out["latency_ms"] = lat
+    out["latency_ms"], out["server_ms"] = lat, step
     return out
 
 
@@ -175,9 +181,10 @@ async def _run(url, markers, clients, hz, seconds, token, max_bytes, faults, bin
     good = res[:clients]
     lost = sum(int(c["closed_early"] or c["errors"] > 0 or c["replies"] + c["dropped"] < c["sent"]) for c in good)
     lat = np.concatenate([np.array(c.pop("latency_ms")) for c in good])
+    step = np.concatenate([np.array(c.pop("server_ms")) for c in good])
     got, expected, closes, rec = res[clients] if faults else ([], [], 0, 0)
     rec += res[clients + 1] if faults else 0
-    return LoadReport(lat, good, lost, got, expected, closes, rec, time.perf_counter() - t0)
+    return LoadReport(lat, step, good, lost, got, expected, closes, rec, time.perf_counter() - t0)
 
 
 def run_load(

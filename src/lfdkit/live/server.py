@@ -14,10 +14,12 @@ only share the GIL.
 from __future__ import annotations
 
 import asyncio
+import gc
 import hmac
 import itertools
 import json
 import logging
+import os
 import threading
 from dataclasses import dataclass, field
 from http import HTTPStatus
@@ -200,6 +202,9 @@ class ResponderServer:
         from websockets.asyncio.server import serve
 
         c = self.config
+        if os.environ.get("LFDKIT_GCFREEZE", "1") == "1":
+            gc.collect()
+            gc.freeze()  # the model and the robot are never garbage: full collections skip them (shorter pauses)
         self._stop = asyncio.Event()
         self._loop = asyncio.get_running_loop()
         async with serve(self._handler, c.host, c.port, max_size=c.max_message_bytes, max_queue=8,
