@@ -83,7 +83,9 @@ def test_streamed_recording_equals_the_offline_run(server, model, robot):
 
     _, url = server
     obs, par = synth("handshake", 4)
-    rep = stream(url, obs, par, rate=0)
+    first = stream(url, obs, par, rate=0)
+    rep = stream(url, obs, par, rate=0)  # a session on a reused (pooled) responder answers as a new one
+    assert [r["q"] for r in rep.replies] == [r["q"] for r in first.replies]
     off = evaluate_run(model, obs, robot, partner=par)
     assert rep.frames_sent == off["trajectory"].n_frames == len(rep.replies)
     assert rep.dropped == 0 and not rep.errors

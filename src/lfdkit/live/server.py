@@ -28,10 +28,13 @@ from pathlib import Path
 from lfdkit.errors import InvalidArgument, require
 from lfdkit.live.protocol import Pose, ProtocolError, Start, parse_message
 from lfdkit.live.session import Session
+from lfdkit.systems.interaction_runtime import Responder
 
 __all__ = ["ServerConfig", "ResponderServer", "ServerStats"]
 
 log = logging.getLogger("lfdkit.live")
+
+POOL_START, POOL_MAX = 4, 64  # responders built at start; kept for reuse at most
 
 
 @dataclass(frozen=True)
@@ -103,6 +106,10 @@ class ResponderServer:
         if not 1024 <= self.config.max_message_bytes <= 2**24:
             raise InvalidArgument(f"max message size must be 1 KiB..16 MiB, got {self.config.max_message_bytes}")
         model.warm_edges()  # every session shares them: computed once, before the first client
+        # responders of closed sessions, reset and reused: building one takes a few ms (the IK's MuJoCo
+        # data), during which every other session would wait
+        c = self.config
+        self._pool = [Responder(model, robot, side=c.side, fps=c.fps) for _ in range(POOL_START)]
         self.stats = ServerStats()
         self._ids = itertools.count(1)
         self._server = None
@@ -132,7 +139,9 @@ class ResponderServer:
             from lfdkit.robots.rosbag import BagRecorder
 
             rec = BagRecorder(Path(self.config.record_dir) / f"session-{sid}", self.robot.joints)
-        return Session(self.model, self.robot, side=self.config.side, session_id=sid, recorder=rec, fps=self.config.fps)
+        c = self.config
+        pooled = self._pool.pop() if self._pool else None
+        return Session(self.model, self.robot, side=c.side, session_id=sid, recorder=rec, fps=c.fps, responder=pooled)
 
     async def _handler(self, ws) -> None:
         from websockets.exceptions import ConnectionClosed
@@ -190,6 +199,8 @@ class ResponderServer:
                 await ws.close(1011, "responder failed")
             worker.cancel()
             session.close()
+            if not failed and len(self._pool) < POOL_MAX:
+                self._pool.append(session.responder)
             st.active -= 1
             s = session.stats
             st.closed.append({"session": sid, "answered": s.answered, "dropped": s.dropped, "errors": s.errors, "reason": reason})

@@ -30,13 +30,19 @@ class Session:
     """The server side of one client. ``hello()`` is the first message; ``control(msg)`` applies a start or a
     reset; ``accept(pose)`` checks a pose's order; ``answer(pose)`` runs the responder and returns the reply.
 
+    ``responder``: reuse one (it is reset) instead of building one (a few ms: the IK's MuJoCo data).
     The responder runs at the model's rate (``fps``) whatever the client's timestamps say: its joint-rate
     limiter assumes one frame per 1/fps s, which is conservative when frames are dropped.
     """
 
-    def __init__(self, model, robot, *, side: str = "right", session_id: str = "0", recorder=None, fps: float = 30.0):
+    def __init__(self, model, robot, *, side: str = "right", session_id: str = "0", recorder=None, fps: float = 30.0,
+                 responder: Responder | None = None):  # fmt: skip
         self.model, self.robot, self.side, self.id = model, robot, side, session_id
-        self.responder = Responder(model, robot, side=side, fps=fps)
+        if responder is None:
+            responder = Responder(model, robot, side=side, fps=fps)
+        else:  # one of an earlier session (the server's pool): as new after a reset
+            responder.reset()
+        self.responder = responder
         self.fps = fps
         self.hand = model.markers_.index(f"{side[0]}_hand")
         self.frame: PairFrame | None = None
