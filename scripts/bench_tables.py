@@ -103,6 +103,147 @@ def interaction_lopo() -> str:
     return f"{sel}\n\n{part}\n\n{rob}\n\nSettings chosen on the training pairs: {chosen}.\n"
 
 
+def gpcca_paper() -> str:
+    """Paper 000 on the real walks: joint RMSE per model and baseline, the step's latency."""
+    r = load("gpcca_paper")["robots"]
+    rows = [[k, f"**{_f(v['decomposed_rmse_deg'])} deg**", f"{_f(v['decomposed_control_loop_rmse_deg'])} deg",
+             f"{_f(v['comprehensive_rmse_deg'])} deg", f"{_f(v['ridge_rmse_deg'])} deg",
+             f"{_f(v['nearest_neighbour_rmse_deg'])} deg",
+             f"{_f(v['latency_ms_p50_decomposed'])} / {_f(v['latency_ms_p99_decomposed'])} ms",
+             str(v["joint_limit_violations"])] for k, v in r.items()]  # fmt: skip
+    return _table(["robot", "decomposed", "+ control loop", "comprehensive", "ridge", "1-NN",
+                   "latency p50 / p99 (decomposed)", "joint-limit violations"], rows)  # fmt: skip
+
+
+def gpcca_ablation() -> str:
+    """What the two changes to the paper's decomposed model contribute (joint RMSE, deg)."""
+    r = load("gpcca_paper")["robots"]
+    rows = [[k, _f(a["paper_inverse_gp_only"]), _f(a["with_spine_chain"]), _f(a["with_refinement"]),
+             _f(v["decomposed_rmse_deg"])] for k, v in r.items() for a in [v["decomposed_ablation_rmse_deg"]]]  # fmt: skip
+    return _table(["robot", "paper (inverse GP, plain segments)", "+ spine chain only", "+ refinement only",
+                   "both (default)"], rows)  # fmt: skip
+
+
+def gpcca_fig3() -> str:
+    """Fig. 3: the fraction of frames where the decomposed model's human weighted SSE is lower."""
+    r = load("gpcca_paper")["robots"]
+    keys = ["train_exercise_paper_10_iterations", "train_exercise_converged", "train_walk_paper_10_iterations",
+            "train_walk_converged"]  # fmt: skip
+    rows = [[k, *(f"{100 * v[f'{c}_decomposed_lower_human_wsse_fraction']:.0f} %" for c in keys),
+             f"{100 * v['decomposed_lower_human_wsse_fraction']:.0f} %"] for k, v in r.items()]  # fmt: skip
+    med = "; ".join(f"{k}: " + ", ".join(f"{c.removeprefix('train_').replace('_', ' ')} {m[0]:.1f} vs {m[1]:.1f}"
+                                         for c in keys for m in [v[f"{c}_median_log_human_wsse"]])
+                    for k, v in r.items())  # fmt: skip
+    return (_table(["robot", "exercise, 10 iterations", "exercise, converged", "walk, 10 iterations",
+                    "walk, converged", "held-out walk frames"], rows)
+            + f"\n\nMedian log weighted SSE, decomposed vs comprehensive: {med}.\n")  # fmt: skip
+
+
+_CLIP = {"141_16_wave": "141_16 wave", "35_01_walk": "35_01 walk"}
+
+
+def monocular() -> str:
+    """Per clip: speed, MPJPE (path / best candidate / true 2-D joints), PCK, limits, smoothness, angle sets."""
+    c = load("monocular")["clips"]
+    rows = []
+    for k, v in c.items():
+        h, n = v["hoap2"], v["nao"]
+        lo, hi = v["fps_end_to_end_range"]
+        rows.append([_CLIP.get(k, k), str(v["frames"]), f"**{v['fps_end_to_end']:.0f}** ({lo:.0f}-{hi:.0f}; {v['fps_tracking_only']:.0f})",
+                     f"**{_f(v['mpjpe_m'], 3)}** / {_f(v['mpjpe_best_candidate_m'], 3)} / {_f(v['mpjpe_true_2d_m'], 3)} m",
+                     _f(v["pck_2d"]), f"{h['joint_limit_violations']} / {n['joint_limit_violations']}",
+                     f"**{_f(h['smoothness_rad'], 4)}** / {_f(h['smoothness_rad_best_candidate'], 4)} ({_f(h['arm_smoothness_rad'], 3)} / "
+                     f"{_f(h['arm_smoothness_rad_best_candidate'], 3)}; true poses {_f(h['arm_smoothness_rad_truth'], 3)})",
+                     f"{h['commands_per_frame']:.1f} / {n['commands_per_frame']:.1f}"])  # fmt: skip
+    return _table(["clip", "frames", "fps end to end, median of 3 (range; tracking only)",
+                   "MPJPE path / best candidate / true 2-D joints", "PCK 2-D (12 px)", "limit violations (HOAP-2 / NAO)",
+                   "HOAP-2 smoothness path / best (rad/frame; arms only)",
+                   "angle sets per frame after pruning (HOAP-2 / NAO)"], rows)  # fmt: skip
+
+
+_ABLATION = {
+    "no_joint_offsets": "no joint offsets",
+    "no_smoothing": "no temporal smoothing",
+    "no_leg_depth": "legs in the torso plane",
+    "no_forearm_prior": "no forearm prior (with robot angles the joint limits do its work)",
+    "scaled_orthographic": "scaled-orthographic lifting instead of the camera rays (no ankle levelling there)",
+    "sampled_candidates_8": "8 sampled 2-D candidates instead of the peaks alone",
+    "no_level_ankles": "no ankle levelling (the thigh-forward prior alone)",
+    "no_elbow_axes": "elbows at their map peaks (no bent-elbow crossing)",
+    "joint_arm_paths": "one path over both arms (the paper's)",
+    "paper_path_peaks_only": "both of these",
+    "own_first_frame_colours_no_offsets": "colours from the clip's own first frame, no offsets (the previous protocol)",
+}
+
+
+def monocular_ablation() -> str:
+    """MPJPE (m) per clip with one change to the shipped pipeline (HOAP-2's angles)."""
+    c = load("monocular")["clips"]
+    keys = list(c)
+    rows = [["all of the above (as shipped)", *(_f(c[k]["mpjpe_m"], 3) for k in keys)]]
+    rows += [[name, *(_f(c[k]["ablation_mpjpe_m"].get(a), 3) for k in keys)] for a, name in _ABLATION.items()]
+    return _table(["change", *(_CLIP.get(k, k) for k in keys)], rows)
+
+
+def monocular_noise() -> str:
+    """MPJPE (m) from the true 2-D joints with white noise added, beside the detected joints'."""
+    c = load("monocular")["clips"]
+    levels = list(next(iter(c.values()))["mpjpe_m_true_2d_plus_noise"])
+    rows = [[_CLIP.get(k, k), *(_f(v["mpjpe_m_true_2d_plus_noise"][lv], 3) for lv in levels),
+             f"{_f(v['mpjpe_m'], 3)} ({_f(v['joint_error_2d_px'])} px)"] for k, v in c.items()]  # fmt: skip
+    return _table(["2-D noise std", *(lv.replace("px", " px") for lv in levels), "detected joints (mean 2-D error)"], rows)
+
+
+def interaction_spatial() -> str:
+    """The hand-over raised or lowered: per mesh topology, the range that meets and the height errors."""
+    d = load("interaction_paper")
+    sp, paper = d["spatial"], d["paper"]
+    off = sp["offsets_m"]
+    ends = [off.index(min(off)), min(range(len(off)), key=lambda i: abs(off[i])), off.index(max(off))]
+    names = {"correlation": "correlation (Eq. 4)", "delaunay": "Delaunay", "full": "fully connected"}
+    ref = {"correlation": "{}..+{} cm".format(*paper["spatial_cm"]), "delaunay": "{}..+{} cm".format(*paper["delaunay_spatial_cm"]),
+           "full": "(between the two)"}  # fmt: skip
+    rows = []
+    for k, v in sp["topologies"].items():
+        lo, hi = v["meets_range_m"]
+        whole = lo <= min(off) and hi >= max(off)
+        rng = f"{lo * 100:+.0f}..{hi * 100:+.0f} cm" + (" (the whole tested range)" if whole else "")
+        rows.append([names.get(k, k), f"**{rng}**" if whole else rng, " / ".join(_f(v["height_error_m"][i]) for i in ends) + " m",
+                     ref.get(k, "-")])  # fmt: skip
+    head = f"height error at {off[ends[0]] * 100:+.0f} / 0 / {off[ends[2]] * 100:+.0f} cm"
+    return _table(["topology", "range that meets", head, "paper"], rows)
+
+
+def interaction_pairs() -> str:
+    """Selection with a model of one pair, the other pair's recordings: diagonal per interaction and selector."""
+    d = load("interaction_paper")
+    paper = d["paper"]
+    rows = []
+    for i, (k, v) in enumerate(d["real"].items()):
+        a, b = k.removeprefix("train_pair").split("_validate_pair")
+        inter = v["rows_predicted_cols_actual"]
+        cells = [" / ".join(_f(v[s][j][j]) for s in ("hmm", "paper_hmm", "euclidean")) for j in range(len(inter))]
+        mean = " / ".join(_f(v[f"{s}_diagonal_mean"]) for s in ("hmm", "paper_hmm", "euclidean"))
+        ref = ("{}-{} / - / ".format(*paper["selection_diagonal"]) + "{}-{}".format(*paper["euclidean_diagonal"])) if i == 0 else ""
+        rows.append([f"pair {a} -> pair {b}", *cells, mean, ref])
+    inter = next(iter(d["real"].values()))["rows_predicted_cols_actual"]
+    return _table(["train -> validate", *inter, "mean", "paper"], rows)
+
+
+def interaction_latency() -> str:
+    """Responder.step with IK on the real recordings: p50 and p99 per robot over every run of both folds."""
+    d = load("interaction_paper")
+    runs = [r for f in d["real"].values() for r in f["runs"].items()]
+    rows = []
+    for robot in sorted({k.split("/")[1] for k, _ in runs}):
+        v = [r for k, r in runs if k.endswith("/" + robot)]
+        p50 = sorted(r["latency_ms_p50"] for r in v)
+        p99 = [r["latency_ms_p99"] for r in v]
+        rows.append([robot.upper(), str(len(v)), _f(p50[len(p50) // 2]), f"{_f(min(p99))}-{_f(max(p99))}"])
+    return _table(["robot", "runs", "step p50, median of the runs (ms)", "step p99, range over the runs (ms)"], rows) + \
+        f"\n\nThe paper: {d['paper']['latency_ms']} ms (17 ms + 16 ms IK). Goal p99 <= {d['goal']['latency_ms_p99']:.0f} ms.\n"
+
+
 def live_load() -> str:
     """The responder server under load: round trips, the step, faults, memory, streamed vs offline."""
     d = load("live_load")
@@ -345,7 +486,12 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "readme": readme, "gplvm": gplvm,
                                         "gplvm_final_iter": gplvm_final_iter, "feasibility": feasibility,
                                         "hyperspace": hyperspace,
-                                        "hyperspace_limits": hyperspace_limits, "live_load": live_load}
+                                        "hyperspace_limits": hyperspace_limits, "live_load": live_load,
+                                        "gpcca_paper": gpcca_paper, "gpcca_ablation": gpcca_ablation,
+                                        "gpcca_fig3": gpcca_fig3, "monocular": monocular,
+                                        "monocular_ablation": monocular_ablation, "monocular_noise": monocular_noise,
+                                        "interaction_spatial": interaction_spatial, "interaction_pairs": interaction_pairs,
+                                        "interaction_latency": interaction_latency}
 
 
 # ---------------------------------------------------------------------------- documents

@@ -200,32 +200,64 @@ def retarget(
 
 
 # ---------------------------------------------------------------------------- full body
+@dataclass(frozen=True)
+class _RobotBody:
+    """A humanoid's standing geometry from its mapping: axes ``Rr`` (model frame <- fwd, left, up), frame
+    positions ``rpos`` at the neutral pose, offsets ``off`` (fwd, left, up) from the pelvis (shoulders and
+    head: from the chest), limb lengths ``L``, the soles and their height, the ankle's height above them."""
+
+    fr: dict[str, str]
+    Rr: np.ndarray
+    base0: np.ndarray
+    rpos: dict[str, np.ndarray]
+    soles: list[str]
+    sole_z0: float
+    ankle_h: float
+    off: dict[str, np.ndarray]
+    chest_key: str
+    L: dict[str, float]
+
+    @classmethod
+    def of(cls, robot: Robot) -> _RobotBody:
+        mp = robot.mapping
+        fr = mp["frames"]
+        Rr = robot_axes(robot)
+        robot.forward(robot.neutral)
+        base0 = robot.frame_pos(mp["base"])
+        rpos = {k: robot.frame_pos(v) for k, v in fr.items()}
+        soles = [mp["feet"]["left"], mp["feet"]["right"]]
+        sole_z0 = min(robot.frame_pos(s)[2] for s in soles)
+        ankle_h = float(np.mean([rpos["l_ankle"][2], rpos["r_ankle"][2]]) - sole_z0)
+        off = {k: Rr.T @ (rpos[k] - rpos["pelvis"]) for k in rpos}
+        chest_key = "torso" if "torso" in rpos else "neck"
+        for k in ("l_shoulder", "r_shoulder", "head"):
+            off[k] = Rr.T @ (rpos[k] - rpos[chest_key])
+        L = {
+            f"{s}_{a}-{b}": np.linalg.norm(rpos[f"{s}_{b}"] - rpos[f"{s}_{a}"])
+            for s in "lr"
+            for a, b in (("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow"), ("elbow", "wrist"))
+        }
+        return cls(fr, Rr, base0, rpos, soles, sole_z0, ankle_h, off, chest_key, L)
+
+
 def _full(
     m: Motion, robot: Robot, iterations: int, vlim: bool
 ) -> tuple[JointTrajectory, dict[str, np.ndarray], list[str]]:
     need = [lm for lm in HUMAN_FRAMES if lm not in ("torso", "neck")]  # torso/neck are optional
     _check_motion(m, need)
-    mp = robot.mapping
-    fr = mp["frames"]
-    Rr = robot_axes(robot)  # robot model frame <- (fwd, left, up)
-    robot.forward(robot.neutral)
-    base_body = mp["base"]
-    base0 = robot.frame_pos(base_body)
-    rpos = {k: robot.frame_pos(v) for k, v in fr.items()}
-    soles = [mp["feet"]["left"], mp["feet"]["right"]]
-    sole_z0 = min(robot.frame_pos(s)[2] for s in soles)
-    ankle_h = float(np.mean([rpos["l_ankle"][2], rpos["r_ankle"][2]]) - sole_z0)
-    # robot offsets in its (fwd, left, up) frame
-    off = {k: Rr.T @ (rpos[k] - rpos["pelvis"]) for k in rpos}
-    chest_key = "torso" if "torso" in rpos else "neck"
-    for k in ("l_shoulder", "r_shoulder", "head"):
-        off[k] = Rr.T @ (rpos[k] - rpos[chest_key])
-    L = {
-        f"{s}_{a}-{b}": np.linalg.norm(rpos[f"{s}_{b}"] - rpos[f"{s}_{a}"])
-        for s in "lr"
-        for a, b in (("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow"), ("elbow", "wrist"))
-    }
-    # human quantities
+    body = _RobotBody.of(robot)
+    tg, s, R_pel, R_chest = _full_targets(m, body, need)
+    traj = _full_ik(m, robot, body, tg, R_pel, R_chest, iterations, vlim)
+    traj.meta["scale"] = s
+    fr = body.fr
+    return traj, {fr[k]: tg[k] for k in tg if k in fr}, body.soles
+
+
+def _full_targets(m: Motion, body: _RobotBody, need: list[str]) -> tuple[dict[str, np.ndarray], float, np.ndarray, np.ndarray]:
+    """The robot's frame targets (T, 3) per mapping key, the leg-length scale, and the human pelvis and chest
+    axes (T, 3, 3): the human's limb directions at the robot's limb lengths, the pelvis path scaled by the
+    leg ratio, the ankles on the floor when the human's are."""
+    rpos, off, L, Rr = body.rpos, body.off, body.L, body.Rr
     H = {k: m.landmark(k) for k in need + (["torso"] if m.has_landmarks("torso") else [])}
     R_pel = human_body_axes(m, "l_hip", "r_hip", "pelvis", "torso" if "torso" in H else "head")
     chest_src = "torso" if "torso" in H else "pelvis"
@@ -237,6 +269,7 @@ def _full(
     s = robot_leg / human_leg
     floor_h = float(min(np.percentile(H["l_ankle"][:, 2], 2), np.percentile(H["r_ankle"][:, 2], 2)))
     T = m.n_frames
+    sole_z0, ankle_h = body.sole_z0, body.ankle_h
     tg: dict[str, np.ndarray] = {}
     pel = np.empty((T, 3))
     pel[:, :2] = rpos["pelvis"][:2] + s * (H["pelvis"][:, :2] - H["pelvis"][0, :2])
@@ -244,8 +277,6 @@ def _full(
     human_stand = float(np.percentile(H["pelvis"][:, 2] - floor_h, 95))
     pel[:, 2] = (rpos["pelvis"][2] - sole_z0) * (H["pelvis"][:, 2] - floor_h) / human_stand + sole_z0
     tg["pelvis"] = pel
-    Rw_pel = R_pel @ Rr.T  # rotates robot model-frame vectors into the world, following the human pelvis
-    Rw_chest = R_chest @ Rr.T
     for sd in "lr":
         hip = pel + np.einsum("tij,j->ti", R_pel, off[f"{sd}_hip"])
         knee = hip + L[f"{sd}_hip-knee"] * _unit(H[f"{sd}_knee"] - H[f"{sd}_hip"])
@@ -254,8 +285,9 @@ def _full(
         ankle[on_floor, 2] = sole_z0 + ankle_h
         ankle[:, 2] = np.maximum(ankle[:, 2], sole_z0 + ankle_h)
         tg[f"{sd}_knee"], tg[f"{sd}_ankle"] = knee, ankle
-    chest = pel + np.einsum("tij,j->ti", R_pel, Rr.T @ (rpos[chest_key] - rpos["pelvis"]))
-    if "torso" in fr:
+    chest = pel + np.einsum("tij,j->ti", R_pel, Rr.T @ (rpos[body.chest_key] - rpos["pelvis"]))
+    tg["chest"] = chest
+    if "torso" in body.fr:
         tg["torso"] = chest
     for sd in "lr":
         sh = chest + np.einsum("tij,j->ti", R_chest, off[f"{sd}_shoulder"])
@@ -263,7 +295,17 @@ def _full(
         wr = el + L[f"{sd}_elbow-wrist"] * _unit(H[f"{sd}_wrist"] - H[f"{sd}_elbow"])
         tg[f"{sd}_elbow"], tg[f"{sd}_wrist"] = el, wr
     tg["head"] = chest + np.einsum("tij,j->ti", R_chest, off["head"])
-    # IK: pelvis pose, chest orientation, limb positions, soles flat
+    return tg, s, R_pel, R_chest
+
+
+def _full_ik(m: Motion, robot: Robot, body: _RobotBody, tg: dict[str, np.ndarray], R_pel: np.ndarray,
+             R_chest: np.ndarray, iterations: int, vlim: bool) -> JointTrajectory:  # fmt: skip
+    """Track the targets frame by frame: pelvis pose, chest orientation, limb positions, soles flat along the
+    pelvis heading; the base lifted by any sole penetration."""
+    fr, Rr, soles = body.fr, body.Rr, body.soles
+    pel, chest = tg["pelvis"], tg["chest"]
+    Rw_pel = R_pel @ Rr.T  # rotates robot model-frame vectors into the world, following the human pelvis
+    Rw_chest = R_chest @ Rr.T
     tasks = [IKTask(fr["pelvis"], 5.0, 1.0)]
     if "torso" in fr:
         tasks.append(IKTask(fr["torso"], 0.0, 0.5))
@@ -275,9 +317,10 @@ def _full(
     for sole in soles:
         tasks.append(IKTask(sole, 0.0, 0.5))
     ik = IKSolver(robot, tasks, iterations=iterations, posture_cost=_posture_costs(robot, 1e-2), velocity_limits=vlim)
-    q0 = robot.qpos(robot.neutral, pel[0] + (base0 - rpos["pelvis"]))
+    q0 = robot.qpos(robot.neutral, pel[0] + (body.base0 - body.rpos["pelvis"]))
     ik.reset(q0)
     dt = 1.0 / m.fps
+    T = m.n_frames
     Q = np.empty((T, robot.n_joints))
     BP = np.empty((T, 3))
     BQ = np.empty((T, 4))
@@ -287,7 +330,6 @@ def _full(
         fwd[2] = 0
         fwd /= np.linalg.norm(fwd) + 1e-12
         yaw_only[t] = np.stack([fwd, np.cross([0, 0, 1.0], fwd), [0, 0, 1.0]], 1) @ Rr.T
-    sole_rot = {sole: yaw_only for sole in soles}
     for t in bar(range(T), desc=f"retarget -> {robot.name}", unit="frame"):
         targets: dict[str, Any] = {fr["pelvis"]: (pel[t], Rw_pel[t])}
         if "torso" in fr:
@@ -297,7 +339,7 @@ def _full(
                 targets[fr[f"{sd}_{part}"]] = tg[f"{sd}_{part}"][t]
         targets[fr["head"]] = tg["head"][t]
         for sole in soles:
-            targets[sole] = (np.zeros(3), sole_rot[sole][t])
+            targets[sole] = (np.zeros(3), yaw_only[t])
         # first frame: converge from the neutral pose without the velocity limit (dt = 1 s)
         qpos = ik.solve(targets, dt if t else 1.0, iterations=iterations if t else max(30, iterations))
         # never through the floor: lift the base by any sole penetration
@@ -308,8 +350,7 @@ def _full(
             ik.qpos = qpos
         Q[t] = robot.joints_of(qpos)
         BP[t], BQ[t] = robot.base_of(qpos)
-    traj = JointTrajectory(Q, robot.joints, m.fps, robot.name, BP, BQ, {"scale": s})
-    return traj, {fr[k]: tg[k] for k in tg if k in fr}, soles
+    return JointTrajectory(Q, robot.joints, m.fps, robot.name, BP, BQ, {})
 
 
 # ---------------------------------------------------------------------------- arm

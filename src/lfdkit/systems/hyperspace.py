@@ -13,8 +13,6 @@ scenes in :mod:`lfdkit.systems.hrc`, results in docs/hyperspace.md and ``bench/h
 
 from __future__ import annotations
 
-import itertools
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -24,12 +22,11 @@ from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.latent import GPLVM
 from lfdkit.latent.correspondence import MAP_KINDS, LatentMap, fit_latent_map, intrinsic_dimension
 from lfdkit.latent.gplvm import check_back_constraint
+from lfdkit.latent.inverse_grid import idw_interpolate, manifold_grid
 from lfdkit.latent.kernels import RBF
-from lfdkit.motion.motion import Motion
-from lfdkit.motion.ops import arm_xyz, at_rate
-from lfdkit.progress import bar, stage
-from lfdkit.robots.retarget import retarget
+from lfdkit.progress import stage
 from lfdkit.robots.robot import Robot
+from lfdkit.systems.hyperspace_data import Action, normalized_arm, paired_actions  # noqa: F401  (re-exported)
 
 __all__ = ["Action", "paired_actions", "Hyperspace"]
 
@@ -49,47 +46,6 @@ _PARAMS = (
     "seed",
     "back_constraint",
 )
-
-
-def normalized_arm(X: np.ndarray) -> np.ndarray:
-    """(T, 9) shoulder/elbow/wrist -> (T, 9) relative to the shoulder, in units of the median arm length."""
-    sh, el, wr = X[:, :3], X[:, 3:6], X[:, 6:]
-    length = float(np.median(np.linalg.norm(el - sh, axis=1) + np.linalg.norm(wr - el, axis=1)))
-    rel = np.concatenate([np.zeros_like(sh), el - sh, wr - sh], axis=1)
-    return rel / max(length, 1e-9)
-
-
-@dataclass
-class Action:
-    """One demonstration: human arm (T, 9) metres, robot arm joints (T, k) rad, end-effector target (T, 3)."""
-
-    name: str
-    human: np.ndarray
-    robot: np.ndarray
-    ee_target: np.ndarray
-
-
-def paired_actions(
-    motions: list[Motion], robot: Robot, *, side: str = "right", fps: float = 30.0, names: list[str] | None = None
-) -> list[Action]:
-    """Kinesthetic pairing of each motion (``arm`` mode retargeting) into training actions."""
-    arm = robot.mapping.get("arms", {}).get(side)
-    if arm is None:
-        raise InvalidArgument(f"robot {robot.name!r} has no {side} arm in its mapping")
-    idx = robot.joint_index(arm["joints"])
-    out = []
-    for i, m in enumerate(bar(motions, desc=f"kinesthetic pairing -> {robot.name}", unit="demo")):
-        mm = at_rate(m, fps)
-        res = retarget(mm, robot, mode="arm", side=side, fps=fps)
-        out.append(
-            Action(
-                names[i] if names else m.source.get("synth", {}).get("kind", f"action{i}"),
-                arm_xyz(mm, side),
-                res.trajectory.positions[:, idx],
-                res.targets[arm["end_effector"]],
-            )
-        )
-    return out
 
 
 class Hyperspace(Model):
@@ -245,27 +201,8 @@ class Hyperspace(Model):
     def _build_inv_tr(self, robot: Robot, idx: list[int]) -> None:
         lo = np.maximum(self.lower_, -np.pi)
         hi = np.minimum(self.upper_, np.pi)
-        axes = [
-            np.linspace(a, b, self.grid_steps) if j in self.rcols_ else np.array([self.rconst_[j]])
-            for j, (a, b) in enumerate(zip(lo, hi, strict=True))
-        ]
-        full = np.array(list(itertools.product(*axes)))
-        grid = full[:, self.rcols_]
-        # keep configurations the robot GPLVM reproduces as well as its own training poses (they lie on the
-        # learned manifold), plus the training configurations themselves. A grid point off the manifold is
-        # never a useful neighbour and may be a harmful one (it used to be kept by a percentile: at 6 steps
-        # per JACO joint the kept 5 % reproduced with a normalised error of ~19 against 0.03 for training poses)
-        m, sp = self.robot_model_, self.robot_model_.spaces_[0]
-        X = m.project(grid, 0, refine=False)
-        err = np.linalg.norm((m.predict(X, 0, return_var=False) - grid) / sp.std, axis=1)
-        R_train = sp.Yn * sp.std + sp.mean
-        err_train = np.linalg.norm((m.predict(m.X_, 0, return_var=False) - R_train) / sp.std, axis=1)
-        keep = err < 2.0 * np.percentile(err_train, 95)
-        train_full = np.tile(self.rconst_, (len(R_train), 1))
-        train_full[:, self.rcols_] = R_train
-        self.grid_q_ = np.concatenate([full[keep], train_full])
-        self.grid_x_ = np.concatenate([X[keep], self.robot_model_.X_])
-        self.grid_size_ = int(len(grid))
+        grid = manifold_grid(self.robot_model_, lo, hi, self.rcols_, self.rconst_, self.grid_steps)
+        self.grid_q_, self.grid_x_, self.grid_size_ = grid.values, grid.latent, grid.candidates
 
     def inv_tr(self, X: np.ndarray, k: int = 4) -> np.ndarray:
         """Robot latent points (M, 2) -> joint angles (M, k_joints): inverse-distance interpolation of the
@@ -274,10 +211,7 @@ class Hyperspace(Model):
 
         if not hasattr(self, "_tree"):
             self._tree = cKDTree(self.grid_x_)
-        d, i = self._tree.query(np.atleast_2d(X), k=[*range(1, int(k) + 1)])  # (M, k) also for k = 1
-        w = 1.0 / np.maximum(d, 1e-9)
-        q = np.sum(self.grid_q_[i] * w[..., None], 1) / w.sum(1, keepdims=True)
-        return np.clip(q, self.lower_, self.upper_)
+        return np.clip(idw_interpolate(self._tree, self.grid_q_, X, k), self.lower_, self.upper_)
 
     # ------------------------------------------------------------------ reproduction
     def reproduce(self, human_arm: np.ndarray) -> dict[str, np.ndarray]:

@@ -36,14 +36,8 @@ from lfdkit.interact.mesh import TOPOLOGIES, marker_correlation, mesh_edges, seg
 from lfdkit.interact.posture import KeyPoses, PostureSpace, fit_key_poses, segment_trajectory
 from lfdkit.interact.selection import EuclideanSelector, HMMSelector, PhaseHMMSelector
 from lfdkit.motion.motion import Motion
-from lfdkit.systems.interaction_runtime import (  # noqa: F401  (the runtime, re-exported: one import for users)
-    Replay,
-    Responder,
-    ResponseStep,
-    evaluate_run,
-    prepare_observed,
-    replay,
-)
+from lfdkit.systems.interaction_runtime import Replay, Responder, ResponseStep, replay  # noqa: F401  (re-exported)
+from lfdkit.systems.interaction_scoring import evaluate_run, prepare_observed  # noqa: F401  (one import for users)
 
 __all__ = [
     "MARKERS",

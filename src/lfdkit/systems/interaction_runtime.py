@@ -1,6 +1,6 @@
 """Paper 003, runtime (section V): the online :class:`Responder` (one ``step`` per observed pose: selection,
-the demonstration frame, the interaction mesh deformed to the live pose, robot IK), :func:`replay` over a
-recording and :func:`evaluate_run` (the ``lfdkit interact run`` metrics). The model it runs is
+the demonstration frame, the interaction mesh deformed to the live pose, robot IK) and :func:`replay` over a
+recording (scored by :mod:`lfdkit.systems.interaction_scoring`). The model it runs is
 :class:`lfdkit.systems.interaction.InteractionModel`."""
 
 from __future__ import annotations
@@ -9,22 +9,21 @@ import copy
 import time
 from collections import deque
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lfdkit.base import Result
 from lfdkit.errors import DataError, InvalidArgument
-from lfdkit.interact.demos import VELOCITY_LAG, align_rates, at_pair_rate, marker_positions, posture_features
+from lfdkit.interact.demos import VELOCITY_LAG, posture_features
 from lfdkit.interact.mesh import TOPOLOGIES, deform
 from lfdkit.interact.robot_arm import RobotArm
-from lfdkit.motion.motion import Motion
 from lfdkit.progress import bar
 
 if TYPE_CHECKING:
     from lfdkit.systems.interaction import InteractionModel
 
-__all__ = ["Responder", "ResponseStep", "Replay", "replay", "prepare_observed", "evaluate_run"]
+__all__ = ["Responder", "ResponseStep", "Replay", "replay"]
 
 
 def _match_end(query: np.ndarray, series: np.ndarray) -> int:
@@ -261,123 +260,3 @@ def replay(
         res["ee"] = robot.fk(res["q"], [arm["end_effector"]])[:, 0]
         res["ee_pair"] = r.arm.to_pair(res["ee"], res["controlled"])
     return Replay(**res)
-
-
-def prepare_observed(
-    model: InteractionModel,
-    observed: Motion,
-    partner: Motion | None = None,
-    *,
-    offset: np.ndarray | None = None,
-    speed: float = 1.0,
-    fps: float = 30.0,
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """A new recording as the responder sees it: markers (T, No, 3) in its pair frame at ``fps``, played
-    ``speed`` times faster and shifted by ``offset`` (3,) metres in the pair frame; the partner's markers
-    likewise (shifted too: the meeting point moves with the observed agent), or None."""
-    from lfdkit.motion.ops import resample
-
-    if not (np.isfinite(speed) and 0.1 <= speed <= 10):
-        raise InvalidArgument(f"speed must be within 0.1..10, got {speed}")
-    if partner is not None:
-        observed, partner = align_rates(observed, partner, fps)
-    else:
-        observed = at_pair_rate(observed, fps)
-    if abs(speed - 1.0) > 1e-9:
-        observed = resample(observed, observed.fps / speed).copy(fps=observed.fps)
-        partner = None if partner is None else resample(partner, partner.fps / speed).copy(fps=partner.fps)
-    frame = model.frame_for(observed, partner)
-    O = frame.apply(marker_positions(observed, model.markers_, "observed"))
-    P = None if partner is None else frame.apply(marker_positions(partner, model.markers_, "partner"))
-    if offset is not None:
-        O = O + np.asarray(offset, float)
-        P = None if P is None else P + np.asarray(offset, float)
-    return O, P
-
-
-def _segment(spec: str | None, T: int) -> slice:
-    if spec is None:
-        return slice(0, T)
-    try:
-        a, b = (int(x) for x in spec.split(":"))
-    except ValueError:
-        raise InvalidArgument(f"segment must be START:END frames, got {spec!r}") from None
-    if not 0 <= a < b <= T:
-        raise InvalidArgument(f"segment {a}:{b} is outside the recording's {T} frames")
-    return slice(a, b)
-
-
-def evaluate_run(
-    model: InteractionModel,
-    observed: Motion,
-    robot,
-    *,
-    partner: Motion | None = None,
-    truth_label: str | None = None,
-    segment: str | None = None,
-    offset: np.ndarray | None = None,
-    speed: float = 1.0,
-    side: str = "right",
-    topology: str | None = None,
-) -> dict[str, Any]:
-    """Respond to a recording with a robot and score it (the ``lfdkit interact run`` metrics).
-
-    Returns ``metrics``, ``trajectory`` (robot JointTrajectory), ``replay`` (per-frame arrays),
-    ``observed`` / ``partner`` (pair-frame markers).
-    """
-    from lfdkit.robots.trajectory import JointTrajectory
-
-    if truth_label is not None and truth_label not in model.interactions_:
-        raise InvalidArgument(
-            f"--truth-label {truth_label!r} is not one of the model's interactions {model.interactions_}"
-        )
-    O, P = prepare_observed(model, observed, partner, offset=offset, speed=speed)
-    rep = replay(model, O, robot=robot, side=side, topology=topology)
-    sl = _segment(segment, len(O))
-    lat = rep["latency_ms"][5:] if len(O) > 10 else rep["latency_ms"]
-    hand = model.markers_.index(f"{side[0]}_hand")
-    metrics: dict[str, Any] = {"frames": int(len(O))}
-    if truth_label is not None:
-        k = model.interactions_.index(truth_label)
-        metrics["selection_accuracy"] = float(np.mean(rep["labels"][sl] == k))
-        metrics["baseline_accuracy"] = float(np.mean(rep["baseline"][sl] == k))
-        metrics["phase_hmm_accuracy"] = float(np.mean(rep["phase"][sl] == k))
-        metrics["paper_hmm_accuracy"] = float(np.mean(rep["paper"][sl] == k))
-    if P is not None:
-        C = rep["controlled"]
-        metrics["hand_error_m"] = float(np.mean(np.linalg.norm(C[sl, hand] - P[sl, hand], axis=1)))
-        # at the real hands' closest approach (the hand-over, the shake, the bump): what the answer is for
-        t = sl.start + int(np.argmin(np.linalg.norm(O[sl, hand] - P[sl, hand], axis=1)))
-        metrics["contact_hand_error_m"] = float(np.linalg.norm(C[t, hand] - P[t, hand]))
-        # where the partner stands is not in the observed person's motion: the adapted agent keeps the
-        # demonstration's placement, and at rest this offset is most of hand_error_m
-        ti = model.markers_.index("torso")
-        metrics["partner_placement_error_m"] = float(np.mean(np.linalg.norm(C[sl, ti] - P[sl, ti], axis=1)))
-    metrics.update(
-        robot_hand_error_m=float(np.mean(np.linalg.norm(rep["ee"][sl] - rep["ee_target"][sl], axis=1))),
-        deformation_energy_before=float(np.mean(rep["energy_before"][sl])),
-        deformation_energy_after=float(np.mean(rep["energy_after"][sl])),
-        latency_ms_p50=float(np.percentile(lat, 50)),
-        latency_ms_p99=float(np.percentile(lat, 99)),
-        joint_limit_violations=int(robot.limit_violations(rep["q"])),
-        interactions_selected={
-            model.interactions_[i]: int(n)
-            for i, n in enumerate(np.bincount(rep["labels"][sl], minlength=model.n_interactions))
-        },
-    )
-    traj = JointTrajectory(
-        rep["q"],
-        robot.joints,
-        30.0,
-        robot.name,
-        meta={"system": "interaction", "labels": [model.interactions_[i] for i in rep["labels"]]},
-    )
-    return {
-        "metrics": metrics,
-        "trajectory": traj,
-        "replay": rep,
-        "observed": O,
-        "partner": P,
-        "hand": hand,
-        "model": model,
-    }

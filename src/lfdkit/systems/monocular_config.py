@@ -1,0 +1,82 @@
+"""The monocular tracker's settings (:class:`TrackerConfig`, with the paper's choices as :meth:`TrackerConfig.paper`)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["TrackerConfig"]
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """The tracker's settings (:func:`track`, :func:`lift_sequence`); :meth:`paper` gives the paper's choices.
+
+    candidates : 2-D poses per frame, the map peaks + ``candidates - 1`` samples from the joint maps
+    paths : partial paths kept by the smoothest-path beam search (the paper's M = 10)
+    smooth : Gaussian smoothing of the 2-D peaks over time, frames (0 = off)
+    leg_depth : a thigh's depth sign from the knee's bend prior (False: both signs kept)
+    forearm_prior : weight of the forearm-direction prior in the path cost
+    perspective : the pinhole lift (False: scaled orthographic)
+    limit_tolerance : rad by which a robot angle set may exceed a joint limit before it is pruned
+    elbow_axes : an arm bent by at least this many degrees in the image has its elbow where the upper arm's
+        and the forearm's axes cross (None: the map peak always, the paper's)
+    separate_arms : with a robot, one smoothest path per arm (False: one over both, the paper's)
+    level_ankles : without a floor, a leg goes behind the hip when that levels the ankles by more than this
+        many metres (None: every thigh forward, the prior alone: the paper's)
+    downsample : the part and joint maps at 1/downsample of the frame's resolution (1: full resolution,
+        lower error on lossless frames at a fifth of the frame rate, docs/vision.md)
+    seed : the candidates' sampling
+    """
+
+    candidates: int = 1
+    paths: int = 10
+    smooth: float = 1.0
+    leg_depth: bool = True
+    forearm_prior: float = 0.2
+    perspective: bool = True
+    limit_tolerance: float = 0.1
+    elbow_axes: float | None = 60.0
+    separate_arms: bool = True
+    level_ankles: float | None = 0.02
+    downsample: int = 2
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        from lfdkit.errors import InvalidArgument
+
+        c = self
+        if c.candidates < 1 or c.paths < 1 or c.smooth < 0 or c.forearm_prior < 0 or c.limit_tolerance < 0:
+            raise InvalidArgument(
+                f"need candidates >= 1, paths >= 1, smooth >= 0, forearm_prior >= 0, limit_tolerance >= 0; got "
+                f"{c.candidates}, {c.paths}, {c.smooth}, {c.forearm_prior}, {c.limit_tolerance}"
+            )
+        if c.elbow_axes is not None and not 0 <= c.elbow_axes <= 180:
+            raise InvalidArgument(f"elbow_axes is a bend in degrees (0-180) or None, got {c.elbow_axes}")
+        if c.level_ankles is not None and not c.level_ankles >= 0:
+            raise InvalidArgument(f"level_ankles is a height tolerance in metres (>= 0) or None, got {c.level_ankles}")
+        d = c.downsample
+        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 1 <= d <= 8:
+            raise InvalidArgument(f"downsample is a whole factor 1-8 (1 = full-resolution maps), got {d!r}")
+
+    @classmethod
+    def paper(cls, **changes: Any) -> TrackerConfig:
+        """The paper's choices: elbows at their map peaks, one path over both arms, no ankle levelling."""
+        return cls(elbow_axes=None, separate_arms=False, level_ankles=None).with_(**changes)
+
+    def with_(self, **changes: Any) -> TrackerConfig:
+        """A copy with some settings changed (unknown names raise, listing the valid ones)."""
+        from lfdkit.errors import InvalidArgument
+
+        names = [f.name for f in dataclasses.fields(self)]
+        bad = [k for k in changes if k not in names]
+        if bad:
+            raise InvalidArgument(f"unknown tracker setting(s) {bad}; settings: {', '.join(names)}")
+        return dataclasses.replace(self, **changes) if changes else self
+
+
+def _config(config: TrackerConfig | None, changes: dict[str, Any]) -> TrackerConfig:
+    return (config or TrackerConfig()).with_(**changes)
