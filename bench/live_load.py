@@ -9,7 +9,9 @@ resident memory each second (flat = no unbounded queue), and the replies of each
 streamed in lock-step against an offline ``evaluate_run`` of the same files (the labels and the joint
 commands).
 
-Usage: ``python bench/live_load.py [--seconds 60] [--robot jaco] [--out FILE]`` (about 2 minutes).
+The server runs on CPU 1 (``serve --cpus 1``) and the clients on CPU 0 unless ``--no-pin``.
+
+Usage: ``python bench/live_load.py [--seconds 60] [--robot jaco] [--no-pin] [--out FILE]`` (about 2 minutes).
 """
 
 from __future__ import annotations
@@ -69,6 +71,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--clients", type=int, default=8)
     ap.add_argument("--robot", default="jaco")
+    ap.add_argument("--no-pin", action="store_true", help="do not give the server and the clients a core each")
     ap.add_argument("--out")
     a = ap.parse_args()
     need(INTERACTION)
@@ -94,6 +97,10 @@ def main() -> None:
     env = {**os.environ, "LFDKIT_THREADS": "1", "PYTHONUNBUFFERED": "1"}
     cmd = [sys.executable, "-m", "lfdkit", "interact", "serve", "--model", str(tmp / "model.npz"), "--robot", a.robot,
            "--port", str(port)]  # fmt: skip
+    pinned = not a.no_pin and (os.cpu_count() or 1) >= 2
+    if pinned:  # the server on CPU 1 (serve --cpus), the clients (this process) on CPU 0
+        cmd += ["--cpus", "1"]
+        os.sched_setaffinity(0, {0})
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         _wait_port(port, proc)
@@ -141,6 +148,7 @@ def main() -> None:
         "robot": robot.name,
         "model": {"trained_on": "pairs 2-4, both partners", "interactions": model.interactions_},
         "clients": a.clients,
+        "pinned": pinned,
         "hz": 30.0,
         "seconds": a.seconds,
         "load": m,

@@ -267,7 +267,8 @@ def live_load() -> str:
          f"labels identical in {sum(s['labels_identical'] for s in same)}; max joint difference "
          f"{max(s['max_abs_q_diff_rad'] for s in same):.1e} rad", "identical", ok[met["identical_replies"]]],
     ]  # fmt: skip
-    return _table(["measure", "measured", "goal", ""], rows) + f"\n\nRobot {d['robot']}; commit {str(d['commit'])[:7]}.\n"
+    pin = "the server on a core of its own (`--cpus 1`), the clients on the other" if d.get("pinned") else "not pinned"
+    return _table(["measure", "measured", "goal", ""], rows) + f"\n\nRobot {d['robot']}; {pin}; commit {str(d['commit'])[:7]}.\n"
 
 
 def _maybe(name: str) -> dict | None:

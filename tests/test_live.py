@@ -256,6 +256,8 @@ def test_cli_errors_are_one_line(tmp_path, model, capsys):
         port = s.getsockname()[1]  # nothing listens on it once closed
     assert main(["interact", "serve", "--model", str(tmp_path / "none.npz"), "--robot", "nao"]) == 2
     assert main(["interact", "serve", "--model", str(tmp_path / "m.npz"), "--robot", "nao", "--port", "70000"]) == 2
+    assert main(["interact", "serve", "--model", str(tmp_path / "m.npz"), "--robot", "nao", "--cpus", "one"]) == 2
+    assert main(["interact", "serve", "--model", str(tmp_path / "m.npz"), "--robot", "nao", "--cpus", "4096"]) == 2
     capsys.readouterr()
     synth_bvh = tmp_path / "o.bvh"
     from lfdkit.motion.io import write_bvh

@@ -21,6 +21,8 @@ def register(s: argparse._SubParsersAction) -> None:
     q.add_argument("--record", metavar="DIR", help="write each session as a ROS 2 bag DIR/session-NNNN (lfdkit[ros])")
     q.add_argument("--max-message-bytes", type=int, default=16384, help="larger messages close the connection")
     q.add_argument("--fps", type=float, default=30.0, help="the rate the responder assumes (the model's)")
+    q.add_argument("--cpus", help="run on these CPUs only, e.g. 1 or 2,3 (Linux): a core of its own shortens the "
+                   "round trip's tail when other work shares the machine")  # fmt: skip
     q.set_defaults(func=_serve)
     q = s.add_parser("stream", help="play a recording of the observed person to a responder server")
     q.add_argument("recording", help="the observed person's file (any motion format)")
@@ -47,6 +49,8 @@ def _serve(args: argparse.Namespace) -> int:
 
     if not 0 <= args.port <= 65535:
         raise InvalidArgument(f"--port must be 0..65535, got {args.port}")
+    if args.cpus:
+        _pin(args.cpus)
     model = InteractionModel.load(args.model)
     robot = load_robot(args.robot, args.mapping)
     cfg = ServerConfig(args.host, args.port, args.token, args.record, args.max_message_bytes, args.side, args.fps)
@@ -62,6 +66,23 @@ def _serve(args: argparse.Namespace) -> int:
     st = server.stats
     log.info(f"stopped: {st.sessions} sessions, {st.answered} poses answered, {st.dropped} dropped, {st.errors} refused")
     return 0
+
+
+def _pin(spec: str) -> None:
+    import os
+
+    from lfdkit.errors import InvalidArgument
+
+    try:
+        cpus = {int(c) for c in spec.split(",")}
+    except ValueError:
+        raise InvalidArgument(f"--cpus must be CPU numbers like 1 or 2,3, got {spec!r}") from None
+    if not hasattr(os, "sched_setaffinity"):
+        raise InvalidArgument("--cpus needs Linux (os.sched_setaffinity)")
+    try:
+        os.sched_setaffinity(0, cpus)
+    except (OSError, ValueError) as e:
+        raise InvalidArgument(f"--cpus {spec}: {e}; this machine has CPUs {sorted(os.sched_getaffinity(0))}") from None
 
 
 def _stream(args: argparse.Namespace) -> int:
