@@ -244,6 +244,47 @@ def interaction_latency() -> str:
         f"\n\nThe paper: {d['paper']['latency_ms']} ms (17 ms + 16 ms IK). Goal p99 <= {d['goal']['latency_ms_p99']:.0f} ms.\n"
 
 
+_HS_VARIANTS = {
+    "new_demonstrator_paper": "paper hyperparameters, homography",
+    "new_demonstrator_learned": "learned hyperparameters, homography",
+    "new_demonstrator_paper_warp": "warp",
+    "new_demonstrator_paper_bc2": "back-constraint, homography",
+    "new_demonstrator_paper_warp_bc2": "warp + back-constraint",
+    "new_demonstrator_paper_warp_bc2_smooth3": "warp + back-constraint, smooth 3",
+}
+
+
+def hyperspace_variants() -> str:
+    """Per model variant and robot, three new demonstrators: ERROR_Traj, ERROR_Latent, path ratio, the map's fit;
+    then each kind held out of training altogether; HRC with the warp + back-constraint model."""
+    r = load("hyperspace_tables")["robots"]
+    rows = []
+    for key, name in _HS_VARIANTS.items():
+        for robot in ("jaco", "nao"):
+            v = r[robot].get(key)
+            if v is None:
+                continue
+            t = v["three_demonstrators"]
+            rows.append([name, robot.upper(), f"{_f(t['mean_error_traj_m'], 3)} / {_f(t['max_error_traj_m'], 3)}",
+                         f"{_f(t['mean_error_latent'])} / {_f(t['max_error_latent'])}",
+                         f"{_f(t['mean_path_length_ratio'])} / {_f(t['max_path_length_ratio'])}",
+                         _f(v["ransac_inlier_ratio"]), _f(v["map_residual_latent"])])  # fmt: skip
+    var = _table(["model", "robot", "ERROR_Traj mean / max (m)", "ERROR_Latent mean / max", "path / wrist path mean / max",
+                  "RANSAC inliers", "map residual (latent units)"], rows)  # fmt: skip
+    held = []
+    for key, name in (("held_out_kind_paper", "homography"), ("held_out_kind_paper_warp", "warp"),
+                      ("held_out_kind_paper_warp_bc2", "warp + back-constraint")):  # fmt: skip
+        cells = []
+        for robot in ("jaco", "nao"):
+            e = [a["error_traj_m"] for a in r[robot][key]["actions"].values()]
+            cells.append(f"{_f(min(e), 3)}-{_f(max(e), 3)}")
+        held.append([name, *cells])
+    held_t = _table(["each kind held out of training (ERROR_Traj range, m)", "JACO", "NAO"], held)
+    hrc = "; ".join(f"{robot.upper()} " + ", ".join(f"{k} {v['success']}" for k, v in r[robot]["hrc_warp_bc2"].items())
+                    for robot in ("jaco", "nao"))  # fmt: skip
+    return f"{var}\n\n{held_t}\n\nHRC with the warp + back-constraint model, 20 seeds each: {hrc}.\n"
+
+
 def live_load() -> str:
     """The responder server under load: round trips, the step, faults, memory, streamed vs offline."""
     d = load("live_load")
@@ -492,7 +533,8 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "gpcca_fig3": gpcca_fig3, "monocular": monocular,
                                         "monocular_ablation": monocular_ablation, "monocular_noise": monocular_noise,
                                         "interaction_spatial": interaction_spatial, "interaction_pairs": interaction_pairs,
-                                        "interaction_latency": interaction_latency}
+                                        "interaction_latency": interaction_latency,
+                                        "hyperspace_variants": hyperspace_variants}
 
 
 # ---------------------------------------------------------------------------- documents
