@@ -61,8 +61,8 @@ class HMMSelector(Model):
         """Key-pose indices of the recent window (H,) -> P(interaction | window), shape (S,).
 
         The filtered posterior at the last observation by a numpy forward pass: identical to
-        hmmlearn's ``predict_proba(...)[-1]`` (tested) but 20x cheaper per runtime step (hmmlearn's input
-        validation alone took 0.5 ms of the 3 ms step budget)."""
+        hmmlearn's ``predict_proba(...)[-1]`` (tested) but much cheaper per runtime step: hmmlearn validates its
+        input on every call, a large part of the step's budget."""
         seq = collapse(keys)
         a = self.hmm_.startprob_ * self.emission_[:, seq[0]]
         a /= a.sum()

@@ -231,7 +231,7 @@ class SharedGPLVM(Model):
 
         Mathematically ``RBF(D, 1, back_constraint * sqrt(D)).K``; kept in this form because the benchmark's
         figures were measured with it and the back-constrained fit is sensitive to rounding: with RBF.K (which
-        scales before taking distances) the JACO hyperspace's mean ERROR_Traj moved 0.042 -> 0.061 m."""
+        scales before taking distances) the JACO hyperspace lands in another optimum (docs/hyperspace.md)."""
         d2 = np.sum(Yn**2, 1)[:, None] + np.sum(Ytr**2, 1)[None] - 2.0 * Yn @ Ytr.T
         return np.exp(-np.maximum(d2, 0.0) / (2.0 * self.back_constraint**2 * Ytr.shape[1]))
 

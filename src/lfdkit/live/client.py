@@ -89,6 +89,66 @@ async def _connect(url: str, token: str | None):
         raise ConnectionFailed(f"cannot reach {url}: {e.strerror or e} (is lfdkit interact serve running?)") from None
 
 
+class _Inbox:
+    """The replies and errors of one stream as they arrive, with the round trip of each reply."""
+
+    def __init__(self) -> None:
+        self.sent: dict[float, float] = {}
+        self.replies: list[dict] = []
+        self.errors: list[dict] = []
+        self.latency_ms: list[float] = []
+        self.dropped = 0
+        self.any = asyncio.Event()
+
+    def settled(self, n: int) -> bool:
+        return len(self.replies) + len(self.errors) + self.dropped >= n
+
+    async def receive(self, ws) -> None:
+        async for data in ws:
+            now = time.perf_counter()
+            msg = json.loads(data)
+            if msg.get("type") == "reply":
+                self.latency_ms.append((now - self.sent.pop(msg["t"], now)) * 1e3)
+                self.replies.append(msg)
+                self.dropped = max(self.dropped, int(msg.get("dropped", 0)))  # the server's count
+            elif msg.get("type") == "error":
+                self.errors.append(msg)
+            self.any.set()
+
+
+async def _play(ws, O: np.ndarray, fps: float, rate: float, binary: bool, inbox: _Inbox) -> None:
+    """Send the poses (T, n, 3) at ``rate`` times their real rate, or each after the last answer (0)."""
+    t0 = time.perf_counter()
+    for i, pose in enumerate(O):
+        t = i / fps
+        if rate > 0:
+            delay = t0 + t / rate - time.perf_counter()
+            if delay > 0:
+                await asyncio.sleep(delay)
+        inbox.any.clear()
+        inbox.sent[t] = time.perf_counter()
+        await ws.send(encode_pose_binary(t, pose) if binary else json.dumps({"type": "pose", "t": t, "markers": pose.tolist()}))
+        if rate == 0:
+            await asyncio.wait_for(inbox.any.wait(), 30)
+
+
+async def _start(ws, url: str, markers, observed, partner) -> tuple[dict, np.ndarray]:
+    """Read the server's hello, send the start (the pair frame); the hello and the poses to send."""
+    hello = json.loads(await ws.recv())
+    if hello.get("type") != "hello":
+        raise DataError(f"{url} is not an lfdkit responder (first message {str(hello)[:80]!r})")
+    if observed is not None:
+        O, start = recording_markers(hello, observed, partner)
+    elif markers is not None:
+        O, start = np.asarray(markers, float), {"type": "start", "frame": "pair"}
+    else:
+        raise InvalidArgument("give markers or a recording")
+    if O.ndim != 3 or O.shape[1:] != (len(hello["markers"]), 3):
+        raise DataError(f"markers must be (T, {len(hello['markers'])}, 3), got {O.shape}")
+    await ws.send(json.dumps(start))
+    return hello, O
+
+
 async def stream_markers(
     url: str,
     markers: np.ndarray | None = None,
@@ -110,55 +170,13 @@ async def stream_markers(
     from websockets.exceptions import ConnectionClosed
 
     ws = await _connect_waiting(url, token, wait_s)
+    inbox = _Inbox()
     try:
-        hello = json.loads(await ws.recv())
-        if hello.get("type") != "hello":
-            raise DataError(f"{url} is not an lfdkit responder (first message {str(hello)[:80]!r})")
-        if observed is not None:
-            O, start = recording_markers(hello, observed, partner)
-        elif markers is not None:
-            O, start = np.asarray(markers, float), {"type": "start", "frame": "pair"}
-        else:
-            raise InvalidArgument("give markers or a recording")
-        if O.ndim != 3 or O.shape[1:] != (len(hello["markers"]), 3):
-            raise DataError(f"markers must be (T, {len(hello['markers'])}, 3), got {O.shape}")
-        await ws.send(json.dumps(start))
-        fps = float(hello["fps"])
-        sent: dict[float, float] = {}
-        replies: list[dict] = []
-        errors: list[dict] = []
-        lat: list[float] = []
-        dropped = 0
-        got_reply = asyncio.Event()
-
-        async def receive() -> None:
-            nonlocal dropped
-            async for data in ws:
-                now = time.perf_counter()
-                msg = json.loads(data)
-                if msg.get("type") == "reply":
-                    lat.append((now - sent.pop(msg["t"], now)) * 1e3)
-                    replies.append(msg)
-                    dropped = max(dropped, int(msg.get("dropped", 0)))
-                elif msg.get("type") == "error":
-                    errors.append(msg)
-                got_reply.set()
-
-        rx = asyncio.create_task(receive())
-        t0 = time.perf_counter()
-        for i, pose in enumerate(O):
-            t = i / fps
-            if rate > 0:
-                delay = t0 + t / rate - time.perf_counter()
-                if delay > 0:
-                    await asyncio.sleep(delay)
-            got_reply.clear()
-            sent[t] = time.perf_counter()
-            await ws.send(encode_pose_binary(t, pose) if binary else json.dumps({"type": "pose", "t": t, "markers": pose.tolist()}))
-            if rate == 0:
-                await asyncio.wait_for(got_reply.wait(), 30)
+        hello, O = await _start(ws, url, markers, observed, partner)
+        rx = asyncio.create_task(inbox.receive(ws))
+        await _play(ws, O, float(hello["fps"]), rate, binary, inbox)
         end = time.perf_counter() + settle_s  # the last replies
-        while len(replies) + len(errors) + dropped < len(O) and time.perf_counter() < end:
+        while not inbox.settled(len(O)) and time.perf_counter() < end:
             await asyncio.sleep(0.005)
         rx.cancel()
     except ConnectionClosed as e:
@@ -166,8 +184,8 @@ async def stream_markers(
         raise ConnectionFailed(f"{url} closed the session ({why})") from None
     finally:
         await ws.close()
-    dropped = max(dropped, len(O) - len(replies) - len(errors))
-    return StreamReport(len(O), replies, dropped, errors, np.array(lat), hello)
+    dropped = max(inbox.dropped, len(O) - len(inbox.replies) - len(inbox.errors))
+    return StreamReport(len(O), inbox.replies, dropped, inbox.errors, np.array(inbox.latency_ms), hello)
 
 
 def stream(url: str, observed: Motion, partner: Motion | None = None, **kw) -> StreamReport:

@@ -93,7 +93,7 @@ class IKSolver:
     def _equality_matters(robot: Robot, joints: Sequence[str] | None) -> bool:
         """Whether the model's equality constraints touch a moving joint. Joint couplings between frozen
         joints (NAO's HipYawPitch pair, when only an arm moves) are left out of the QP: their rows
-        cannot change the solution and cost 0.4 ms of a 1 ms arm solve."""
+        cannot change the solution and cost a large part of an arm solve."""
         import mujoco
 
         if joints is None:

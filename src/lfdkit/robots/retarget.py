@@ -386,7 +386,7 @@ def _arm(
     ik = IKSolver(robot, tasks, joints=arm["joints"], iterations=iterations, posture_cost=1e-3, velocity_limits=vlim)
     # warm-started IK stays on the elbow branch it starts on: an "ik_start" in the arm mapping (its joint
     # angles) picks the branch for the whole motion (JACO from its folded neutral pose cannot reach from
-    # the top, 0.14-0.21 m short; from [0, 2.9, 1.5, 0, 1, 0] every procedural kind tracks within 1 cm)
+    # the top; from JACO's ik_start every procedural kind tracks within 1 cm, tests/test_robots.py)
     q0 = robot.neutral.copy()
     if arm.ik_start is not None:  # one angle per arm joint: checked when the mapping was validated
         q0[[robot.joints.index(j) for j in arm.joints]] = np.asarray(arm.ik_start, float)

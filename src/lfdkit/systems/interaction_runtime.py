@@ -140,7 +140,7 @@ class Responder:
 
     def paper_label(self) -> str:
         """The paper's HMM's choice for the current window of key poses (for comparisons; with
-        ``selector="phase"`` the step itself does not compute it: 0.2 ms of a 3 ms budget)."""
+        ``selector="phase"`` the step itself does not compute it: a sizeable part of the step's budget)."""
         return self.model.interactions_[self.model.choose(self._paper_posterior())[0]]
 
     def _paper_posterior(self) -> np.ndarray:
