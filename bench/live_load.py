@@ -11,7 +11,11 @@ commands).
 
 The server runs on CPU 1 (``serve --cpus 1``) and the clients on CPU 0 unless ``--no-pin``.
 
-Usage: ``python bench/live_load.py [--seconds 60] [--robot jaco] [--no-pin] [--out FILE]`` (about 2 minutes).
+The load runs ``--repeats`` times (default 3, one server): the run with the median p99 is reported, every
+run's p50 and p99 beside it, sessions lost over all runs; memory is sampled over all of them.
+
+Usage: ``python bench/live_load.py [--seconds 60] [--repeats 3] [--robot jaco] [--no-pin] [--out FILE]``
+(about 4 minutes).
 """
 
 from __future__ import annotations
@@ -70,6 +74,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--clients", type=int, default=8)
+    ap.add_argument("--repeats", type=int, default=3, help="load runs; the one with the median p99 is reported")
     ap.add_argument("--robot", default="jaco")
     ap.add_argument("--no-pin", action="store_true", help="do not give the server and the clients a core each")
     ap.add_argument("--out")
@@ -130,14 +135,19 @@ def main() -> None:
         th.start()
         # the eight held-out recordings one after the other, looped; client k starts at the k-th eighth
         loop = np.concatenate(markers)
-        rep = run_load(url, loop, clients=a.clients, seconds=a.seconds, binary=True)
+        reps = [run_load(url, loop, clients=a.clients, seconds=a.seconds, binary=True) for _ in range(a.repeats)]
         stop.set()
         th.join()
         alive = proc.poll() is None
     finally:
         proc.terminate()
         proc.wait(10)
+    runs = [r.metrics() for r in reps]
+    order = sorted(range(len(runs)), key=lambda i: runs[i]["latency_ms_p99"])
+    rep = reps[order[len(order) // 2]]  # the run with the median p99 (the VM's noise moves single runs)
     m = rep.metrics()
+    lost = sum(r["lost_sessions"] for r in runs)
+    garbage_ok = all(r["garbage_answered_right"] for r in runs)
     R = np.array(rss)
     steady = R[R[:, 0] >= 0.2 * R[-1, 0]]  # after the first fifth: sessions are open, caches warm
     growth = float(steady[-1, 1] - steady[0, 1])
@@ -152,6 +162,10 @@ def main() -> None:
         "hz": 30.0,
         "seconds": a.seconds,
         "load": m,
+        "repeats": len(runs),
+        "latency_ms_p99_runs": [r["latency_ms_p99"] for r in runs],
+        "latency_ms_p50_runs": [r["latency_ms_p50"] for r in runs],
+        "lost_sessions_all_runs": lost,
         "per_client": rep.per_client,
         "solo": {k: solo[k] for k in ("latency_ms_p50", "latency_ms_p99", "replies")},
         "server_rss_mib": {"start": float(R[0, 1]), "end": float(R[-1, 1]), "max": float(R[:, 1].max()),
@@ -162,7 +176,7 @@ def main() -> None:
         "goals": GOALS,
         "met": {
             "latency_ms_p99": m["latency_ms_p99"] <= GOALS["latency_ms_p99"],
-            "lost_sessions": m["lost_sessions"] == 0 and m["garbage_answered_right"] and alive,
+            "lost_sessions": lost == 0 and garbage_ok and alive,
             "rss_growth_mib": growth <= GOALS["rss_growth_mib"],
             "identical_replies": identical,
         },

@@ -292,17 +292,20 @@ def live_load() -> str:
     ok = {True: "met", False: "**not met**"}
     same = d["streamed_vs_offline"]
     rows = [
-        [f"round trip, {d['clients']} clients at {d['hz']:.0f} Hz, {d['seconds']:.0f} s ({m['replies']} replies)",
-         f"p50 {_f(m['latency_ms_p50'])} / p99 {_f(m['latency_ms_p99'])} / max {_f(m['latency_ms_max'], 1)} ms",
+        [f"round trip, {d['clients']} clients at {d['hz']:.0f} Hz, {d['seconds']:.0f} s ({m['replies']} replies; "
+         f"the median of {d.get('repeats', 1)} runs by p99)",
+         f"p50 {_f(m['latency_ms_p50'])} / p99 {_f(m['latency_ms_p99'])} / max {_f(m['latency_ms_max'], 1)} ms; "
+         "p99 of each run " + ", ".join(_f(x) for x in d.get("latency_ms_p99_runs", [m["latency_ms_p99"]])) + " ms",
          f"p99 <= {g['latency_ms_p99']:.0f} ms", ok[met["latency_ms_p99"]]],
         ["the server's step alone (same frames)", f"p50 {_f(m['server_step_ms_p50'])} / p99 {_f(m['server_step_ms_p99'])} ms",
          "-", "-"],
         ["one client alone (round trip)", f"p50 {_f(d['solo']['latency_ms_p50'])} / p99 {_f(d['solo']['latency_ms_p99'])} ms",
          "-", "-"],
         ["good sessions lost (garbage client: every error code right; flaky client)",
-         f"{m['lost_sessions']} of {d['clients']}; {m['oversized_closes']} oversized closes, {m['reconnects']} reconnects, "
+         f"{d.get('lost_sessions_all_runs', m['lost_sessions'])} of {d['clients']} x {d.get('repeats', 1)}; "
+         f"{m['oversized_closes']} oversized closes, {m['reconnects']} reconnects, "
          f"{m['dropped']} poses dropped", "0", ok[met["lost_sessions"]]],
-        ["server memory after the first fifth of the run", f"{_f(rss['growth_after_warmup'], 1)} MiB growth "
+        ["server memory after the first fifth of the runs", f"{_f(rss['growth_after_warmup'], 1)} MiB growth "
          f"({_f(rss['start'], 0)} -> {_f(rss['end'], 0)} MiB)", f"<= {g['rss_growth_mib']:.0f} MiB", ok[met["rss_growth_mib"]]],
         [f"streamed vs offline interact run ({len(same)} held-out recordings, lock-step)",
          f"labels identical in {sum(s['labels_identical'] for s in same)}; max joint difference "
