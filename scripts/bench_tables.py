@@ -285,6 +285,36 @@ def hyperspace_variants() -> str:
     return f"{var}\n\n{held_t}\n\nHRC with the warp + back-constraint model, 20 seeds each: {hrc}.\n"
 
 
+def monocular_details() -> str:
+    """Per clip: the robots' arm angles and smoothness, the other pipelines and protocols (m unless noted)."""
+    d = load("monocular")
+    c = d["clips"]
+    rows = []
+    for k, v in c.items():
+        h, n = v["hoap2"], v["nao"]
+        own = v["mpjpe_m_calibrated_on_own_frames"]
+        rows.append([_CLIP.get(k, k),
+                     f"{_f(h['arm_angle_error_rad'])} / {_f(h['arm_angle_error_rad_best_candidate'])}",
+                     f"{_f(n['arm_angle_error_rad'])} / {_f(n['arm_angle_error_rad_best_candidate'])}",
+                     f"{_f(n['smoothness_rad'], 4)} / {_f(n['smoothness_rad_best_candidate'], 4)}; {n['frames_beyond_limits']}",
+                     f"{_f(v['pose_space_path_ik']['mpjpe_m'], 3)} ({_f(v['pose_space_path_ik']['hoap2_smoothness_rad'], 3)})",
+                     _f(v["with_floor"]["mpjpe_m"], 3),
+                     f"{_f(own['mpjpe_m'], 3)} ({_f(own['mpjpe_m_unlabelled_frames'], 3)})",
+                     f"{_f(v['full_resolution_maps']['mpjpe_m'], 3)} at {v['full_resolution_maps']['fps_tracking_only']:.0f} fps",
+                     f"{_f(v['through_codec']['mpjpe_m_downsample_2'], 3)} / {_f(v['through_codec']['mpjpe_m_downsample_1'], 3)}"])  # fmt: skip
+    main = _table(["clip", "HOAP-2 arm angle error, path / best (rad)", "NAO arm angle error, path / best (rad)",
+                   "NAO smoothness path / best; frames beyond limits", "3-D pose path + IK (HOAP-2 smoothness)",
+                   "with the floor cue", "calibrated on 3 own frames (unlabelled frames)", "full-resolution maps",
+                   "through H.264, half / full resolution"], rows)  # fmt: skip
+    more = [[k.replace("_", " "), str(v["frames"]), _f(v["mpjpe_m"], 3), _f(v["mpjpe_true_2d_m"], 3),
+             _f(v["mpjpe_m_full_resolution_maps"], 3),
+             f"{_f(v['hoap2_smoothness_rad'], 3)} / {_f(v['hoap2_smoothness_rad_best_candidate'], 3)}",
+             str(v["hoap2_joint_limit_violations"])] for k, v in d.get("more_clips", {}).items()]  # fmt: skip
+    more_t = _table(["more clips", "frames", "MPJPE", "from the true 2-D joints", "full-resolution maps",
+                     "HOAP-2 smoothness path / best", "limit violations"], more)  # fmt: skip
+    return f"{main}\n\n{more_t}\n"
+
+
 def live_load() -> str:
     """The responder server under load: round trips, the step, faults, memory, streamed vs offline."""
     d = load("live_load")
@@ -537,7 +567,8 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "monocular_ablation": monocular_ablation, "monocular_noise": monocular_noise,
                                         "interaction_spatial": interaction_spatial, "interaction_pairs": interaction_pairs,
                                         "interaction_latency": interaction_latency,
-                                        "hyperspace_variants": hyperspace_variants}
+                                        "hyperspace_variants": hyperspace_variants,
+                                        "monocular_details": monocular_details}
 
 
 # ---------------------------------------------------------------------------- documents
