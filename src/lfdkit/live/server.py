@@ -226,7 +226,28 @@ class ResponderServer:
                      c.host, self.port, len(self.model.markers_), c.fps, self.robot.name)  # fmt: skip
             if started is not None:
                 started.set()
+            trim = asyncio.create_task(self._trim_memory())
             await self._stop.wait()
+            trim.cancel()
+
+    async def _trim_memory(self, every_s: float = 10.0) -> None:
+        """Give freed heap back to the OS now and then (glibc's ``malloc_trim``): the network path frees what
+        it allocates, but glibc keeps the pages, so the resident size would creep up under load for hours.
+        A trim takes well under a millisecond here (the heap is small and not fragmented)."""
+        import ctypes
+        import ctypes.util
+
+        name = ctypes.util.find_library("c")
+        try:
+            libc = ctypes.CDLL(name) if name else None
+            trim = None if libc is None else libc.malloc_trim
+        except (OSError, AttributeError):  # not glibc (macOS, musl): nothing to do
+            return
+        if trim is None:
+            return
+        while True:
+            await asyncio.sleep(every_s)
+            trim(0)
 
     async def serve_forever(self) -> None:
         """Serve until cancelled (Ctrl-C) or :meth:`stop`."""
