@@ -267,3 +267,40 @@ def test_cli_errors_are_one_line(tmp_path, model, capsys):
     assert "cannot reach" in capsys.readouterr().err
     assert main(["interact", "stream", str(synth_bvh), "--url", "http:/nope"]) == 2
     assert main(["interact", "stream", str(synth_bvh), "--url", f"ws://127.0.0.1:{port}", "--rate", "-1"]) == 2
+
+
+def test_a_failing_responder_closes_only_its_own_session(model, robot, monkeypatch):
+    """A failure inside one session's step closes that session (1011) and is counted; the server goes on."""
+    from websockets.asyncio.client import connect
+    from websockets.exceptions import ConnectionClosed
+
+    from lfdkit.live.server import ResponderServer, ServerConfig
+    from lfdkit.live.session import Session
+
+    srv = ResponderServer(model, robot, ServerConfig(port=0))
+    url = f"ws://127.0.0.1:{srv.start_in_thread()}"
+    P = _pose(model)[0].tolist()
+    answer = Session.answer
+
+    def flaky(self, pose):
+        if pose.t == 13.0:
+            raise RuntimeError("boom")
+        return answer(self, pose)
+
+    monkeypatch.setattr(Session, "answer", flaky)
+
+    async def go():
+        async with connect(url) as bad, connect(url) as good:
+            await bad.recv(), await good.recv()
+            await bad.send(json.dumps({"t": 13.0, "markers": P}))
+            with pytest.raises(ConnectionClosed) as c:
+                await asyncio.wait_for(bad.recv(), 10)
+            assert c.value.rcvd.code == 1011
+            await good.send(json.dumps({"t": 1.0, "markers": P}))
+            assert json.loads(await good.recv())["type"] == "reply"
+
+    try:
+        asyncio.run(go())
+        assert srv.stats.failed_sessions == 1
+    finally:
+        srv.stop()

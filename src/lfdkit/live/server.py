@@ -158,20 +158,26 @@ class ResponderServer:
             async with lock:
                 await ws.send(json.dumps(msg))
 
+        failure: list[BaseException] = []
+
         async def work() -> None:
-            while True:
-                pose = await box.take()
-                reply = session.answer(pose)
-                st.answered += 1
-                await send(reply)
+            try:
+                while True:
+                    pose = await box.take()
+                    reply = session.answer(pose)
+                    st.answered += 1
+                    await send(reply)
+            except ConnectionClosed:
+                pass
+            except Exception as e:  # noqa: BLE001 - whatever broke this session's responder ends this session only
+                failure.append(e)
+                await ws.close(1011, "responder failed")
 
         worker = asyncio.create_task(work())
         reason = "client closed"
         try:
             await send(session.hello())
             async for data in ws:
-                if worker.done():  # the responder failed: end this session only
-                    break
                 try:
                     msg = parse_message(data, session.model.markers_)
                     if isinstance(msg, Pose):
@@ -191,12 +197,11 @@ class ResponderServer:
         except ConnectionClosed as e:
             reason = f"connection closed ({e.rcvd.code if e.rcvd else 'no close frame'})"
         finally:
-            failed = worker.done() and not worker.cancelled() and worker.exception() is not None
+            failed = bool(failure)
             if failed:
                 st.failed_sessions += 1
-                reason = f"session failed: {type(worker.exception()).__name__}: {worker.exception()}"
+                reason = f"session failed: {type(failure[0]).__name__}: {failure[0]}"
                 log.error("session %s: %s", sid, reason)
-                await ws.close(1011, "responder failed")
             worker.cancel()
             session.close()
             if not failed and len(self._pool) < POOL_MAX:
