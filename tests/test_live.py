@@ -304,3 +304,39 @@ def test_a_failing_responder_closes_only_its_own_session(model, robot, monkeypat
         assert srv.stats.failed_sessions == 1
     finally:
         srv.stop()
+
+
+def test_any_message_is_a_pose_a_control_or_a_protocol_error():
+    """Fuzz: no text or bytes a client sends makes the parser raise anything but a ProtocolError."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from lfdkit.live.protocol import MAGIC, Pose, Reset, Start
+
+    names = [f"m{i}" for i in range(8)]
+    num = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-(10**6), 10**6), st.text(max_size=3),
+                    st.none(), st.booleans())  # fmt: skip
+    value = st.recursive(num, lambda c: st.lists(c, max_size=9) | st.dictionaries(st.text(max_size=6), c, max_size=4),
+                         max_leaves=30)  # fmt: skip
+    message = st.one_of(
+        st.binary(max_size=300),
+        st.binary(max_size=250).map(lambda b: MAGIC + b),
+        st.text(max_size=200),
+        st.builds(lambda v: json.dumps(v), value),
+        st.builds(lambda t, m: json.dumps({"type": "pose", "t": t, "markers": m}), num, value),
+        st.builds(lambda o, r: json.dumps({"type": "start", "origin": o, "R": r}), value, value),
+    )
+
+    @settings(max_examples=400, deadline=None, derandomize=True)
+    @given(message)
+    def check(msg):
+        try:
+            out = parse_message(msg, names)
+        except ProtocolError as e:
+            assert e.code in {"bad_json", "bad_message", "bad_pose", "non_finite"}
+            return
+        assert isinstance(out, (Pose, Start, Reset))
+        if isinstance(out, Pose):
+            assert out.markers.shape == (8, 3) and np.isfinite(out.markers).all() and np.isfinite(out.t)
+
+    check()
