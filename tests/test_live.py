@@ -35,10 +35,17 @@ def robot():
 def server(model, robot):
     from lfdkit.live.server import ResponderServer, ServerConfig
 
-    srv = ResponderServer(model, robot, ServerConfig(port=0))
-    port = srv.start_in_thread()
-    yield srv, f"ws://127.0.0.1:{port}"
-    srv.stop()
+    with ResponderServer(model, robot, ServerConfig(port=0)) as srv:
+        yield srv, srv.url
+
+
+def _free_port() -> int:
+    """A loopback port nothing listens on (bound once by the OS, then released)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def _pose(model, seed=4):
@@ -133,11 +140,9 @@ def test_token_out_of_order_and_oversized(model, robot):
 
     from lfdkit.live.server import ResponderServer, ServerConfig
 
-    srv = ResponderServer(model, robot, ServerConfig(port=0, token="s3cret", max_message_bytes=4096))
-    url = f"ws://127.0.0.1:{srv.start_in_thread()}"
     P = _pose(model)[0].tolist()
 
-    async def go():
+    async def go(url):
         with pytest.raises(InvalidStatus) as e:
             await connect(url)
         assert e.value.response.status_code == 401
@@ -158,11 +163,9 @@ def test_token_out_of_order_and_oversized(model, robot):
             await ws.send(json.dumps({"t": 0.0, "markers": P}))
             assert json.loads(await ws.recv())["type"] == "reply"
 
-    try:
-        asyncio.run(go())
-        assert srv.stats.unauthorized == 1
-    finally:
-        srv.stop()
+    with ResponderServer(model, robot, ServerConfig(port=0, token="s3cret", max_message_bytes=4096)) as srv:
+        asyncio.run(go(srv.url))
+    assert srv.stats.unauthorized == 1
 
 
 def test_session_bag_and_trajectory_bag_round_trip(model, robot, tmp_path):
@@ -172,13 +175,9 @@ def test_session_bag_and_trajectory_bag_round_trip(model, robot, tmp_path):
     from lfdkit.robots.rosbag import read_rosbag, write_rosbag
     from lfdkit.robots.trajectory import JointTrajectory
 
-    srv = ResponderServer(model, robot, ServerConfig(port=0, record_dir=str(tmp_path / "sessions")))
-    url = f"ws://127.0.0.1:{srv.start_in_thread()}"
     obs, par = synth("high_five", 3)
-    try:
-        rep = stream(url, obs, par, rate=0)
-    finally:
-        srv.stop()
+    with ResponderServer(model, robot, ServerConfig(port=0, record_dir=str(tmp_path / "sessions"))) as srv:
+        rep = stream(srv.url, obs, par, rate=0)
     bag = read_rosbag(tmp_path / "sessions" / "session-0001")
     np.testing.assert_array_equal(bag.positions, np.array([r["q"] for r in rep.replies]))
     assert bag.joints == robot.joints and bag.fps == pytest.approx(30.0)
@@ -199,10 +198,8 @@ def test_session_bag_and_trajectory_bag_round_trip(model, robot, tmp_path):
 
 def test_cli_serve_stream_and_rosbag(tmp_path, model):
     """``interact serve`` in its own process, ``interact stream`` and ``interact run --rosbag`` from the CLI."""
-    import socket
     import subprocess
     import sys
-    import time
 
     pytest.importorskip("rosbags", reason="the ros extra (rosbags) is not installed")
     from lfdkit.cli import main
@@ -213,20 +210,11 @@ def test_cli_serve_stream_and_rosbag(tmp_path, model):
     obs, par = synth("handshake", 4)
     write_bvh(obs, tmp_path / "o.bvh")
     write_bvh(par, tmp_path / "p.bvh")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    port = _free_port()
     proc = subprocess.Popen([sys.executable, "-m", "lfdkit", "interact", "serve", "--model", str(tmp_path / "m.npz"),
-                             "--robot", "nao", "--port", str(port)], stderr=subprocess.PIPE)  # fmt: skip
-    try:
-        for _ in range(300):
-            try:
-                socket.create_connection(("127.0.0.1", port), 0.2).close()
-                break
-            except OSError:
-                assert proc.poll() is None, proc.stderr.read().decode()
-                time.sleep(0.1)
-        rc = main(["interact", "stream", str(tmp_path / "o.bvh"), "--partner", str(tmp_path / "p.bvh"),
+                             "--robot", "nao", "--port", str(port)])  # fmt: skip
+    try:  # --wait: the client retries while the server is still starting
+        rc = main(["interact", "stream", str(tmp_path / "o.bvh"), "--partner", str(tmp_path / "p.bvh"), "--wait", "60",
                    "--url", f"ws://127.0.0.1:{port}", "--rate", "0", "--out", str(tmp_path / "r.jsonl"),
                    "--rosbag", str(tmp_path / "stream.bag"), "--report", str(tmp_path / "r.json")])  # fmt: skip
         assert rc == 0
@@ -246,14 +234,11 @@ def test_cli_serve_stream_and_rosbag(tmp_path, model):
 
 
 def test_cli_errors_are_one_line(tmp_path, model, capsys):
-    import socket
 
     from lfdkit.cli import main
 
     model.save(tmp_path / "m.npz")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]  # nothing listens on it once closed
+    port = _free_port()  # nothing listens on it
     assert main(["interact", "serve", "--model", str(tmp_path / "none.npz"), "--robot", "nao"]) == 2
     assert main(["interact", "serve", "--model", str(tmp_path / "m.npz"), "--robot", "nao", "--port", "70000"]) == 2
     assert main(["interact", "serve", "--model", str(tmp_path / "m.npz"), "--robot", "nao", "--cpus", "one"]) == 2
@@ -277,8 +262,6 @@ def test_a_failing_responder_closes_only_its_own_session(model, robot, monkeypat
     from lfdkit.live.server import ResponderServer, ServerConfig
     from lfdkit.live.session import Session
 
-    srv = ResponderServer(model, robot, ServerConfig(port=0))
-    url = f"ws://127.0.0.1:{srv.start_in_thread()}"
     P = _pose(model)[0].tolist()
     answer = Session.answer
 
@@ -289,7 +272,7 @@ def test_a_failing_responder_closes_only_its_own_session(model, robot, monkeypat
 
     monkeypatch.setattr(Session, "answer", flaky)
 
-    async def go():
+    async def go(url):
         async with connect(url) as bad, connect(url) as good:
             await bad.recv(), await good.recv()
             await bad.send(json.dumps({"t": 13.0, "markers": P}))
@@ -299,11 +282,9 @@ def test_a_failing_responder_closes_only_its_own_session(model, robot, monkeypat
             await good.send(json.dumps({"t": 1.0, "markers": P}))
             assert json.loads(await good.recv())["type"] == "reply"
 
-    try:
-        asyncio.run(go())
-        assert srv.stats.failed_sessions == 1
-    finally:
-        srv.stop()
+    with ResponderServer(model, robot, ServerConfig(port=0)) as srv:
+        asyncio.run(go(srv.url))
+    assert srv.stats.failed_sessions == 1
 
 
 def test_any_message_is_a_pose_a_control_or_a_protocol_error():

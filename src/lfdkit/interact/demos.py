@@ -10,13 +10,13 @@ from typing import Any
 import numpy as np
 
 from lfdkit.errors import DataError
-from lfdkit.interact.frames import PairFrame, pair_frame
+from lfdkit.interact.frames import PairFrame, pair_frame, recording_frame
 from lfdkit.interact.selection import causal_velocity
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.ops import at_rate
 
 __all__ = ["MARKERS", "VELOCITY_LAG", "Demo", "demo_from_pair", "marker_positions", "align_rates", "at_pair_rate",
-           "posture_features", "phase_features"]  # fmt: skip
+           "recording_pair", "posture_features", "phase_features"]  # fmt: skip
 
 #: frames over which the phase HMM's velocity feature is taken (0.1 s at 30 Hz)
 VELOCITY_LAG = 3
@@ -74,6 +74,34 @@ def align_rates(observed: Motion, controlled: Motion, fps: float | None) -> tupl
             f"frames at {observed.fps:.1f} Hz): two-person demonstrations must be recorded together"
         )
     return observed, controlled
+
+
+def recording_pair(
+    observed: Motion,
+    partner: Motion | None,
+    markers: list[str],
+    fps: float,
+    *,
+    facing_sign: float = 1.0,
+    speed: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray | None, PairFrame]:
+    """A new recording as the responder reads it: the observed agent's markers (T, J, 3) m in the recording's
+    coordinates at ``fps`` (both partners aligned when ``partner`` is given), played ``speed`` times faster,
+    the partner's likewise (or None), and the recording's pair frame (:func:`recording_frame`). The offline
+    run (``prepare_observed``) and the stream client both read recordings through this, so a streamed
+    recording gets the offline run's frame."""
+    from lfdkit.motion.ops import resample
+
+    if partner is not None:
+        observed, partner = align_rates(observed, partner, fps)
+    else:
+        observed = at_pair_rate(observed, fps)
+    if abs(speed - 1.0) > 1e-9:
+        observed = resample(observed, observed.fps / speed).copy(fps=observed.fps)
+        partner = None if partner is None else resample(partner, partner.fps / speed).copy(fps=partner.fps)
+    O = marker_positions(observed, markers, "observed")
+    P = None if partner is None else marker_positions(partner, markers, "partner")
+    return O, P, recording_frame(O, markers, P, facing_sign=facing_sign)
 
 
 def demo_from_pair(

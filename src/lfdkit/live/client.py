@@ -12,8 +12,7 @@ import numpy as np
 
 from lfdkit.base import Result
 from lfdkit.errors import ConnectionFailed, DataError, InvalidArgument, require
-from lfdkit.interact.demos import align_rates, at_pair_rate, marker_positions
-from lfdkit.interact.frames import recording_frame
+from lfdkit.interact.demos import recording_pair
 from lfdkit.live.protocol import encode_pose_binary
 from lfdkit.motion.motion import Motion
 
@@ -48,14 +47,8 @@ class StreamReport(Result):
 def recording_markers(hello: dict, observed: Motion, partner: Motion | None = None) -> tuple[np.ndarray, dict]:
     """The observed person's markers (T, n, 3) m at the server's rate in the recording's coordinates, and the
     start message with the pair frame an offline ``lfdkit interact run`` of the same files would use."""
-    fps, names = float(hello["fps"]), list(hello["markers"])
-    if partner is not None:
-        observed, partner = align_rates(observed, partner, fps)
-    else:
-        observed = at_pair_rate(observed, fps)
-    O = marker_positions(observed, names, "observed")
-    P = None if partner is None else marker_positions(partner, names, "partner")
-    frame = recording_frame(O, names, P, facing_sign=float(hello["facing_sign"]))
+    O, _, frame = recording_pair(observed, partner, list(hello["markers"]), float(hello["fps"]),
+                                 facing_sign=float(hello["facing_sign"]))  # fmt: skip
     return O, {"type": "start", "origin": frame.origin.tolist(), "R": frame.R.tolist()}
 
 

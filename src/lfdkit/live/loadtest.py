@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lfdkit.base import Result
+from lfdkit.live.client import _connect as connect
 from lfdkit.live.protocol import encode_pose_binary
 
 __all__ = ["LoadReport", "run_load", "GARBAGE"]
@@ -70,12 +71,9 @@ class LoadReport(Result):
 
 
 async def _connect(url: str, token: str | None):
-    from websockets.asyncio.client import connect
-
-    headers = {"Authorization": f"Bearer {token}"} if token else None
-    ws = await connect(url, additional_headers=headers, compression=None, max_size=2**20)
-    hello = json.loads(await ws.recv())
-    return ws, hello
+    """A session (the stream client's connection) and the server's hello."""
+    ws = await connect(url, token)
+    return ws, json.loads(await ws.recv())
 
 
 async def _good(url: str, markers: np.ndarray, hz: float, seconds: float, token, k: int, clients: int, binary: bool) -> dict:

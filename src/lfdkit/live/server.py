@@ -154,9 +154,9 @@ class ResponderServer:
         box = _Latest()
         lock = asyncio.Lock()
 
-        async def send(msg: dict) -> None:
+        async def send(msg: dict | str) -> None:
             async with lock:
-                await ws.send(json.dumps(msg))
+                await ws.send(msg if isinstance(msg, str) else json.dumps(msg))
 
         failure: list[BaseException] = []
 
@@ -164,7 +164,7 @@ class ResponderServer:
             try:
                 while True:
                     pose = await box.take()
-                    reply = session.answer(pose)
+                    reply = session.answer_text(pose)
                     st.answered += 1
                     await send(reply)
             except ConnectionClosed:
@@ -257,6 +257,20 @@ class ResponderServer:
     async def serve_forever(self) -> None:
         """Serve until cancelled (Ctrl-C) or :meth:`stop`."""
         await self._run()
+
+    @property
+    def url(self) -> str:
+        """``ws://HOST:PORT`` of the listening server (loopback when bound to every address)."""
+        host = self.config.host if self.config.host not in ("", "0.0.0.0", "::") else "127.0.0.1"
+        return f"ws://{host}:{self.port}"
+
+    def __enter__(self) -> ResponderServer:
+        """``with ResponderServer(...) as srv:`` serves from a background thread until the block ends."""
+        self.start_in_thread()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
 
     def start_in_thread(self, timeout: float = 30.0) -> int:
         """Serve from a background thread; returns the port once it listens."""

@@ -108,11 +108,17 @@ class Session:
             "dropped": self.stats.dropped,
             "server_ms": (time.perf_counter() - t0) * 1e3,
         }
-        if self.recorder is not None and s.q is not None:
-            ns = int(round(pose.t * 1e9))
-            self.recorder.joint_state(max(ns, 0), np.asarray(s.q))
-            self.recorder.text("/lfdkit/reply", max(ns, 0), json.dumps(reply))
         return reply
+
+    def answer_text(self, pose: Pose) -> str:
+        """:meth:`answer` as the JSON text sent, encoded once (and recorded, with a recorder)."""
+        reply = self.answer(pose)
+        text = json.dumps(reply)
+        if self.recorder is not None and reply["q"] is not None:
+            ns = max(int(round(pose.t * 1e9)), 0)
+            self.recorder.joint_state(ns, np.asarray(reply["q"]))
+            self.recorder.text("/lfdkit/reply", ns, text)
+        return text
 
     def close(self) -> None:
         if self.recorder is not None:

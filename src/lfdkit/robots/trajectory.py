@@ -189,9 +189,9 @@ class JointTrajectory:
         p = Path(path)
         if not p.exists():
             raise FormatError(f"{p}: no such file")
-        if p.is_dir() and (p / "metadata.yaml").exists():  # a ROS 2 bag (lfdkit.robots.rosbag)
-            from lfdkit.robots.rosbag import read_rosbag
+        from lfdkit.robots.rosbag import is_rosbag, read_rosbag
 
+        if is_rosbag(p):
             return read_rosbag(p)
         ext = p.suffix.lower()
         try:

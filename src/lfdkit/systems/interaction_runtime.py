@@ -38,7 +38,7 @@ def _match_end(query: np.ndarray, series: np.ndarray) -> int:
     cost = sa.paths[-1, i + 1]  # accumulated squared distance of the best path ending on frame i
     # ... of the path that stays on frame i (length 1): every step but the first is off the diagonal
     one_frame = np.sum((query - series[i]) ** 2) + (len(query) - 1) * sa.settings.penalty**2
-    if not np.isfinite(cost) or np.isclose(cost, one_frame, rtol=1e-9, atol=1e-12):
+    if not np.isfinite(cost) or abs(cost - one_frame) <= 1e-12 + 1e-9 * abs(one_frame):  # np.isclose, cheaper
         return int(sa.best_match().segment[1])
     return i
 
@@ -110,7 +110,6 @@ class Responder:
         the phase HMM's most probable phase widened by the window; with the paper's selector, segment
         matching (Euclidean) first and, once locked on interaction i, the search stays near the last
         match (the demonstration runs forward)."""
-
         m = self.model
         WL = m.local_[i].transform(np.array(self._feats))
         ZL = m.demo_L_[i]

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lfdkit.errors import InvalidArgument
-from lfdkit.interact.demos import align_rates, at_pair_rate, marker_positions
+from lfdkit.interact.demos import recording_pair
 from lfdkit.motion.motion import Motion
 from lfdkit.systems.interaction_runtime import replay
 
@@ -30,20 +30,11 @@ def prepare_observed(
     """A new recording as the responder sees it: markers (T, No, 3) in its pair frame at ``fps``, played
     ``speed`` times faster and shifted by ``offset`` (3,) metres in the pair frame; the partner's markers
     likewise (shifted too: the meeting point moves with the observed agent), or None."""
-    from lfdkit.motion.ops import resample
-
     if not (np.isfinite(speed) and 0.1 <= speed <= 10):
         raise InvalidArgument(f"speed must be within 0.1..10, got {speed}")
-    if partner is not None:
-        observed, partner = align_rates(observed, partner, fps)
-    else:
-        observed = at_pair_rate(observed, fps)
-    if abs(speed - 1.0) > 1e-9:
-        observed = resample(observed, observed.fps / speed).copy(fps=observed.fps)
-        partner = None if partner is None else resample(partner, partner.fps / speed).copy(fps=partner.fps)
-    frame = model.frame_for(observed, partner)
-    O = frame.apply(marker_positions(observed, model.markers_, "observed"))
-    P = None if partner is None else frame.apply(marker_positions(partner, model.markers_, "partner"))
+    O, P, frame = recording_pair(observed, partner, model.markers_, fps, facing_sign=model.facing_sign_, speed=speed)
+    O = frame.apply(O)
+    P = None if P is None else frame.apply(P)
     if offset is not None:
         O = O + np.asarray(offset, float)
         P = None if P is None else P + np.asarray(offset, float)
