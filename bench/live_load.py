@@ -70,6 +70,42 @@ def _rss_mib(pid: int) -> float:
     return float("nan")
 
 
+def _arm_ik_ms(model, robot, markers: list[np.ndarray]) -> dict:
+    """The responder's arm IK (robots.arm_ik) against mink's IKSolver posed alike, on the end-effector targets
+    of the held-out recordings: ms per frame (median of 3 passes) and the mean position error (m)."""
+    from lfdkit.robots.arm_ik import ArmPositionIK
+    from lfdkit.robots.ik import IKSolver, IKTask
+    from lfdkit.systems.interaction_runtime import Responder
+
+    r = Responder(model, robot, fps=30.0)
+    targets = []
+    for M in markers:
+        r.reset()
+        targets += [r.step(P).ee_target for P in M]
+    arm = robot.mapping.arms["right"]
+    ee = arm["end_effector"]
+    ours = ArmPositionIK(robot, ee, arm["joints"], iterations=2, posture_cost=1e-3)
+    mink = IKSolver(robot, [IKTask(ee, 1.0, 0.0)], joints=arm["joints"], iterations=2, posture_cost=1e-3)
+    out = {}
+    for name, solve, err in (("mink", lambda t: mink.solve({ee: t}), lambda t: mink.max_error({ee: t})),
+                             ("own_qp", ours.solve, ours.error)):  # fmt: skip
+        times, errs = [], []
+        for _ in range(3):
+            (mink if name == "mink" else ours).reset()
+            t0 = time.perf_counter()
+            for t in targets:
+                solve(t)
+            times.append((time.perf_counter() - t0) / len(targets) * 1e3)
+        (mink if name == "mink" else ours).reset()
+        for t in targets:
+            solve(t)
+            errs.append(err(t))
+        out[name] = {"ms_per_frame": float(np.median(times)), "mean_error_m": float(np.mean(errs))}
+    out["frames"] = len(targets)
+    out["speedup"] = out["mink"]["ms_per_frame"] / out["own_qp"]["ms_per_frame"]
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=60.0)
@@ -97,6 +133,7 @@ def main() -> None:
     model.save(tmp / "model.npz")
     held = [(k, who, [load_motion(f) for f in _files(1, k)][:: 1 if who == 1 else -1]) for k in REAL for who in (1, 2)]
     markers = [prepare_observed(model, o, p)[0] for _, _, (o, p) in held]
+    arm_ik = _arm_ik_ms(model, robot, markers)
 
     port = _free_port()
     env = {**os.environ, "LFDKIT_THREADS": "1", "PYTHONUNBUFFERED": "1"}
@@ -172,6 +209,7 @@ def main() -> None:
                            "growth_after_warmup": growth, "slope_mib_per_min": slope,
                            "every_10_s": [round(float(v), 2) for v in R[::10, 1]]},  # fmt: skip
         "server_alive_after": alive,
+        "arm_ik_ms": arm_ik,
         "streamed_vs_offline": same,
         "goals": GOALS,
         "met": {

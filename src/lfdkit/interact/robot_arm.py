@@ -1,12 +1,13 @@
 """The robot's answer in paper 003: the controlled agent's gesture hand, shoulder-aligned and scaled to the
-robot's reach (:class:`lfdkit.robots.retarget.ArmFrame`), tracked by IK (mink) on the robot's arm."""
+robot's reach (:class:`lfdkit.robots.retarget.ArmFrame`), tracked by position IK on the robot's arm
+(:class:`lfdkit.robots.arm_ik.ArmPositionIK`: it runs per frame for every live session)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from lfdkit.errors import InvalidArgument
-from lfdkit.robots.ik import IKSolver, IKTask
+from lfdkit.robots.arm_ik import ArmPositionIK
 from lfdkit.robots.retarget import ArmFrame
 
 __all__ = ["RobotArm"]
@@ -29,10 +30,7 @@ class RobotArm:
             + np.median(np.linalg.norm(C[:, self.i_ha] - C[:, self.i_el], axis=1))
         )
         self.frame = ArmFrame.of(robot, arm, reach_h)
-        self.ik = IKSolver(
-            robot, [IKTask(arm["end_effector"], 1.0, 0.0)], joints=arm["joints"], iterations=2, posture_cost=1e-3
-        )
-        self.ik.reset()
+        self.ik = ArmPositionIK(robot, arm["end_effector"], arm["joints"], iterations=2, posture_cost=1e-3)
         from lfdkit.robots.feasibility import Limits, RateLimiter
 
         self.limiter = RateLimiter(Limits.of(robot), fps)  # the online command within every joint limit
@@ -52,9 +50,9 @@ class RobotArm:
         return controlled[:, self.i_sh] + self.frame.hand_offset(np.atleast_2d(ee)) * np.array([-1.0, -1.0, 1.0])
 
     def solve(self, target: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
-        qpos = self.ik.solve({self.arm.end_effector: target}, dt)
+        qpos = self.ik.solve(target, dt)
         q = self.limiter.step(self.robot.joints_of(qpos))
-        return q, self.ik.max_error({self.arm.end_effector: target})
+        return q, self.ik.error(target)
 
     def reset(self) -> None:
         self.ik.reset()
