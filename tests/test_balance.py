@@ -116,7 +116,11 @@ def test_bad_input(hoap2_lift, tmp_path):
     traj.save(tmp_path / "t.npz")
     rc = main(["balance", str(tmp_path / "t.npz"), "--robot", "hoap2", "--bootstrap", "2", "--trials", "2",
                "--extra-trials", "0", "--out", str(tmp_path / "s.npz"), "--report", str(tmp_path / "r.json"),
-               "--quiet"])  # fmt: skip
+               "--rerun", str(tmp_path / "b.rrd"), "--quiet"])  # fmt: skip
+    from tests.rrd import check_replay
+
+    rows = check_replay(tmp_path / "b.rrd", traj.n_frames, robot_bodies=10)
+    assert sum(1 for e in rows if e.startswith("/naive/robot/")) >= 10  # the naive replay beside it
     m = json.loads((tmp_path / "r.json").read_text())["metrics"]
     assert rc == (1 if m["fell"] else 0) and m["naive_fell"] and m["trials"] == 4
     assert {

@@ -1,15 +1,28 @@
-"""`lfdkit demo`: the main job on embedded data writes every part's files and a summary report."""
+"""`lfdkit demo`: the main job on embedded data writes every part's files, a summary report and an
+index page that a real browser shows whole (images, videos, metrics equal to their JSON, no errors)."""
 
 from __future__ import annotations
 
 import json
+import math
+from pathlib import Path
+
+import pytest
 
 from lfdkit.cli import main
 
+pytestmark = pytest.mark.xdist_group("demo")  # one demo run per worker: both tests on the same one
 
-def test_demo_runs_end_to_end(tmp_path, capsys):
-    out = tmp_path / "demo"
+
+@pytest.fixture(scope="module")
+def demo_out(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("demo") / "demo"
     assert main(["demo", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_demo_runs_end_to_end(demo_out):
+    out = demo_out
     rep = json.loads((out / "demo.json").read_text())
     assert rep["system"] == "demo" and "motions" in rep["parts"]
     info = json.loads((out / "motions/info.json").read_text())
@@ -35,3 +48,48 @@ def test_demo_runs_end_to_end(tmp_path, capsys):
     assert b["naive_fell"] and not b["fell"] and b["tracking_rmse_deg"] < 8
     v = json.loads((out / "monocular/report.json").read_text())["metrics"]
     assert v["frames"] == 90 and v["joint_limit_violations"] == 0 and v["mpjpe_m"] < 0.2  # default proportions: 0.14
+
+
+def _lookup(metrics: dict, key: str):
+    v = metrics
+    for part in key.split("."):
+        v = v[part]
+    return v
+
+
+def test_demo_index_in_a_real_browser(demo_out, tmp_path):
+    """The first screen answers "did it work?": a row per part with its key figure and thumbnail; every image
+    decodes, every video plays with the duration of its file, every metric shown equals its report's JSON."""
+    from lfdkit.html_report import format_value
+    from tests.browser import find_browser, view
+
+    browser = find_browser()
+    if browser is None:
+        pytest.skip("no chromium here (.ci/run installs Debian's chromium package when missing)")
+    index = demo_out / "index.html"
+    page = view(index, tmp_path / "index.png", browser, size=(1280, 1000))
+    assert page.errors == []
+    assert page.screenshot.read_bytes()[:4] == b"\x89PNG"
+    assert len(page.images) >= 7 + 7  # a thumbnail per part, then the runs' figures
+    assert all(i["naturalWidth"] > 0 for i in page.images), [i for i in page.images if not i["naturalWidth"]]
+    import imageio.v2 as imageio
+
+    assert len(page.videos) >= 3
+    for v in page.videos:
+        assert v["error"] is None and v["readyState"] >= 2, v
+        meta = imageio.get_reader(demo_out / v["src"]).get_meta_data()
+        assert v["duration"] == pytest.approx(meta["duration"], abs=0.1), v
+    overview = [m for m in page.metrics if m["overview"]]
+    assert len(page.metrics) > 100
+    for m in page.metrics:
+        value = _lookup(json.loads((demo_out / m["report"]).read_text())["metrics"], m["key"])
+        shown = json.loads(m["value"])
+        if isinstance(value, float) and not isinstance(shown, bool):
+            assert shown == value or (math.isnan(value) and shown is None), m
+        else:
+            assert shown == value, m
+        assert m["text"] == format_value(value), m
+    assert len(overview) >= 7
+    html = index.read_text()
+    for part in ("motions", "robots", "gpcca", "hyperspace", "interaction", "balance", "monocular"):
+        assert f'href="#part-{part}"' in html and f'id="part-{part}"' in html

@@ -222,10 +222,18 @@ def test_cli_fit_imitate(tmp_path):
                 str(tmp_path / "l.png"),
                 "--report",
                 str(tmp_path / "i.json"),
+                "--rerun",
+                str(tmp_path / "g.rrd"),
             ]
         )
         == 0
     )
+    from lfdkit.robots import JointTrajectory
+    from tests.rrd import check_replay
+
+    rows = check_replay(tmp_path / "g.rrd", JointTrajectory.load(tmp_path / "t.npz").n_frames, robot_bodies=10,
+                        expect=("/human/joints",))  # fmt: skip
+    assert sum(1 for e in rows if e.startswith("/latent/") and e.endswith("/path")) >= 2  # one per latent space
     f = json.loads((tmp_path / "f.json").read_text())["metrics"]
     # the robot poses of the training frames are fitted closely at their own latent points (Eq. 14 sums
     # variance-weighted squared errors over the robot's joints: 0.1 is a few percent of a std per joint)

@@ -149,10 +149,17 @@ def test_cli_fit_imitate(tmp_path):
                 str(tmp_path / "latent.png"),
                 "--video",
                 str(tmp_path / "v.mp4"),
+                "--rerun",
+                str(tmp_path / "h.rrd"),
             ]
         )
         == 0
     )
+    from lfdkit.robots import JointTrajectory
+    from tests.rrd import check_replay
+
+    check_replay(tmp_path / "h.rrd", JointTrajectory.load(tmp_path / "t.npz").n_frames, robot_bodies=3,
+                 expect=("/human/joints", "/ee_target", "/latent/human/path", "/latent/robot/path"))  # fmt: skip
     import matplotlib.image as mpimg
 
     img = mpimg.imread(tmp_path / "latent.png")

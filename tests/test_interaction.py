@@ -307,8 +307,15 @@ def test_cli_fit_and_run(tmp_path):
     assert f2["demonstrations"] == ["handshake", "handover", "handshake", "high_five"]
     args = ["interact", "run", "--model", str(tmp_path / "m.npz"), "--observed", str(tmp_path / "o.npz"),
             "--partner", str(tmp_path / "p.npz"), "--truth-label", "handshake", "--robot", "nao",
-            "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json"), "--plot", str(tmp_path / "h.png")]  # fmt: skip
+            "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json"), "--plot", str(tmp_path / "h.png"),
+            "--rerun", str(tmp_path / "i.rrd")]  # fmt: skip
     assert main(args) == 0
+    from lfdkit.robots import JointTrajectory as _JT
+    from tests.rrd import check_replay
+
+    check_replay(tmp_path / "i.rrd", _JT.load(tmp_path / "t.npz").n_frames, robot_bodies=10,
+                 expect=("/pair/observed/joints", "/pair/controlled/bones", "/pair/partner/joints", "/ee_target",
+                         "/pair/robot_hand", "/pair/gesture_hand"))  # fmt: skip
     m = json.loads((tmp_path / "r.json").read_text())["metrics"]
     need = {"selection_accuracy", "baseline_accuracy", "hand_error_m", "robot_hand_error_m", "deformation_energy_before",
             "deformation_energy_after", "latency_ms_p50", "latency_ms_p99", "joint_limit_violations"}  # fmt: skip

@@ -265,7 +265,12 @@ def test_cli_render_calibrate_imitate(tmp_path):
     )
     args = ["video", "imitate", str(v), "--suit", str(tmp_path / "suit.json"), "--robot", "nao", "--truth", str(tr),
             "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json")]  # fmt: skip
-    assert main(args + ["--overlay", str(tmp_path / "o.mp4")]) == 0
+    assert main(args + ["--overlay", str(tmp_path / "o.mp4"), "--rerun", str(tmp_path / "v.rrd")]) == 0
+    from lfdkit.robots import JointTrajectory
+    from tests.rrd import check_replay
+
+    check_replay(tmp_path / "v.rrd", JointTrajectory.load(tmp_path / "t.npz").n_frames, robot_bodies=10,
+                 expect=("/tracked/joints", "/tracked/bones"))  # fmt: skip
     import imageio.v2 as imageio
 
     assert imageio.get_reader(tmp_path / "o.mp4").get_data(0).shape == (120, 320, 3)  # the video | the robot

@@ -16,6 +16,18 @@ from lfdkit.report import write_report
 __all__ = ["run_demo", "DEMO_PARTS"]
 
 
+def _part(name: str, key: str, label: str, thumbnail: str) -> dict[str, Any]:
+    """The overview's entry of a part with one report (``NAME/report.json``): its key metric and thumbnail."""
+    return {"key": (f"{name}/report.json", key, label), "thumbnail": thumbnail, "reports": [f"{name}/report.json"]}
+
+
+def _poster(frames, path: Path) -> None:
+    """The middle frame of a video (T, H, W, 3) as a PNG: the overview's thumbnail."""
+    from PIL import Image
+
+    Image.fromarray(frames[len(frames) // 2]).save(path)
+
+
 def _motions(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.motion.io import save_motion
     from lfdkit.motion.synth import PAIR_KINDS, SINGLE_KINDS, synth
@@ -35,7 +47,12 @@ def _motions(out: Path, seed: int) -> dict[str, Any]:
             info.pop("joints")
             infos[name] = info
     (d / "info.json").write_text(json.dumps(infos, indent=2) + "\n")
-    return {"summary": f"{len(infos)} procedural demonstrations in {d}", "files": sorted(infos)}
+    frames = {name: info["frames"] for name, info in infos.items()}
+    write_report(d / "report.json", "motions", {"seed": seed, "kinds": sorted(infos)},
+                 {"demonstrations": len(infos), "frames": frames}, [d / f"{n}.png" for n in infos])  # fmt: skip
+    return {"summary": f"{len(infos)} procedural demonstrations in {d}", "files": sorted(infos),
+            "key": ("motions/report.json", "demonstrations", "procedural demonstrations"),
+            "thumbnail": "motions/walk.png", "reports": ["motions/report.json"]}  # fmt: skip
 
 
 def _robots(out: Path, seed: int) -> dict[str, Any]:
@@ -56,24 +73,30 @@ def _robots(out: Path, seed: int) -> dict[str, Any]:
     }
     metrics: dict[str, Any] = {}
     videos = []
+    thumb = None
     for name, (motion, robot_name, mode) in runs.items():
         robot = load_robot(robot_name)
         res = retarget(motion, robot, mode=mode)
         traj, feas = make_feasible(res.trajectory, robot)  # JACO is slow: the push is re-timed for it
         traj.save(d / f"{name}.npz")
+        metrics[name] = {**res.metrics, **feas.metrics()}
+        outputs = [d / f"{name}.npz"]
+        try:
+            frames = caption(render_trajectory(robot, traj, size=(320, 240)), f"{robot_name}: {name}")
+            write_video(frames, d / f"{name}.mp4", traj.fps)
+            _poster(frames, d / f"{name}.png")
+            videos.append(f"{name}.mp4")
+            outputs += [d / f"{name}.mp4"]
+            thumb = thumb or f"robots/{name}.png"
+        except LfdError as e:  # no offscreen GL here: trajectories and reports are still written
+            metrics[name]["video"] = f"skipped: {e}"
         write_report(
             d / f"{name}.json",
             "retarget",
             {"motion": f"synth:{motion.source['synth']['kind']}", "robot": robot_name, "mode": mode},
-            {**res.metrics, **feas.metrics()},
+            metrics[name],
+            outputs,
         )
-        metrics[name] = {**res.metrics, **feas.metrics()}
-        try:
-            frames = caption(render_trajectory(robot, traj, size=(320, 240)), f"{robot_name}: {name}")
-            write_video(frames, d / f"{name}.mp4", traj.fps)
-            videos.append(f"{name}.mp4")
-        except LfdError as e:  # no offscreen GL here: trajectories and reports are still written
-            metrics[name]["video"] = f"skipped: {e}"
     w, p = metrics["walk_nao"], metrics["push_forward_jaco"]
     return {
         "summary": f"walk -> nao: {w['frames']} frames, key error {w['key_position_error_m']:.3f} m, "
@@ -81,6 +104,9 @@ def _robots(out: Path, seed: int) -> dict[str, Any]:
         f"its velocity limits (uniformly it would need {p['required_time_scale']:.1f}x), "
         f"{p['velocity_limit_violations']} violations; videos: {', '.join(videos) or 'none'}",
         "metrics": metrics,
+        "key": ("robots/walk_nao.json", "key_position_error_m", "walk -> NAO key point error (m)"),
+        "thumbnail": thumb,
+        "reports": [f"robots/{n}.json" for n in runs],
     }
 
 
@@ -104,11 +130,13 @@ def _gpcca(out: Path, seed: int) -> dict[str, Any]:
     metrics.update(feas.metrics())
     traj.save(d / "imitation.npz")
     plot_certainty_maps(model, d / "latent.png", extra["inference"].latent)
-    write_report(d / "report.json", "gpcca", {"motion": "synth:walk", "robot": "nao", "model": "decomposed"}, metrics)
+    write_report(d / "report.json", "gpcca", {"motion": "synth:walk", "robot": "nao", "model": "decomposed"}, metrics,
+                 [d / "latent.png", d / "imitation.npz", d / "model.npz"])  # fmt: skip
     return {
         "summary": f"decomposed GPCCA, 37 training frames -> {metrics['frames']} imitated: joint RMSE "
         f"{metrics['joint_rmse_deg']:.2f} deg, p99 {metrics['latency_ms_p99']:.3f} ms/frame",
         "metrics": metrics,
+        **_part("gpcca", "joint_rmse_deg", "joint RMSE on NAO (deg)", "gpcca/latent.png"),
     }
 
 
@@ -133,12 +161,14 @@ def _hyperspace(out: Path, seed: int) -> dict[str, Any]:
     plot_latent_spaces(hs, d / "latent.png", rep)
     tasks = {scen: run_scenario(hs, robot, scen, seed=seed)[0].metrics() for scen in SCENARIOS}
     metrics = {**err, "ransac_inlier_ratio": hs.map_.inlier_ratio, "hrc": tasks}
-    write_report(d / "report.json", "hyperspace", {"robot": "jaco", "actions": len(acts)}, metrics)
+    write_report(d / "report.json", "hyperspace", {"robot": "jaco", "actions": len(acts)}, metrics,
+                 [d / "latent.png", d / "model.npz"])  # fmt: skip
     ok = sum(t["success"] for t in tasks.values())
     return {
         "summary": f"JACO hyperspace from {len(acts)} actions: novel push ERROR_Traj {err['error_traj_m']:.3f} m; "
         f"HRC tasks closed {ok}/{len(tasks)}",
         "metrics": metrics,
+        **_part("hyperspace", "error_traj_m", "novel push ERROR_Traj on JACO (m)", "hyperspace/latent.png"),
     }
 
 
@@ -167,13 +197,15 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     plot_meshes(model, d / "meshes.png")
     plot_hand_heights(res, d / "hand_heights.png")
     m = res["metrics"]
-    write_report(d / "report.json", "interaction", {"robot": "nao", "offset_m": [0, 0, 0.2]}, m)
+    write_report(d / "report.json", "interaction", {"robot": "nao", "offset_m": [0, 0, 0.2]}, m,
+                 [d / f"{n}.png" for n in ("hand_heights", "posture_space", "meshes")] + [d / "response_nao.npz"])  # fmt: skip
     return {
         "summary": f"interaction model of 3 two-person demonstrations; a hand-over 20 cm higher answered: hand "
         f"{m['contact_hand_error_m']:.3f} m from the partner's at the hand-over ({m['hand_error_m']:.3f} m on "
         f"average, {m['partner_placement_error_m']:.3f} m of it where the partner stands), "
         f"p99 {m['latency_ms_p99']:.2f} ms/step",
         "metrics": m,
+        **_part("interaction", "contact_hand_error_m", "hand error at the hand-over (m)", "interaction/hand_heights.png"),
     }
 
 
@@ -204,14 +236,17 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
             ["naive replay (physics)", "stabilised (physics)"],
         )
         write_video(frames, d / "naive_vs_stable.mp4", traj.fps)
+        _poster(frames, d / "naive_vs_stable.png")
     except LfdError:  # no offscreen rendering here
         pass
     m = {**res.metrics, **feas.metrics()}
-    write_report(d / "report.json", "balance", {"robot": "hoap2", "motion": "synth:one_leg_balance"}, m)
+    write_report(d / "report.json", "balance", {"robot": "hoap2", "motion": "synth:one_leg_balance"}, m,
+                 [d / "naive_vs_stable.mp4", d / "stable_hoap2.npz"])  # fmt: skip
     return {
         "summary": f"HOAP-2 one-leg balance: naive replay {'fell' if m['naive_fell'] else 'stood'}, after "
         f"{m['trials']} trials {'FELL' if m['fell'] else 'stable'} with tracking {m['tracking_rmse_deg']:.1f} deg",
         "metrics": m,
+        **_part("balance", "fell", "falls after stabilising", "balance/naive_vs_stable.png"),
     }
 
 
@@ -247,7 +282,9 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     traj = robot_trajectory(res, robot, 30.0)
     written, feas = make_feasible(traj, robot)
     written.save(d / "hoap2.npz")
-    write_video(overlay_with_robot(frames, res["poses2d"], TRACKED, robot, traj), d / "overlay.mp4", 30.0)
+    overlay = overlay_with_robot(frames, res["poses2d"], TRACKED, robot, traj)
+    write_video(overlay, d / "overlay.mp4", 30.0)
+    _poster(overlay, d / "overlay.png")
     metrics = {
         "frames": len(frames),
         "fps": len(frames) / res["wall_s"],
@@ -255,12 +292,14 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
         "commands_per_frame": res["commands_per_frame"],
         **feas.metrics(),
     }
-    write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2"}, metrics)
+    write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2"}, metrics,
+                 [d / "overlay.mp4", d / "hoap2.npz"])  # fmt: skip
     return {
         "summary": f"suit video of a wave tracked at {metrics['fps']:.0f} fps, MPJPE {metrics['mpjpe_m']:.3f} m "
         "(default body proportions); HOAP-2 commands from the smoothest path over the arm angle sets "
         "within its joint limits",
         "metrics": metrics,
+        **_part("monocular", "mpjpe_m", "MPJPE of the tracked wave (m)", "monocular/overlay.png"),
     }
 
 
@@ -306,4 +345,49 @@ def run_demo(out: str | Path, *, seed: int = 0, progress: bool | None = None) ->
     )
     rep["parts"] = parts
     (out / "demo.json").write_text(json.dumps(rep, indent=2, default=str) + "\n")
-    return {"report": str(out / "demo.json"), "parts": parts}
+    index = write_index(out, parts)
+    return {"report": str(out / "demo.json"), "index": str(index), "parts": parts}
+
+
+def _goal_cell(system: str, metric: str, value: Any) -> str:
+    """The goal of ``system``'s headline ``metric`` (:data:`lfdkit.html_report.HEADLINES`) and whether the
+    value meets it; "-" where the metric has no goal."""
+    import html
+
+    from lfdkit.html_report import HEADLINES
+
+    for h in HEADLINES.get(system, []):
+        if h.key == metric and h.ok is not None:
+            met = h.ok(value)
+            return f'<td class="{"met" if met else "miss"}">{"met" if met else "not met"} (goal {html.escape(h.goal)})</td>'
+    return "<td>-</td>"
+
+
+def write_index(out: Path, parts: dict[str, Any]) -> Path:
+    """``out/index.html``: first a table of the parts (key figure, thumbnail, wall time), then every run's
+    section (:mod:`lfdkit.html_report`), all referencing the files in place."""
+    import html
+
+    from lfdkit.html_report import load_runs, metric_cell, write_html
+
+    rows, reports = [], []
+    for i, (name, part) in enumerate(parts.items()):
+        key = part.get("key")
+        cell = "<td>-</td><td>-</td><td>-</td>"
+        if key is not None:
+            rel, metric, label = key
+            rep = json.loads((out / rel).read_text())
+            value = rep["metrics"].get(metric)
+            cell = f"<td>{html.escape(label)}</td>" + metric_cell(metric, value, rel) + _goal_cell(rep["system"], metric, value)
+        thumb = part.get("thumbnail")
+        img = f'<img class="thumb" src="{html.escape(thumb)}" alt="{name}">' if thumb and (out / thumb).exists() else "-"
+        rows.append(f'<tr><td>{i + 1}</td><th><a href="#part-{name}">{html.escape(name)}</a></th>{cell}<td>{img}</td>'
+                    f"<td>{part.get('wall_s', '-')}</td><td>{html.escape(str(part.get('summary', '')))}</td></tr>")  # fmt: skip
+        reports += [(name, rel) for rel in part.get("reports", []) if (out / rel).exists()]
+    runs, anchors = [], []
+    for name, rel in reports:
+        runs += load_runs([out / rel])
+        anchors.append(None if f"part-{name}" in anchors else f"part-{name}")
+    table = ('<table class="overview"><tr><th>#</th><th>part</th><th>key figure</th><th>value</th><th>goal</th><th>thumbnail</th>'
+             "<th>wall (s)</th><th>summary</th></tr>" + "".join(rows) + "</table>")  # fmt: skip
+    return write_html(runs, out / "index.html", title="lfdkit demo: did it work?", summary=table, anchors=anchors)

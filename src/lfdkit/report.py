@@ -75,13 +75,27 @@ def environment() -> dict[str, Any]:
     }
 
 
-def write_report(path: str | Path | None, system: str, inputs: dict[str, Any], metrics: dict[str, Any]) -> dict:
-    """Write ``{"system", "version", "inputs", "metrics", "environment"}`` to ``path`` (when given) and return it."""
+def write_report(
+    path: str | Path | None,
+    system: str,
+    inputs: dict[str, Any],
+    metrics: dict[str, Any],
+    outputs: list[str | Path] | None = None,
+) -> dict:
+    """Write ``{"system", "version", "inputs", "metrics", "outputs", "environment"}`` to ``path`` (when given)
+    and return it. ``outputs``: the files the run wrote (trajectories, plots, videos), relative to the
+    report's folder where they are under it, so that ``lfdkit report`` finds them after the folder moves."""
+    base = (Path(path).parent if path is not None else Path.cwd()).resolve()
+    outs = []
+    for f in outputs or []:
+        fp = Path(f).resolve()
+        outs.append(fp.relative_to(base).as_posix() if fp.is_relative_to(base) else str(fp))
     rep = {
         "system": system,
         "version": __version__,
         "inputs": to_jsonable(inputs),
         "metrics": to_jsonable(metrics),
+        "outputs": outs,
         "environment": to_jsonable(environment()),
     }
     if path is not None:

@@ -23,6 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
         hyperspace_cmd,
         interact_cmd,
         motion_cmd,
+        report_cmd,
         robots_cmd,
         video_cmd,
     )
@@ -44,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
         balance_cmd,
         video_cmd,
         data_cmd,
+        report_cmd,
         demo_cmd,
     ):
         mod.register(sub)

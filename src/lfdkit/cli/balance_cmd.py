@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory
+from lfdkit.cli.common import (
+    add_feasibility_arg,
+    add_report_args,
+    add_rerun_arg,
+    add_rosbag_arg,
+    feasible,
+    finish_report,
+    save_trajectory,
+    write_replay,
+)
 from lfdkit.progress import log
 
 
@@ -26,14 +35,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True)
     p.add_argument("--video", help="naive replay | stabilised replay, side by side (.mp4/.gif)")
-    p.add_argument("--report")
+    add_report_args(p)
+    add_rerun_arg(p)
     add_feasibility_arg(p)
     add_rosbag_arg(p)
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from lfdkit.report import write_report
     from lfdkit.robots import JointTrajectory, load_robot
     from lfdkit.systems.balance import stabilize
 
@@ -61,8 +70,11 @@ def _run(args: argparse.Namespace) -> int:
             ["naive replay (physics)", "stabilised (physics)"],
         )
         write_video(frames, args.video, traj.fps)
+    # the stabilised motion as simulated, and the naive replay (it falls) 1 m to its left
+    write_replay(args, robot, traj_out, qpos=res.stable_qpos, robots={"naive/robot": res.naive_qpos},
+                 frames={"naive": ((0.0, 1.0, 0.0), None)})  # fmt: skip
     inputs = {"trajectory": args.trajectory, "robot": robot.name, "bootstrap": args.bootstrap, "trials": args.trials}
-    write_report(args.report, "balance", inputs, {**res.metrics, **feas, "trial_log": res.trials})
+    finish_report(args, "balance", inputs, {**res.metrics, **feas, "trial_log": res.trials}, [args.out, args.video, args.rerun])
     m = res.metrics
     state = "FELL" if m["fell"] else "stable"
     log.info(

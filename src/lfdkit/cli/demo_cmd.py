@@ -18,5 +18,5 @@ def _demo(args: argparse.Namespace) -> int:
     summary = run_demo(args.out, seed=args.seed)
     for part, info in summary["parts"].items():
         print(f"{part:>14}: {info['summary']}")
-    print(f"wrote {summary['report']}")
+    print(f"wrote {summary['report']} and {summary['index']} (open it in a browser)")
     return 0

@@ -4,7 +4,18 @@ from __future__ import annotations
 
 import argparse
 
-from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory, scale_arg, stretch_frames
+from lfdkit.cli.common import (
+    add_feasibility_arg,
+    add_report_args,
+    add_rerun_arg,
+    add_rosbag_arg,
+    feasible,
+    finish_report,
+    save_trajectory,
+    scale_arg,
+    stretch_frames,
+    write_replay,
+)
 from lfdkit.errors import InvalidArgument
 from lfdkit.progress import log
 
@@ -32,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     q.add_argument("--no-chain", action="store_true", help="arm segments read only their own DOFs, not the spine's")
     q.add_argument("--out", required=True, help="model file (.npz)")
-    q.add_argument("--report")
+    add_report_args(q)
     q.set_defaults(func=_fit)
     q = s.add_parser("imitate", help="human motion -> robot commands through a fitted model")
     q.add_argument("--model", required=True)
@@ -46,7 +57,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--plot", help="latent certainty maps (PNG)")
     q.add_argument("--gain", type=float, default=0.8, help="control loop: fraction of the way to the target per frame")
     q.add_argument("--gate", type=float, default=2.0, help="hold a segment below this x its prior certainty")
-    q.add_argument("--report")
+    add_report_args(q)
+    add_rerun_arg(q)
     add_feasibility_arg(q)
     add_rosbag_arg(q)
     q.set_defaults(func=_imitate)
@@ -56,7 +68,6 @@ def _fit(args: argparse.Namespace) -> int:
     import time
 
     from lfdkit.motion.io import load_motion
-    from lfdkit.report import write_report
     from lfdkit.robots import load_robot
     from lfdkit.systems.gpcca import GPCCA, paired_data
 
@@ -82,8 +93,8 @@ def _fit(args: argparse.Namespace) -> int:
         "train_imitation_robot_wsse_mean": float(model.weighted_sse(out.robot, data.robot, "robot").mean()),
         "log_likelihood": [c.model.log_likelihood_ for c in model.components_],
     }
-    write_report(
-        args.report,
+    finish_report(
+        args,
         "gpcca",
         {
             "motion": args.motion,
@@ -94,6 +105,7 @@ def _fit(args: argparse.Namespace) -> int:
             "fps": args.fps,
         },
         metrics,
+        [args.out],
     )
     log.info(
         f"fitted a {args.model} GPCCA model ({len(model.components_)} latent spaces) on {metrics['frames']} "
@@ -104,7 +116,6 @@ def _fit(args: argparse.Namespace) -> int:
 
 def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.motion.io import load_motion
-    from lfdkit.report import write_report
     from lfdkit.robots import load_robot
     from lfdkit.systems.gpcca import GPCCA, ImitationController, evaluate
 
@@ -131,7 +142,10 @@ def _imitate(args: argparse.Namespace) -> int:
         human = stretch_frames(render_skeleton_frames(motion, (320, 240), fps=traj.fps), len(robot_frames))
         frames = captioned_side_by_side([human, robot_frames], [None, f"{robot.name} (GPCCA imitation)"])
         write_video(frames, args.video, traj.fps)
-    write_report(args.report, "gpcca", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics)
+    latent = {f"latent/{c.name}": z for c, z in zip(model.components_, extra["inference"].latent, strict=True)}
+    write_replay(args, robot, traj, human=motion, latent=latent)
+    finish_report(args, "gpcca", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics,
+                  [args.out, args.plot, args.video, args.rerun])
     log.info(
         f"imitated {metrics['frames']} frames: joint RMSE {metrics['joint_rmse_deg']:.2f} deg vs reference "
         f"retargeting, {metrics['gated_frames']} gated frames, p99 {metrics['latency_ms_p99']:.3f} ms/frame; "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from lfdkit.cli.common import add_report_args, finish_report
 from lfdkit.progress import log
 
 
@@ -22,13 +23,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--mapping")
     q.add_argument("--video", help="write an .mp4/.gif of the trial")
     q.add_argument("--size", default="320x240", help="video WIDTHxHEIGHT")
-    q.add_argument("--report")
+    add_report_args(q)
     q.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     from lfdkit.cli.common import size_arg
-    from lfdkit.report import write_report
     from lfdkit.robots import load_robot
     from lfdkit.robots.sim import write_video
     from lfdkit.systems.hrc import run_scenario
@@ -55,11 +55,12 @@ def _run(args: argparse.Namespace) -> int:
 
         path = JointTrajectory(hs.action_joints(res.action, robot), robot.joints, 30.0, robot.name)
         metrics.update(make_feasible(path, robot, "error")[1].metrics())
-    write_report(
-        args.report,
+    finish_report(
+        args,
         "hrc",
         {"model": args.model, "scenario": args.scenario, "seed": args.seed, "robot": robot.name},
         metrics,
+        [args.video if frames is not None else None],
     )
     state = "closed" if res.success else "NOT closed"
     when = f" after {res.time_to_close_s:.2f} s" if res.time_to_close_s is not None else ""

@@ -4,7 +4,18 @@ from __future__ import annotations
 
 import argparse
 
-from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory, scale_arg, stretch_frames
+from lfdkit.cli.common import (
+    add_feasibility_arg,
+    add_report_args,
+    add_rerun_arg,
+    add_rosbag_arg,
+    feasible,
+    finish_report,
+    save_trajectory,
+    scale_arg,
+    stretch_frames,
+    write_replay,
+)
 from lfdkit.progress import log
 
 
@@ -38,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--grid-steps", type=int, default=6, help="INV-Tr values per joint")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--out", required=True)
-    q.add_argument("--report")
+    add_report_args(q)
     q.set_defaults(func=_fit)
     q = s.add_parser("imitate", help="reproduce a (novel) human arm motion on the robot")
     q.add_argument("--model", required=True)
@@ -50,7 +61,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--out", required=True)
     q.add_argument("--video", help="human skeleton | robot, side by side (.mp4/.gif)")
     q.add_argument("--plot", help="both latent spaces with the repertoire and this action (PNG, paper Fig. 5/6)")
-    q.add_argument("--report")
+    add_report_args(q)
+    add_rerun_arg(q)
     add_feasibility_arg(q)
     add_rosbag_arg(q)
     q.set_defaults(func=_imitate)
@@ -59,7 +71,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _fit(args: argparse.Namespace) -> int:
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.synth import ARM_ACTIONS, synth
-    from lfdkit.report import write_report
     from lfdkit.robots import load_robot
     from lfdkit.systems.hyperspace import Hyperspace, paired_actions
 
@@ -92,11 +103,11 @@ def _fit(args: argparse.Namespace) -> int:
         "inv_tr_grid_kept": len(hs.grid_q_) - len(hs.robot_model_.X_),
         "map_residual_latent": hs.map_residual(),
     }
-    write_report(
-        args.report,
+    finish_report(
+        args,
         "hyperspace",
         {"robot": robot.name, "builtin_actions": args.builtin_actions, "demos": args.demos, "side": args.side},
-        metrics,
+        metrics,    [args.out],
     )
     log.info(
         f"fitted a hyperspace on {len(acts)} actions for {robot.name}: RANSAC inliers "
@@ -107,7 +118,6 @@ def _fit(args: argparse.Namespace) -> int:
 
 def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.motion.io import load_motion
-    from lfdkit.report import write_report
     from lfdkit.robots import JointTrajectory, load_robot
     from lfdkit.systems.hyperspace import Hyperspace, paired_actions
 
@@ -140,7 +150,10 @@ def _imitate(args: argparse.Namespace) -> int:
         "ransac_inlier_ratio": hs.map_.inlier_ratio,
         **feas,
     }
-    write_report(args.report, "hyperspace", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics)
+    write_replay(args, robot, traj, human=motion, points={"ee_target": act.ee_target},
+                 latent={"latent/human": out["human_latent"], "latent/robot": out["robot_latent"]})  # fmt: skip
+    finish_report(args, "hyperspace", {"model": args.model, "motion": args.motion, "robot": robot.name}, metrics,
+                  [args.out, args.plot, args.video, args.rerun])
     log.info(
         f"reproduced {traj.n_frames} frames on {robot.name}: ERROR_Traj {err['error_traj_m']:.3f} m, "
         f"ERROR_Latent {err['error_latent']:.3f}; wrote {args.out}"

@@ -5,7 +5,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory, stretch_frames
+from lfdkit.cli.common import (
+    add_feasibility_arg,
+    add_report_args,
+    add_rerun_arg,
+    add_rosbag_arg,
+    feasible,
+    finish_report,
+    save_trajectory,
+    stretch_frames,
+    write_replay,
+)
 from lfdkit.progress import log
 
 PROCEDURAL = ("handover", "handshake", "high_five")
@@ -45,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--fps", type=float, default=30.0)
     q.add_argument("--asf")
     q.add_argument("--out", required=True)
-    q.add_argument("--report")
+    add_report_args(q)
     q.set_defaults(func=_fit)
     q = s.add_parser("run", help="respond to an observed agent online (batch replay) with a robot")
     q.add_argument("--model", required=True)
@@ -63,7 +73,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--out", required=True)
     q.add_argument("--video", help="markers (observed, adapted controlled) | robot, side by side")
     q.add_argument("--plot", help="hand heights: observed, partner, demonstration, adapted, robot (Fig. 8)")
-    q.add_argument("--report")
+    add_report_args(q)
+    add_rerun_arg(q)
     add_feasibility_arg(q)
     add_rosbag_arg(q)
     q.set_defaults(func=_run)
@@ -75,7 +86,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _fit(args: argparse.Namespace) -> int:
     from lfdkit.errors import InvalidArgument
     from lfdkit.motion.io import load_motion
-    from lfdkit.report import write_report
     from lfdkit.systems.interaction import InteractionModel, demo_from_pair
 
     if not args.pair and args.builtin is None:
@@ -113,7 +123,7 @@ def _fit(args: argparse.Namespace) -> int:
         "phase_states": int(len(model.phase_hmm_.means_)),
         "segments": [len(s) for s in model.seg_starts_],
     }
-    write_report(args.report, "interaction", {"pairs": args.pair, "builtin": args.builtin}, metrics)
+    finish_report(args, "interaction", {"pairs": args.pair, "builtin": args.builtin}, metrics, [args.out])
     log.info(
         f"fitted {model.n_interactions} interactions ({', '.join(model.interactions_)}) from {len(demos)} "
         f"demonstrations: G {model.G_.dim}-D, "
@@ -138,9 +148,27 @@ def _triple(v: str | None):
     return x
 
 
+def _replay_3d(args: argparse.Namespace, model, robot, traj, res: dict) -> None:
+    """The pair (observed, adapted controlled, the real partner) in the pair frame 1.5 m to the robot's left,
+    the robot hand mapped into it and the adapted gesture hand it reaches for; the robot and its IK target
+    in the robot's own frame."""
+    from lfdkit.viz.interaction_plots import marker_bones
+
+    rep, bones = res["replay"], marker_bones(model.markers_)
+    people = {"pair/observed": (res["observed"], bones), "pair/controlled": (rep["controlled"], bones)}
+    if res.get("partner") is not None:
+        people["pair/partner"] = (res["partner"], bones)
+    hand = model.markers_.index(f"{args.side[0]}_hand")
+    points = {"pair/gesture_hand": rep["controlled"][:, hand]}
+    if rep["ee_target"] is not None:
+        points["ee_target"] = rep["ee_target"]
+    if rep["ee_pair"] is not None:
+        points["pair/robot_hand"] = rep["ee_pair"]
+    write_replay(args, robot, traj, people=people, points=points, frames={"pair": ((0.0, 1.5, 0.0), None)})
+
+
 def _run(args: argparse.Namespace) -> int:
     from lfdkit.motion.io import load_motion
-    from lfdkit.report import write_report
     from lfdkit.robots import load_robot
     from lfdkit.systems.interaction import InteractionModel, evaluate_run
 
@@ -176,10 +204,12 @@ def _run(args: argparse.Namespace) -> int:
         pair = stretch_frames(render_pair_frames(res["observed"], res["replay"]["controlled"], model.markers_), len(robot_frames))
         frames = captioned_side_by_side([pair, robot_frames], [None, f"{robot.name} response"])
         write_video(frames, args.video, traj.fps)
+    if args.rerun:
+        _replay_3d(args, model, robot, traj, res)
     m = res["metrics"]
     inputs = {"model": args.model, "observed": args.observed, "partner": args.partner, "robot": robot.name,
               "offset": args.offset, "speed": args.speed}  # fmt: skip
-    write_report(args.report, "interaction", inputs, m)
+    finish_report(args, "interaction", inputs, m, [args.out, args.plot, args.video, args.rerun])
     acc = (
         f", selection {m['selection_accuracy']:.2f} (phase HMM {m['phase_hmm_accuracy']:.2f}, paper's HMM "
         f"{m['paper_hmm_accuracy']:.2f}, Euclidean {m['baseline_accuracy']:.2f})"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from lfdkit.cli.common import add_report_args, finish_report
 from lfdkit.progress import log
 
 
@@ -35,7 +36,7 @@ def register(s: argparse._SubParsersAction) -> None:
     q.add_argument("--asf")
     q.add_argument("--out", help="the replies, one JSON line per frame")
     q.add_argument("--rosbag", metavar="DIR", help="the robot commands as a ROS 2 bag (/joint_states)")
-    q.add_argument("--report")
+    add_report_args(q)
     q.set_defaults(func=_stream)
 
 
@@ -90,7 +91,6 @@ def _stream(args: argparse.Namespace) -> int:
 
     from lfdkit.live.client import stream
     from lfdkit.motion.io import load_motion
-    from lfdkit.report import write_report
 
     observed = load_motion(args.recording, asf=args.asf)
     partner = load_motion(args.partner, asf=args.asf) if args.partner else None
@@ -108,7 +108,7 @@ def _stream(args: argparse.Namespace) -> int:
     m = rep.metrics()
     inputs = {"recording": args.recording, "partner": args.partner, "url": args.url, "rate": args.rate,
               "robot": rep.hello["robot"], "session": rep.hello["session"]}  # fmt: skip
-    write_report(args.report, "interaction-stream", inputs, m)
+    finish_report(args, "interaction-stream", inputs, m, [args.out])
     p50, p99 = m["latency_ms_p50"], m["latency_ms_p99"]
     lat = f", round trip p50 {p50:.2f} / p99 {p99:.2f} ms" if p50 is not None else ""
     log.info(f"sent {m['frames_sent']} poses: {m['replies']} replies, {m['dropped']} dropped, {m['errors']} errors{lat}")

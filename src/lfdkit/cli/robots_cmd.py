@@ -7,13 +7,17 @@ from pathlib import Path
 
 from lfdkit.cli.common import (
     add_feasibility_arg,
+    add_report_args,
+    add_rerun_arg,
     add_rosbag_arg,
     feasible,
+    finish_report,
     print_json,
     save_trajectory,
     scale_arg,
     size_arg,
     stretch_frames,
+    write_replay,
 )
 from lfdkit.progress import log
 
@@ -46,7 +50,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--engine", choices=("process", "ray"), default="process")
     p.add_argument("--ray-address", help="Ray cluster address (default: a local Ray instance)")
     p.add_argument("--video", help="MP4 of the retargeted motion (one motion), the human skeleton beside the robot")
-    p.add_argument("--report", help="JSON report")
+    add_report_args(p)
+    add_rerun_arg(p)
     add_feasibility_arg(p)
     add_rosbag_arg(p)
     p.set_defaults(func=_retarget)
@@ -59,7 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--physics", action="store_true", help="simulate with the position servos")
     p.add_argument("--motion", help="human motion to show beside the robot (side-by-side video)")
     p.add_argument("--size", default="320x240", help="WxH (default 320x240)")
-    p.add_argument("--report", help="JSON report")
+    add_report_args(p)
     p.set_defaults(func=_replay)
 
 
@@ -94,7 +99,6 @@ def _show(args: argparse.Namespace) -> int:
 
 def _retarget(args: argparse.Namespace) -> int:
     from lfdkit.errors import InvalidArgument
-    from lfdkit.report import write_report
 
     p = Path(args.motion)
     if p.is_dir() or any(c in args.motion for c in "*?["):
@@ -102,6 +106,8 @@ def _retarget(args: argparse.Namespace) -> int:
 
         if not args.out_dir:
             raise InvalidArgument("a folder or glob of motions needs --out-dir")
+        if args.rerun or args.html:
+            raise InvalidArgument("--rerun and --html are for one motion; a batch writes --report only")
         files = expand_inputs(args.motion)
         res = retarget_batch(
             files,
@@ -128,8 +134,8 @@ def _retarget(args: argparse.Namespace) -> int:
                 )
             else:
                 print(f"{name:<40}{'':>33}  FAILED: {r['error']}")
-        write_report(
-            args.report,
+        finish_report(
+            args,
             "retarget",
             {"motion": args.motion, "robot": args.robot, "mode": args.mode},
             {"clips": len(res), "failed": len(res) - len(ok), "results": res},
@@ -154,8 +160,12 @@ def _retarget(args: argparse.Namespace) -> int:
         human = stretch_frames(render_skeleton_frames(motion, (320, 240), fps=traj.fps), len(robot_frames))
         panels = captioned_side_by_side([human, robot_frames], [None, f"{robot.name} (retargeted)"])
         write_video(panels, args.video, res.trajectory.fps)
-    write_report(
-        args.report,
+    import numpy as np
+
+    targets = [res.targets[k] for k in sorted(res.targets)]  # the IK's targets, each (T, 3) m
+    write_replay(args, robot, traj, human=motion, points={"targets": np.stack(targets, axis=1)} if targets else None)
+    finish_report(
+        args,
         "retarget",
         {
             "motion": args.motion,
@@ -166,6 +176,7 @@ def _retarget(args: argparse.Namespace) -> int:
             "on_infeasible": args.on_infeasible,
         },
         {**res.metrics, **feas},
+        [args.out, args.video, args.rerun],
     )
     m = {**res.metrics, **feas}
     log.info(
@@ -178,7 +189,6 @@ def _retarget(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from lfdkit.report import write_report
     from lfdkit.robots import JointTrajectory, load_robot
     from lfdkit.robots.sim import render_trajectory, replay_physics, write_video
 
@@ -201,6 +211,6 @@ def _replay(args: argparse.Namespace) -> int:
         human = render_skeleton_frames(load_motion(args.motion), (size[0], size[1]), fps=traj.fps)
         frames = captioned_side_by_side([human, frames], [None, robot.name + (" (physics)" if args.physics else "")])
     write_video(frames, args.out, traj.fps)
-    write_report(args.report, "replay", {"trajectory": args.trajectory, "robot": robot.name}, metrics)
+    finish_report(args, "replay", {"trajectory": args.trajectory, "robot": robot.name}, metrics, [args.out])
     log.info(f"wrote {args.out} ({traj.n_frames} frames)" + (f", fell: {metrics['fell']}" if args.physics else ""))
     return 0

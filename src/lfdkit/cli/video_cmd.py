@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lfdkit.cli.common import add_feasibility_arg, add_rosbag_arg, feasible, save_trajectory
+from lfdkit.cli.common import (
+    add_feasibility_arg,
+    add_report_args,
+    add_rerun_arg,
+    add_rosbag_arg,
+    feasible,
+    finish_report,
+    save_trajectory,
+    write_replay,
+)
 from lfdkit.progress import log
 
 
@@ -89,7 +98,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="part and joint maps at 1/K of the video's resolution (1: full: more exact on lossless frames, ~5x slower)")  # fmt: skip
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--overlay", help="the video with the tracked 2-D skeleton drawn on it, the robot beside it (.mp4)")
-    q.add_argument("--report")
+    add_report_args(q)
+    add_rerun_arg(q)
     add_feasibility_arg(q)
     add_rosbag_arg(q)
     q.set_defaults(func=_imitate)
@@ -242,7 +252,6 @@ def _tracker_config(args: argparse.Namespace):
 def _imitate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from lfdkit.report import write_report
     from lfdkit.robots import load_robot
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitModel
@@ -271,6 +280,15 @@ def _imitate(args: argparse.Namespace) -> int:
         from lfdkit.viz.vision_plots import overlay_with_robot
 
         write_video(overlay_with_robot(np.array(frames), res["poses2d"], TRACKED, robot, traj), args.overlay, 30.0)
+    if args.rerun:
+        from lfdkit.viz.vision_plots import joint_bones
+
+        # camera (x right, y up, z towards the camera) -> world (x forward from the camera, z up); the person
+        # stands 1 m to the robot's left, feet on the floor
+        R = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        P = np.asarray(res["poses3d"], float) @ R.T
+        P = P - np.array([*np.nanmean(P[..., :2], axis=(0, 1)), np.nanmin(P[..., 2])]) + np.array([0.0, 1.0, 0.0])
+        write_replay(args, robot, written, people={"tracked": (P, joint_bones(TRACKED))})
     q = traj.positions
     metrics = {
         "frames": len(frames),
@@ -292,7 +310,8 @@ def _imitate(args: argparse.Namespace) -> int:
         metrics["mpjpe_best_candidate_m"] = mpjpe(res["best3d"][:n], cam[:n])
         err2d = np.linalg.norm(res["poses2d"][:n] - truth["joints2d"][:n], axis=2)
         metrics["pck_2d"] = float(np.nanmean(err2d < 0.05 * float(truth["size"][1])))  # within 5 % of the height
-    write_report(args.report, "monocular", {"video": args.video, "suit": args.suit, "robot": robot.name}, metrics)
+    finish_report(args, "monocular", {"video": args.video, "suit": args.suit, "robot": robot.name}, metrics,
+                  [args.out, args.overlay, args.rerun])
     extra = f", MPJPE {metrics['mpjpe_m']:.3f} m" if "mpjpe_m" in metrics else ""
     log.info(f"tracked {len(frames)} frames at {metrics['fps']:.1f} fps{extra}; wrote {args.out}")
     return 0

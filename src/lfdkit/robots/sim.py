@@ -19,7 +19,7 @@ from lfdkit.progress import bar
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
-__all__ = ["replay_physics", "render_trajectory", "write_video", "side_by_side"]
+__all__ = ["replay_physics", "render_trajectory", "trajectory_qpos", "write_video", "side_by_side"]
 
 
 def _ctrl_map(robot: Robot, traj: JointTrajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -102,6 +102,22 @@ def replay_physics(
     return out
 
 
+def trajectory_qpos(robot: Robot, traj: JointTrajectory) -> np.ndarray:
+    """The MuJoCo qpos (T, nq) of a trajectory: its joints (checked against the robot), the others at their
+    neutral values, and its floating-base pose when it has one."""
+    robot.check_trajectory(traj)
+    return np.array(
+        [
+            robot.qpos(
+                _full_q(robot, traj, t),
+                None if traj.base_pos is None else traj.base_pos[t],
+                None if traj.base_quat is None else traj.base_quat[t],
+            )
+            for t in range(traj.n_frames)
+        ]
+    )
+
+
 def render_trajectory(
     robot: Robot,
     traj: JointTrajectory | None = None,
@@ -120,17 +136,7 @@ def render_trajectory(
     if qpos is None:
         if traj is None:
             raise InvalidArgument("render_trajectory needs a trajectory or qpos")
-        robot.check_trajectory(traj)
-        qpos = np.array(
-            [
-                robot.qpos(
-                    _full_q(robot, traj, t),
-                    None if traj.base_pos is None else traj.base_pos[t],
-                    None if traj.base_quat is None else traj.base_quat[t],
-                )
-                for t in range(traj.n_frames)
-            ]
-        )
+        qpos = trajectory_qpos(robot, traj)
     w, h = size
     m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), w)
     m.vis.global_.offheight = max(int(m.vis.global_.offheight), h)

@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 
 from lfdkit.viz._figure import save_figure  # noqa: E402
 
-__all__ = ["plot_posture_space", "plot_meshes", "plot_hand_heights", "render_pair_frames"]
+__all__ = ["plot_posture_space", "plot_meshes", "plot_hand_heights", "marker_bones", "render_pair_frames"]
 
 _BONES = [("torso", "head"), ("torso", "r_shoulder"), ("torso", "l_shoulder"), ("r_shoulder", "r_elbow"),
           ("r_elbow", "r_hand"), ("l_shoulder", "l_elbow"), ("l_elbow", "l_hand")]  # fmt: skip
@@ -89,12 +89,17 @@ def plot_hand_heights(res: dict, out: str | Path) -> Path:
     return save_figure(fig, out)
 
 
+def marker_bones(markers: list[str]) -> list[tuple[int, int]]:
+    """The bones (index pairs) between a recording's markers that are present (torso-head, arms)."""
+    idx = {n: i for i, n in enumerate(markers)}
+    return [(idx[a], idx[b]) for a, b in _BONES if a in idx and b in idx]
+
+
 def render_pair_frames(observed: np.ndarray, controlled: np.ndarray, markers: list[str], size=(320, 240)) -> np.ndarray:
     """RGB frames (T, H, W, 3) of both agents in the pair frame seen from the side (x: towards the partner),
     observed blue, adapted controlled red, captioned (:mod:`lfdkit.viz.frames`)."""
     from lfdkit.viz.frames import Person, skeleton_frames
 
-    idx = {n: i for i, n in enumerate(markers)}
-    bones = [(idx[a], idx[b]) for a, b in _BONES if a in idx and b in idx]
+    bones = marker_bones(markers)
     people = [Person(observed, bones, (31, 119, 180)), Person(controlled, bones, (214, 39, 40))]
     return skeleton_frames(people, size, azimuth=90.0, follow=False, text="observed (blue) | adapted partner (red)")

@@ -13,11 +13,17 @@ import numpy as np  # noqa: E402
 
 from lfdkit.viz._figure import save_figure  # noqa: E402
 
-__all__ = ["plot_detection", "plot_candidates3d", "overlay_frames", "overlay_with_robot"]
+__all__ = ["plot_detection", "plot_candidates3d", "overlay_frames", "overlay_with_robot", "joint_bones"]
 
 _EDGES = [("head", "neck"), ("neck", "l_shoulder"), ("neck", "r_shoulder"), ("l_shoulder", "l_elbow"),
           ("l_elbow", "l_wrist"), ("r_shoulder", "r_elbow"), ("r_elbow", "r_wrist"), ("neck", "l_hip"),
           ("neck", "r_hip"), ("l_hip", "l_knee"), ("l_knee", "l_ankle"), ("r_hip", "r_knee"), ("r_knee", "r_ankle")]  # fmt: skip
+
+
+def joint_bones(names: list[str]) -> list[tuple[int, int]]:
+    """The bones (index pairs) between the tracked joints ``names`` that are present."""
+    idx = {n: i for i, n in enumerate(names)}
+    return [(idx[a], idx[b]) for a, b in _EDGES if a in idx and b in idx]
 
 
 def plot_detection(frame: np.ndarray, parts: np.ndarray, joints: dict, names: list[str], samples: np.ndarray,
