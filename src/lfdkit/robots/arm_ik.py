@@ -55,6 +55,8 @@ class ArmPositionIK:
         velocity_limits: bool = True,
         iterations: int = 2,
         tol: float = 5e-4,
+        escape_error: float | None = 0.05,
+        escape_iterations: int = 10,
     ) -> None:
         if iterations < 1:
             raise InvalidArgument(f"iterations must be >= 1, got {iterations}")
@@ -73,6 +75,8 @@ class ArmPositionIK:
         self.position_cost, self.posture_cost = float(position_cost), float(posture_cost)
         self.lm_damping, self.damping, self.gain = float(lm_damping), float(damping), float(gain)
         self.iterations, self.tol = int(iterations), float(tol)
+        self.escape_error, self.escape_iterations = escape_error, int(escape_iterations)
+        self.escapes = 0  # how often a corner was left by the restart from the neutral pose
         self._data = mujoco.MjData(robot.model)
         self._jac = np.zeros((3, robot.model.nv))
         self._A = np.zeros((0, len(idx)))  # bounds only: daqp takes the first len(bounds) rows as simple bounds
@@ -90,16 +94,35 @@ class ArmPositionIK:
         return d.site_xpos[self._fid] if self.kind == "site" else d.xpos[self._fid]
 
     def solve(self, target: np.ndarray, dt: float = 1 / 30) -> np.ndarray:
-        """Move towards ``target`` (3,) m from the last solution over one frame of ``dt`` s; the full qpos."""
+        """Move towards ``target`` (3,) m from the last solution over one frame of ``dt`` s; the full qpos.
+
+        A descent can end in a corner of the joint box (several joints at their limits, the target still far)
+        from which no step within the limits gets closer. When the error stays above ``escape_error`` (m)
+        with two or more joints at a limit, the target is also solved from the neutral pose
+        (``escape_iterations`` iterations, no per-frame velocity bound) and the better solution is kept:
+        the solution jumps, the command does not (the responder's rate limiter moves the robot there)."""
         target = np.asarray(target, float)
+        q, err = self._descend(self.qpos.copy(), target, dt / self.iterations, self.iterations)
+        if self.escape_error is not None and err > self.escape_error:
+            qa = q[self._qadr]
+            at_limit = np.sum((qa - self.lower < 1e-3) | (self.upper - qa < 1e-3))
+            if at_limit >= 2:
+                q2, err2 = self._descend(self.robot.qpos(self.robot.neutral), target, None, self.escape_iterations)
+                if err2 < err - 0.01:
+                    q, self.escapes = q2, self.escapes + 1
+        self.qpos = q
+        return q.copy()
+
+    def _descend(self, q: np.ndarray, target: np.ndarray, step: float | None, iterations: int) -> tuple[np.ndarray, float]:
+        """``iterations`` QP steps from qpos ``q`` (each bounded by the velocity limits over ``step`` s; None:
+        by the joint limits only) -> (qpos, error m)."""
         m, d = self.robot.model, self._data
-        q = self.qpos.copy()
         qa = q[self._qadr]
         c, w = self.position_cost, self.posture_cost
-        step = dt / self.iterations
         n = len(qa)
+        vstep = self.vmax * step if step is not None else np.full(n, np.inf)
         p = self._position(q)
-        for _ in range(self.iterations):
+        for _ in range(iterations):
             mujoco.mj_comPos(m, d)  # the Jacobian needs the kinematics of q and the com-based motion dofs
             if self.kind == "site":
                 mujoco.mj_jacSite(m, d, self._jac, None, self._fid)
@@ -110,7 +133,6 @@ class ArmPositionIK:
             H = J.T @ J
             H.flat[:: n + 1] += w * w + self.damping + self.lm_damping * float(e @ e)
             f = -(J.T @ e + w * w * (self.neutral - qa))
-            vstep = self.vmax * step
             hi = np.minimum(self.gain * (self.upper - qa), vstep)
             lo = np.maximum(self.gain * (self.lower - qa), -vstep)
             dq, _, flag, _ = daqp.solve(H, f, self._A, np.minimum(hi, _INF), np.maximum(lo, -_INF), self._sense)
@@ -121,8 +143,7 @@ class ArmPositionIK:
             p = self._position(q)
             if self.tol and float(np.linalg.norm(p - target)) < self.tol:
                 break
-        self.qpos = q
-        return q.copy()
+        return q, float(np.linalg.norm(p - target))
 
     def error(self, target: np.ndarray) -> float:
         """Distance (m) of the frame at the last solution from ``target`` (3,)."""
