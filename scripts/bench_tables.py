@@ -331,6 +331,13 @@ def live_load() -> str:
          "-", "-"],
         ["one client alone (round trip)", f"p50 {_f(d['solo']['latency_ms_p50'])} / p99 {_f(d['solo']['latency_ms_p99'])} ms",
          "-", "-"],
+    ]  # fmt: skip
+    if ik := d.get("arm_ik_ms"):
+        rows.append([f"the step's arm IK, per frame ({ik['frames']} frames of the held-out recordings)",
+                     f"own QP {_f(ik['own_qp']['ms_per_frame'], 3)} ms, mink {_f(ik['mink']['ms_per_frame'], 3)} ms "
+                     f"({_f(ik['speedup'], 1)}x); mean error {_f(ik['own_qp']['mean_error_m'], 3)} vs "
+                     f"{_f(ik['mink']['mean_error_m'], 3)} m", "-", "-"])
+    rows += [
         ["good sessions lost (garbage client: every error code right; flaky client)",
          f"{d.get('lost_sessions_all_runs', m['lost_sessions'])} of {d['clients']} x {d.get('repeats', 1)}; "
          f"{m['oversized_closes']} oversized closes, {m['reconnects']} reconnects, "
