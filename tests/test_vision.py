@@ -12,6 +12,7 @@ from lfdkit.motion.ops import resample
 from lfdkit.motion.synth import synth
 from lfdkit.vision import PARTS, Detector, SuitModel, SuitRenderer, calibrate, joint_positions
 from lfdkit.vision.render import TRACKED
+from tests.conftest import CMU
 
 
 @pytest.fixture(scope="module")
@@ -240,29 +241,22 @@ def test_cli_render_calibrate_imitate(tmp_path):
     v, tr, cal = tmp_path / "v.mp4", tmp_path / "truth.npz", tmp_path / "calib"
     assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(v), "--truth", str(tr),
                  "--size", "160x120", "--calib-out", str(cal)]) == 0  # fmt: skip
-    assert main(["video", "calibrate", "--frame", str(cal / "frame.png"), "--labels", str(cal / "labels.png"),
-                 "--joints", str(cal / "joints.json"), "--out", str(tmp_path / "suit.json")]) == 0  # fmt: skip
+    assert main(["video", "calibrate", "--from", str(cal), "--out", str(tmp_path / "suit.json")]) == 0
     assert len(json.loads((tmp_path / "suit.json").read_text())["joint_offsets"]) == len(TRACKED)
-    # several calibration frames; a joints file for another number of frames is refused
+    # several calibration frames named one by one; a joints file for another number of frames is refused
     cal3 = tmp_path / "calib3"
     assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(tmp_path / "v3.mp4"),
                  "--truth", str(tmp_path / "t3.npz"), "--size", "160x120", "--calib-out", str(cal3),
                  "--calib-frames", "3"]) == 0  # fmt: skip
-    three = [
-        x
-        for k in range(3)
-        for x in ("--frame", str(cal3 / f"frame_{k:02d}.png"), "--labels", str(cal3 / f"labels_{k:02d}.png"))
-    ]
-    assert (
-        main(["video", "calibrate", *three, "--joints", str(cal3 / "joints.json"), "--out", str(tmp_path / "s3.json")])
-        == 0
-    )
-    assert (
-        main(
-            ["video", "calibrate", *three[:4], "--joints", str(cal3 / "joints.json"), "--out", str(tmp_path / "x.json")]
-        )
-        == 2
-    )
+    listed = json.loads((cal3 / "calib.json").read_text())["frames"]
+    assert len(listed) >= 3 and len({e["clip_frame"] for e in listed}) == len(listed)
+    frames = [x for e in listed for x in ("--frame", str(cal3 / e["image"]), "--labels", str(cal3 / e["labels"]))]
+    joints = ["--joints", str(cal3 / "joints.json")]
+    assert main(["video", "calibrate", *frames, *joints, "--out", str(tmp_path / "s3.json")]) == 0
+    assert main(["video", "calibrate", *frames[:4], *joints, "--out", str(tmp_path / "x.json")]) == 2
+    assert main(["video", "calibrate", "--from", str(cal3), *frames[:4], "--out", str(tmp_path / "x.json")]) == 2
+    assert main(["video", "calibrate", "--from", str(tmp_path / "nowhere"), "--out", str(tmp_path / "x.json")]) == 2
+    assert main(["video", "calibrate", "--out", str(tmp_path / "x.json")]) == 2
     args = ["video", "imitate", str(v), "--suit", str(tmp_path / "suit.json"), "--robot", "nao", "--truth", str(tr),
             "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "r.json")]  # fmt: skip
     assert main(args + ["--overlay", str(tmp_path / "o.mp4"), "--rerun", str(tmp_path / "v.rrd")]) == 0
@@ -558,3 +552,107 @@ def test_level_ankles_put_a_standing_leg_behind_the_hip():
     for n in ("l_knee", "l_ankle", "r_knee", "r_ankle"):
         assert np.linalg.norm(level[j[n]] - P[j[n]]) < 0.03, n
     assert np.linalg.norm(prior[j["r_ankle"]] - P[j["r_ankle"]]) > 0.15
+
+
+def test_calibration_frames_cover_every_part():
+    """A part hidden in the best-looking frames (an ankle behind the other leg) is taken from another frame;
+    more frames are spread over the clip; a part never seen is named."""
+    from lfdkit.errors import DataError
+    from lfdkit.vision.calibrate import choose_calibration_frames, part_pixels
+
+    counts = np.full((10, 4), 200)
+    counts[:, 3] = 0
+    counts[7, 3] = 40  # part 3 only in frame 7
+    assert choose_calibration_frames(counts) == [7]
+    counts[7, 3], counts[2, 3], counts[6, 3] = 10, 25, 25  # no frame shows it well: two frames together do
+    pick = choose_calibration_frames(counts)
+    assert counts[pick, 3].sum() >= 30 and len(pick) == 2
+    spread = choose_calibration_frames(np.full((10, 4), 200), 3)
+    assert len(spread) == 3 and spread[-1] - spread[0] >= 8
+    counts[:, 2] = 0
+    with pytest.raises(DataError, match="l_arm.*never visible"):
+        choose_calibration_frames(counts, names=["head", "l_arm", "r_arm"])
+    lab = np.zeros((2, 4, 4), int)
+    lab[0, :2], lab[1, 0, 0] = 1, 2
+    assert part_pixels(lab, 2).tolist() == [[8, 8, 0], [15, 0, 1]]
+
+
+def test_calibration_names_the_frames_a_part_is_missing_from():
+    from lfdkit.errors import DataError
+
+    frames = np.zeros((2, 4, 4, 3), np.uint8)
+    lab = np.zeros((2, 4, 4), int)
+    lab[:, :2] = 1
+    lab[1, 3, 3] = 2
+    with pytest.raises(DataError, match=r"part 'b' has 1 labelled pixels .*frame 0: 0, frame 1: 1.*add a frame"):
+        calibrate(frames, lab, names=["a", "b"])
+
+
+@pytest.mark.skipif(not (CMU / "asfamc/49/49_01.amc").exists(), reason="the shared CMU data (../shared) is absent")
+def test_render_calibrate_on_a_clip_whose_first_frame_hides_an_ankle(tmp_path):
+    """49_01's first frame shows no pixel of the left ankle: the README's render -> calibrate path still works."""
+    pytest.importorskip("imageio_ffmpeg")
+    from lfdkit.cli import main
+
+    clip, cal = CMU / "asfamc/49/49_01.amc", tmp_path / "calib"
+    assert main(["video", "render", "--motion", str(clip), "--asf", str(CMU / "asfamc/49/49.asf"), "--out",
+                 str(tmp_path / "v.mp4"), "--truth", str(tmp_path / "t.npz"), "--calib-out", str(cal), "-q"]) == 0  # fmt: skip
+    listed = json.loads((cal / "calib.json").read_text())["frames"]
+    assert listed[0]["clip_frame"] != 0 or len(listed) > 1
+    assert main(["video", "calibrate", "--from", str(cal), "--out", str(tmp_path / "suit.json")]) == 0
+
+
+def test_body_ratios_from_clicked_joints():
+    """Over a few frames of a real wave (141_16 when present, else a procedural one), the largest image
+    length of each bone in image torso lengths comes within a few per cent of the true ratio; the clicked
+    joints of `calibrate` store them in the suit; bones never clicked keep the default."""
+    from lfdkit.systems.monocular import truth_in_camera
+    from lfdkit.vision.lift import BONES, BodyProportions, torso_from_stature
+
+    m = resample(synth("wave", 5), 30.0)
+    r = SuitRenderer(m, size=(320, 240), seed=0)
+    t = r.truth()
+    true = BodyProportions.from_points(truth_in_camera(t), TRACKED + ["pelvis"])
+    idx = [0, len(t["joints2d"]) // 2, len(t["joints2d"]) - 1]
+    est = BodyProportions.from_image_joints(t["joints2d"][idx], TRACKED, torso_m=0.6)
+    assert est.torso_m == 0.6
+    for a, b in BONES:
+        k = f"{a}-{b}"
+        assert abs(est.ratios[k] - true.ratios[k]) < 0.1 * true.ratios[k] + 0.02, (k, est.ratios[k], true.ratios[k])
+    J = t["joints2d"][idx].copy()
+    J[:, TRACKED.index("head")] = np.nan
+    assert BodyProportions.from_image_joints(J, TRACKED).ratios["neck-head"] == BodyProportions().ratios["neck-head"]
+    with pytest.raises(Exception, match="need neck"):
+        BodyProportions.from_image_joints(J[:, 2:], TRACKED[2:])
+    assert abs(torso_from_stature(1.8) - 0.576) < 1e-9
+    with pytest.raises(Exception, match="0.5-2.6 m"):
+        torso_from_stature(18.0)
+    f, lab = r.render(idx, labels=True)
+    suit = calibrate(f, lab, joints2d=t["joints2d"][idx])
+    assert suit.body_ratios == pytest.approx(BodyProportions.from_image_joints(t["joints2d"][idx], TRACKED).ratios)
+
+
+def test_imitate_with_the_performers_height(tmp_path):
+    """``--height``: the body from the suit's clicked joints and the stature (not the truth); reported."""
+    pytest.importorskip("imageio_ffmpeg")
+    from lfdkit.cli import main
+    from lfdkit.motion.io import save_motion
+    from lfdkit.motion.ops import trim
+
+    m = trim(resample(synth("wave", 1), 30.0), 0, 30)
+    save_motion(m, tmp_path / "m.npz")
+    v, tr, cal = tmp_path / "v.mp4", tmp_path / "t.npz", tmp_path / "cal"
+    assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(v), "--truth", str(tr),
+                 "--calib-out", str(cal), "-q"]) == 0  # fmt: skip
+    assert main(["video", "calibrate", "--from", str(cal), "--out", str(tmp_path / "s.json"), "-q"]) == 0
+    args = ["video", "imitate", str(v), "--suit", str(tmp_path / "s.json"), "--robot", "hoap2", "--truth", str(tr),
+            "--out", str(tmp_path / "q.npz"), "--report", str(tmp_path / "r.json"), "-q"]  # fmt: skip
+    mp = {}
+    for h in (None, m.source["synth"]["height_m"], 1.2):
+        assert main(args + ([] if h is None else ["--height", str(h)])) == 0
+        rep = json.loads((tmp_path / "r.json").read_text())
+        mp[h] = rep["metrics"]["mpjpe_m"]
+        assert rep["inputs"]["body"] == ("ground truth" if h is None else "height + clicked joints")
+    true_h = m.source["synth"]["height_m"]
+    assert mp[true_h] < mp[1.2] and mp[true_h] < 0.12  # the right scale beats a wrong one
+    assert main(args + ["--height", "0.1"]) == 2

@@ -251,8 +251,10 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
 
 
 def _monocular(out: Path, seed: int) -> dict[str, Any]:
-    """Paper 002, II: film a procedural wave in the colour suit, calibrate on its first frame (labels and
-    clicked joints), track it and retarget the tracked poses to HOAP-2."""
+    """Paper 002, II: film a procedural wave in the colour suit, calibrate on labelled frames that show every
+    part (labels and clicked joints) and the performer's height, track it and turn it into HOAP-2 commands."""
+    import numpy as np
+
     from lfdkit.errors import LfdError
     from lfdkit.motion.ops import resample, trim
     from lfdkit.motion.synth import synth
@@ -261,6 +263,8 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.robots.sim import write_video
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitRenderer, calibrate
+    from lfdkit.vision.calibrate import choose_calibration_frames, part_pixels
+    from lfdkit.vision.lift import BodyProportions, torso_from_stature
     from lfdkit.vision.render import TRACKED
     from lfdkit.viz.vision_plots import overlay_with_robot
 
@@ -270,14 +274,19 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     r = SuitRenderer(m, size=(320, 240), seed=seed)
     try:
         frames, _ = r.render()
-        f0, lab = r.render([0], labels=True)
+        cand = np.unique(np.linspace(0, len(frames) - 1, 40).round().astype(int))
+        _, lab = r.render(cand.tolist(), labels=True)
     except LfdError as e:  # no offscreen rendering on this machine
         return {"summary": f"skipped: {e}"}
     truth = r.truth()
-    # the labelling step: part labels and the clicked joints of the first frame (colours + joint offsets)
+    # the labelling step (the paper's protocol): part labels and clicked joints of frames that show every part
+    # -> colours, joint offsets and the performer's bone ratios; the performer's height gives the scale
+    pick = choose_calibration_frames(part_pixels(lab, len(r.spec.labels)))
     robot = load_robot("hoap2")
-    suit = calibrate(f0[0], lab[0], joints2d=truth["joints2d"][0])
-    res = track(frames, suit, fovy=r.camera.fovy, robot=robot, seed=seed)
+    suit = calibrate(frames[cand[pick]], lab[pick], joints2d=truth["joints2d"][cand[pick]])
+    height = float(m.source["synth"]["height_m"])
+    body = BodyProportions(torso_from_stature(height), suit.body_ratios)
+    res = track(frames, suit, fovy=r.camera.fovy, robot=robot, body=body, seed=seed)
     cam = truth_in_camera(truth)
     traj = robot_trajectory(res, robot, 30.0)
     written, feas = make_feasible(traj, robot)
@@ -292,11 +301,14 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
         "commands_per_frame": res["commands_per_frame"],
         **feas.metrics(),
     }
-    write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2"}, metrics,
+    metrics["calibration_frames"] = [int(x) for x in cand[pick]]
+    write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2", "height_m": height,
+                                                  "body": "height + clicked joints"}, metrics,
                  [d / "overlay.mp4", d / "hoap2.npz"])  # fmt: skip
     return {
         "summary": f"suit video of a wave tracked at {metrics['fps']:.0f} fps, MPJPE {metrics['mpjpe_m']:.3f} m "
-        "(default body proportions); HOAP-2 commands from the smoothest path over the arm angle sets "
+        f"(suit and body calibrated on {len(pick)} labelled frames and the performer's height); HOAP-2 commands from "
+        "the smoothest path over the arm angle sets "
         "within its joint limits",
         "metrics": metrics,
         **_part("monocular", "mpjpe_m", "MPJPE of the tracked wave (m)", "monocular/overlay.png"),

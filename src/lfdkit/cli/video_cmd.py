@@ -17,6 +17,9 @@ from lfdkit.cli.common import (
 )
 from lfdkit.progress import log
 
+#: frames of the clip looked at for calibration frames (label images are rendered for each)
+CALIB_CANDIDATES = 40
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("video", help="paper 002: colour-suit video -> robot motion")
@@ -28,29 +31,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--out", required=True, help="video (.mp4)")
     q.add_argument("--truth", required=True, help="ground truth .npz (3-D joints, 2-D projections, camera)")
     q.add_argument("--size", default="320x240")
-    q.add_argument("--distance", type=float, default=4.0, help="camera distance (m)")
+    q.add_argument("--distance", default="auto", help="camera distance (m), or auto: the nearest of 4, 5, 6, 7 m that "
+                   "keeps every joint in the frame (default)")  # fmt: skip
     q.add_argument("--azimuth", type=float, default=0.0, help="camera azimuth around the subject (deg, 0 = front)")
     q.add_argument("--noise", type=float, default=0.01)
     q.add_argument("--blur", type=float, default=0.0)
     q.add_argument("--seed", type=int, default=0)
-    q.add_argument(
-        "--calib-out", help="also write frame.png, labels.png and joints.json (the input of `video calibrate`)"
-    )
-    q.add_argument(
-        "--calib-frames",
-        type=int,
-        default=1,
-        help="frames spread over the clip for --calib-out (N > 1: frame_00.png, labels_00.png, ...)",
-    )
+    q.add_argument("--calib-out", metavar="DIR", help="also write calibration frames that together show every part of "
+                   "the suit, their label images, joints.json and calib.json (the input of `video calibrate --from DIR`)")  # fmt: skip
+    q.add_argument("--calib-frames", type=int, default=1, metavar="N",
+                   help="at least N calibration frames (more when fewer do not show every part well; "
+                   "one frame: frame.png, labels.png; more: frame_00.png, labels_00.png, ...)")  # fmt: skip
     q.set_defaults(func=_render)
     q = s.add_parser("calibrate", help="fit the suit's colours (and joint offsets) from labelled frames")
-    q.add_argument("--frame", required=True, action="append", help="image (.png); repeat for several frames")
-    q.add_argument(
-        "--labels",
-        required=True,
-        action="append",
-        help="label image (.png, value k = part k, 0 = background), one per --frame",
-    )
+    q.add_argument("--from", dest="calib_dir", metavar="DIR", help="the frames, label images and joints listed in "
+                   "DIR/calib.json (as `video render --calib-out DIR` writes them)")  # fmt: skip
+    q.add_argument("--frame", action="append", default=[], help="image (.png); repeat for several frames")
+    q.add_argument("--labels", action="append", default=[],
+                   help="label image (.png, value k = part k, 0 = background), one per --frame")  # fmt: skip
     q.add_argument("--joints", help="joints.json: the joints clicked in those frames (calibrates the joint offsets)")
     q.add_argument("--out", required=True, help="suit.json")
     q.set_defaults(func=_calibrate)
@@ -62,6 +60,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--out", required=True)
     q.add_argument("--truth", help="ground truth .npz from `video render` (for mpjpe_m, pck_2d; sets the camera)")
     q.add_argument("--fovy", type=float, default=45.0, help="camera vertical field of view (deg) without --truth")
+    q.add_argument("--height", type=float, metavar="M", help="the performer's height (m): the body's scale, which one "
+                   "camera cannot measure; its proportions come from the suit's clicked joints (`video calibrate "
+                   "--joints`). Without it: measured from --truth, else average proportions")  # fmt: skip
     q.add_argument(
         "--candidates",
         type=int,
@@ -116,8 +117,13 @@ def _render(args: argparse.Namespace) -> int:
 
     m = load_motion(args.motion, asf=args.asf)
     m = at_rate(m, 30.0, rel_tol=1e-6)
-    r = SuitRenderer(m, camera=Camera(distance=args.distance, azimuth=args.azimuth), size=size_arg(args.size),
-                     noise=args.noise, blur=args.blur, seed=args.seed)  # fmt: skip
+    size = size_arg(args.size)
+    for dist in _distances(args.distance):
+        r = SuitRenderer(m, camera=Camera(distance=dist, azimuth=args.azimuth), size=size, noise=args.noise,
+                         blur=args.blur, seed=args.seed)  # fmt: skip
+        j2 = r.truth()["joints2d"]
+        if ((j2 >= 4) & (j2 < np.array(size) - 4)).all():
+            break
     frames, _ = r.render()
     write_video(frames, args.out, m.fps)
     np.savez_compressed(args.truth, **r.truth())
@@ -127,24 +133,50 @@ def _render(args: argparse.Namespace) -> int:
         import imageio.v2 as imageio
 
         from lfdkit.errors import InvalidArgument
+        from lfdkit.vision.calibrate import choose_calibration_frames, part_pixels
         from lfdkit.vision.render import TRACKED
 
         n = args.calib_frames
         if not 1 <= n <= m.n_frames:
             raise InvalidArgument(f"--calib-frames must be within 1..{m.n_frames}, got {n}")
-        idx = [int(i) for i in np.linspace(0, m.n_frames - 1, n).round()] if n > 1 else [0]
-        f0, lab = r.render(idx, labels=True)
+        # candidates over the whole clip: a part hidden in one frame (an ankle behind the other leg) is seen in another
+        cand = np.unique(np.linspace(0, m.n_frames - 1, max(n, min(m.n_frames, CALIB_CANDIDATES))).round().astype(int))
+        f0, lab = r.render(cand.tolist(), labels=True)
+        names = r.spec.labels
+        pick = choose_calibration_frames(part_pixels(lab, len(names)), n, names=names)
+        idx = [int(cand[k]) for k in pick]
         d = Path(args.calib_out)
         d.mkdir(parents=True, exist_ok=True)
-        for k in range(n):
-            tag = "" if n == 1 else f"_{k:02d}"
+        entries = []
+        for j, k in enumerate(pick):
+            tag = "" if len(pick) == 1 else f"_{j:02d}"
             imageio.imwrite(d / f"frame{tag}.png", f0[k])
             imageio.imwrite(d / f"labels{tag}.png", lab[k].astype(np.uint8))
+            entries.append({"image": f"frame{tag}.png", "labels": f"labels{tag}.png", "clip_frame": int(cand[k])})
         j2 = r.truth()["joints2d"][idx]
         (d / "joints.json").write_text(json.dumps({"format": "lfdkit-joints2d", "joints": TRACKED,
                                                    "frames": np.round(j2, 2).tolist()}) + "\n")  # fmt: skip
-    log.info(f"rendered {len(frames)} frames at {args.size}; wrote {args.out} and {args.truth}")
+        (d / "calib.json").write_text(json.dumps({"format": "lfdkit-calibration-frames", "frames": entries,
+                                                  "joints": "joints.json", "parts": names, "camera_distance_m": dist}, indent=1) + "\n")  # fmt: skip
+        if len(pick) > n:
+            log.info(f"calibration: {len(pick)} frames ({', '.join(map(str, idx))}) so that every part is seen well")
+    log.info(f"rendered {len(frames)} frames at {args.size} from {dist:g} m; wrote {args.out} and {args.truth}")
     return 0
+
+
+def _distances(arg: str) -> list[float]:
+    """``--distance``: one distance (m), or the candidates of ``auto`` (the nearest that frames the body wins)."""
+    from lfdkit.errors import InvalidArgument
+
+    if arg == "auto":
+        return [4.0, 5.0, 6.0, 7.0]
+    try:
+        d = float(arg)
+    except ValueError:
+        raise InvalidArgument(f"--distance must be metres or auto, got {arg!r}") from None
+    if not d > 0:
+        raise InvalidArgument(f"--distance must be > 0 m, got {d}")
+    return [d]
 
 
 def _read_image(path: str):
@@ -181,12 +213,40 @@ def _read_joints(path: str, n_frames: int):
     return names, J
 
 
+def _calib_manifest(d: Path) -> tuple[list[str], list[str], str | None]:
+    """(frames, label images, joints file or None) listed in ``d/calib.json``, as paths."""
+    import json
+
+    from lfdkit.errors import FormatError, InvalidArgument
+
+    f = d / "calib.json"
+    if not f.is_file():
+        raise InvalidArgument(f"{f}: no such file (write it with `lfdkit video render ... --calib-out {d}`)")
+    try:
+        m = json.loads(f.read_text())
+        frames = [(str(d / e["image"]), str(d / e["labels"])) for e in m["frames"]]
+    except (ValueError, KeyError, TypeError) as e:
+        raise FormatError(f"{f}: not a calibration manifest ({{'frames': [{{'image', 'labels'}}, ...]}}; {e})") from None
+    if not frames:
+        raise FormatError(f"{f}: lists no frames")
+    joints = str(d / m["joints"]) if m.get("joints") else None
+    return [a for a, _ in frames], [b for _, b in frames], joints
+
+
 def _calibrate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from lfdkit.errors import InvalidArgument
     from lfdkit.vision import calibrate
 
+    if args.calib_dir:
+        if args.frame or args.labels:
+            raise InvalidArgument("give either --from DIR or --frame/--labels, not both")
+        args.frame, args.labels, joints = _calib_manifest(Path(args.calib_dir))
+        args.joints = args.joints or joints
+    if not args.frame:
+        raise InvalidArgument("no calibration frames: give --from DIR (from `video render --calib-out DIR`) or "
+                              "--frame IMAGE --labels LABELS (repeat for several frames)")  # fmt: skip
     if len(args.frame) != len(args.labels):
         raise InvalidArgument(
             f"{len(args.frame)} --frame for {len(args.labels)} --labels: give one label image per frame"
@@ -255,18 +315,23 @@ def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.robots import load_robot
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitModel
-    from lfdkit.vision.lift import BodyProportions, Floor
+    from lfdkit.vision.lift import BodyProportions, Floor, torso_from_stature
     from lfdkit.vision.render import TRACKED
 
     suit = SuitModel.load(args.suit)
     robot = load_robot(args.robot, args.mapping)
     frames = _frames(args.video)
     truth = dict(np.load(args.truth)) if args.truth else None
-    body, fovy, cam = None, args.fovy, None
+    body, fovy, cam, body_from = None, args.fovy, None, "average proportions"
     if truth is not None:
         fovy = float(truth["fovy"])
         cam = truth_in_camera(truth)
-        body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])  # the subject, measured once
+    if args.height is not None:  # the paper's protocol: what the labelled frames and the performer tell
+        body = BodyProportions(torso_from_stature(args.height), suit.body_ratios or BodyProportions().ratios)
+        body_from = "height + clicked joints" if suit.body_ratios else "height + average proportions"
+    elif cam is not None:
+        body = BodyProportions.from_points(cam, TRACKED + ["pelvis"])  # the subject, measured from the truth
+        body_from = "ground truth"
     floor = None
     if args.camera_height is not None:
         floor = Floor.from_camera(args.camera_height, args.camera_pitch, ankle_height_m=args.ankle_height)
@@ -310,7 +375,8 @@ def _imitate(args: argparse.Namespace) -> int:
         metrics["mpjpe_best_candidate_m"] = mpjpe(res["best3d"][:n], cam[:n])
         err2d = np.linalg.norm(res["poses2d"][:n] - truth["joints2d"][:n], axis=2)
         metrics["pck_2d"] = float(np.nanmean(err2d < 0.05 * float(truth["size"][1])))  # within 5 % of the height
-    finish_report(args, "monocular", {"video": args.video, "suit": args.suit, "robot": robot.name}, metrics,
+    finish_report(args, "monocular", {"video": args.video, "suit": args.suit, "robot": robot.name, "body": body_from,
+                                      "height_m": args.height}, metrics,
                   [args.out, args.overlay, args.rerun])
     extra = f", MPJPE {metrics['mpjpe_m']:.3f} m" if "mpjpe_m" in metrics else ""
     log.info(f"tracked {len(frames)} frames at {metrics['fps']:.1f} fps{extra}; wrote {args.out}")

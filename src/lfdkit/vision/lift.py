@@ -30,6 +30,8 @@ __all__ = [
     "BodyProportions",
     "Floor",
     "BONES",
+    "TORSO_PER_STATURE",
+    "torso_from_stature",
     "sample_candidates",
     "camera_rays",
     "lift",
@@ -82,12 +84,55 @@ class BodyProportions:
         return self.ratios[f"{a}-{b}"] * self.torso_m
 
     @classmethod
+    def from_image_joints(cls, J: np.ndarray, names: list[str], torso_m: float = 0.5) -> BodyProportions:
+        """Ratios from clicked 2-D joints (N, J, 2) px named ``names`` (hips, neck and the bones' joints; the
+        pelvis is the hips' midpoint; NaN = not clicked): per bone the largest image length over the frames,
+        in that frame's image torso lengths. A bone is never longer in the image than in the body, so over a
+        few frames of different poses the largest is close to its true ratio (the torso stands near the
+        image plane in calibration frames). Bones never seen keep the default ratio; ``torso_m`` sets the
+        scale, which one camera cannot measure (:func:`torso_from_stature`)."""
+        J = np.asarray(J, float)
+        if J.ndim != 3 or J.shape[1:] != (len(names), 2):
+            raise InvalidArgument(f"2-D joints must be (frames, {len(names)}, 2), got {J.shape}")
+        i = {n: k for k, n in enumerate(names)}
+        need = [n for n in ("neck", "l_hip", "r_hip") if n not in i]
+        if need:
+            raise InvalidArgument(f"body ratios from 2-D joints need {', '.join(need)} among the clicked joints")
+        pelvis = 0.5 * (J[:, i["l_hip"]] + J[:, i["r_hip"]])
+
+        def at(n: str) -> np.ndarray:
+            return pelvis if n == "pelvis" else J[:, i[n]] if n in i else np.full((len(J), 2), np.nan)
+
+        torso = np.linalg.norm(at("neck") - pelvis, axis=1)
+        ratios = dict(cls().ratios)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for a, b in BONES:
+                r = np.linalg.norm(at(b) - at(a), axis=1) / torso
+                r = r[np.isfinite(r) & (torso > 0)]
+                if len(r):
+                    ratios[f"{a}-{b}"] = float(r.max())
+        return cls(float(torso_m), ratios)
+
+    @classmethod
     def from_points(cls, P: np.ndarray, names: list[str]) -> BodyProportions:
         """Measured from 3-D joints (T, J, 3) named ``names`` (median bone lengths)."""
         i = {n: k for k, n in enumerate(names)}
         torso = float(np.median(np.linalg.norm(P[:, i["neck"]] - P[:, i["pelvis"]], axis=1)))
         r = {f"{a}-{b}": float(np.median(np.linalg.norm(P[:, i[b]] - P[:, i[a]], axis=1))) / torso for a, b in BONES}
         return cls(torso, r)
+
+
+#: the torso (pelvis, the hips' midpoint, to neck) per metre of stature: the median over the 20 shared CMU
+#: subjects of torso / (head joint above the ankle joint), 0.355 (0.333-0.370), times that span per metre
+#: of stature, 0.9 (head joint at 0.936, ankle joint at 0.039 of stature: Drillis & Contini 1966)
+TORSO_PER_STATURE = 0.32
+
+
+def torso_from_stature(height_m: float) -> float:
+    """The torso length (m) of a person ``height_m`` tall (:data:`TORSO_PER_STATURE`)."""
+    if not 0.5 <= height_m <= 2.6:
+        raise InvalidArgument(f"a person's height must be within 0.5-2.6 m, got {height_m}")
+    return TORSO_PER_STATURE * float(height_m)
 
 
 @dataclass

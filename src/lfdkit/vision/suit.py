@@ -70,18 +70,21 @@ class SuitSpec:
 class SuitModel:
     """Fitted RGB Gaussians per label (suit.json): ``means`` (L+1, 3), ``covs`` (L+1, 3, 3), index 0 = background;
     ``offsets``: joint -> (a, b), the calibrated move from its map peak to the joint in torso lengths along
-    the body's image axes (:func:`lfdkit.vision.detect.apply_offsets`; empty without labelled joints)."""
+    the body's image axes (:func:`lfdkit.vision.detect.apply_offsets`; empty without labelled joints);
+    ``body_ratios``: the performer's bone ratios measured from the same clicked joints
+    (:meth:`lfdkit.vision.lift.BodyProportions.from_image_joints`; empty without them)."""
 
     labels: list[str]
     means: np.ndarray
     covs: np.ndarray
     size: tuple[int, int]  # (width, height) of the calibration frame
     offsets: dict[str, tuple[float, float]] = field(default_factory=dict)
+    body_ratios: dict[str, float] = field(default_factory=dict)
 
     def save(self, path) -> None:
         d = {"format": "lfdkit-suit", "version": 1, "labels": self.labels, "size": list(self.size),
              "means": self.means.tolist(), "covs": self.covs.tolist(),
-             "joint_offsets": {k: list(v) for k, v in self.offsets.items()}}  # fmt: skip
+             "joint_offsets": {k: list(v) for k, v in self.offsets.items()}, "body_ratios": self.body_ratios}  # fmt: skip
         Path(path).write_text(json.dumps(d, indent=1) + "\n")
 
     @classmethod
@@ -101,7 +104,12 @@ class SuitModel:
             offsets = {str(k): (float(v[0]), float(v[1])) for k, v in d.get("joint_offsets", {}).items()}
         except (TypeError, ValueError, IndexError, AttributeError):
             raise FormatError(f"{path}: joint_offsets must map joint names to [a, b]") from None
-        m = cls(list(d["labels"]), np.array(d["means"], float), np.array(d["covs"], float), tuple(d["size"]), offsets)
+        try:
+            ratios = {str(k): float(v) for k, v in d.get("body_ratios", {}).items()}
+        except (TypeError, ValueError, AttributeError):
+            raise FormatError(f"{path}: body_ratios must map bones ('neck-head', ...) to numbers") from None
+        m = cls(list(d["labels"]), np.array(d["means"], float), np.array(d["covs"], float), tuple(d["size"]), offsets,
+                ratios)  # fmt: skip
         if m.means.shape != (len(m.labels) + 1, 3) or m.covs.shape != (len(m.labels) + 1, 3, 3):
             raise FormatError(f"{path}: means/covs do not match {len(m.labels)} labels + background")
         return m
