@@ -161,6 +161,29 @@ def monocular() -> str:
                    "angle sets per frame after pruning (HOAP-2 / NAO)"], rows)  # fmt: skip
 
 
+def monocular_clips() -> str:
+    """Every shared clip through the CLI (render -> calibrate --from -> imitate): the summary, then per clip."""
+    d = load("monocular_clips")
+    s, g = d["summary"], d["goal"]
+    h = s["height_and_clicked_joints"]
+    rows = [[f"**all {s['clips']} clips**", f"**{s['succeeded']} of {s['clips']}** succeeded",
+             f"{s['first_frame_alone_would_refuse']} of {s['clips']}", f"up to {s['calibration_frames_max']}",
+             f"mean **{_f(s['mpjpe_m_mean'], 3)}**, worst **{_f(s['mpjpe_m_worst'], 3)}** ({s['worst_clip']})",
+             f"mean **{_f(h['mpjpe_m_mean'], 3)}**, worst **{_f(h['mpjpe_m_worst'], 3)}** (goal {g['mpjpe_m_mean']} / "
+             f"{g['mpjpe_m_worst']})", f"median {_f(h['torso_per_head_ankle_span']['median'], 3)} "
+             f"({_f(h['torso_per_head_ankle_span']['min'], 3)}-{_f(h['torso_per_head_ankle_span']['max'], 3)})",
+             f"min {_f(s['fps_min'], 0)}", str(s["joint_limit_violations"])]]
+    for k, v in d["clips"].items():
+        ok = "yes" if v["ok"] else f"no ({v.get('failed_step')})"
+        rows.append([k, ok, "refused" if v.get("first_frame_alone_refused") else "-",
+                     ", ".join(map(str, v.get("calibration_frames", []))), _f(v.get("mpjpe_m"), 3),
+                     _f(v.get("mpjpe_m_height_and_clicked_joints"), 3), _f(v.get("torso_per_head_ankle_span"), 3),
+                     _f(v.get("fps"), 0), str(v.get("joint_limit_violations", "-"))])
+    return _table(["clip", "render -> calibrate -> imitate", "first frame alone", "calibration frames (clip frame)",
+                   "MPJPE (m), body from the truth", "MPJPE (m), body from clicked joints + height",
+                   "torso / head-ankle span", "fps", "limit violations"], rows)  # fmt: skip
+
+
 _ABLATION = {
     "no_joint_offsets": "no joint offsets",
     "no_smoothing": "no temporal smoothing",
@@ -575,7 +598,7 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "interaction_spatial": interaction_spatial, "interaction_pairs": interaction_pairs,
                                         "interaction_latency": interaction_latency,
                                         "hyperspace_variants": hyperspace_variants,
-                                        "monocular_details": monocular_details}
+                                        "monocular_details": monocular_details, "monocular_clips": monocular_clips}
 
 
 # ---------------------------------------------------------------------------- documents

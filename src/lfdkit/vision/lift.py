@@ -122,9 +122,10 @@ class BodyProportions:
         return cls(torso, r)
 
 
-#: the torso (pelvis, the hips' midpoint, to neck) per metre of stature: the median over the 20 shared CMU
-#: subjects of torso / (head joint above the ankle joint), 0.355 (0.333-0.370), times that span per metre
-#: of stature, 0.9 (head joint at 0.936, ankle joint at 0.039 of stature: Drillis & Contini 1966)
+#: the torso (pelvis, the hips' midpoint, to neck) per metre of stature: torso / (head joint above the ankle
+#: joint) over the shared CMU clips (median about 0.35; ``bench/monocular_clips.py`` measures it per clip)
+#: times that span per metre of stature, 0.9 (head joint at 0.936, ankle joint at 0.039 of stature:
+#: Drillis & Contini 1966)
 TORSO_PER_STATURE = 0.32
 
 
