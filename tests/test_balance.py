@@ -121,6 +121,7 @@ def test_bad_input(hoap2_lift, tmp_path):
 
     rows = check_replay(tmp_path / "b.rrd", traj.n_frames, robot_bodies=10)
     assert sum(1 for e in rows if e.startswith("/naive/robot/")) >= 10  # the naive replay beside it
+    assert rows["/contacts"] == traj.n_frames  # the floor contacts of the stabilised motion, per frame
     m = json.loads((tmp_path / "r.json").read_text())["metrics"]
     assert rc == (1 if m["fell"] else 0) and m["naive_fell"] and m["trials"] == 4
     assert {

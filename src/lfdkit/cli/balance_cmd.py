@@ -70,9 +70,13 @@ def _run(args: argparse.Namespace) -> int:
             ["naive replay (physics)", "stabilised (physics)"],
         )
         write_video(frames, args.video, traj.fps)
-    # the stabilised motion as simulated, and the naive replay (it falls) 1 m to its left
-    write_replay(args, robot, traj_out, qpos=res.stable_qpos, robots={"naive/robot": res.naive_qpos},
-                 frames={"naive": ((0.0, 1.0, 0.0), None)})  # fmt: skip
+    # the stabilised motion as simulated with its floor contacts, and the naive replay (it falls) 1 m to its left
+    if args.rerun:
+        from lfdkit.robots.sim import floor_contacts
+
+        write_replay(args, robot, traj_out, qpos=res.stable_qpos, robots={"naive/robot": res.naive_qpos},
+                     points={"contacts": floor_contacts(robot, res.stable_qpos)},
+                     frames={"naive": ((0.0, 1.0, 0.0), None)})  # fmt: skip
     inputs = {"trajectory": args.trajectory, "robot": robot.name, "bootstrap": args.bootstrap, "trials": args.trials}
     finish_report(args, "balance", inputs, {**res.metrics, **feas, "trial_log": res.trials}, [args.out, args.video, args.rerun])
     m = res.metrics

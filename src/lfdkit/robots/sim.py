@@ -118,6 +118,25 @@ def trajectory_qpos(robot: Robot, traj: JointTrajectory) -> np.ndarray:
     )
 
 
+def floor_contacts(robot: Robot, qpos: np.ndarray) -> np.ndarray:
+    """The points (T, K, 3) m where the robot touches the floor (geoms of the world body) in each recorded
+    pose ``qpos`` (T, nq), from MuJoCo's collision detection; NaN rows pad frames with fewer than K."""
+    m = robot.model
+    d = mujoco.MjData(m)
+    world = {g for g in range(m.ngeom) if m.geom_bodyid[g] == 0}
+    pts: list[list[np.ndarray]] = []
+    for q in np.asarray(qpos, float):
+        d.qpos[:] = q
+        mujoco.mj_forward(m, d)
+        pts.append([d.contact[i].pos.copy() for i in range(d.ncon)
+                    if (d.contact[i].geom1 in world) != (d.contact[i].geom2 in world)])  # fmt: skip
+    out = np.full((len(pts), max([len(p) for p in pts] + [1]), 3), np.nan)
+    for t, p in enumerate(pts):
+        if p:
+            out[t, : len(p)] = p
+    return out
+
+
 def render_trajectory(
     robot: Robot,
     traj: JointTrajectory | None = None,
