@@ -59,7 +59,10 @@ HEADLINES: dict[str, list[Headline]] = {
         Headline("key_position_error_m", "key point error (m)"),
         Headline("joint_limit_violations", "joint-limit violations", goal="0", ok=_is(0)),
         Headline("velocity_limit_violations", "velocity-limit violations", goal="0", ok=_is(0)),
-        Headline("foot_sliding_m_per_s", "foot sliding (m/s)"),
+        Headline("penetration_max_m", "floor penetration (m)", goal="<= 0.01", ok=_le(0.01)),
+        Headline("stance_foot_height_median_m", "lowest sole, median (m)"),
+        Headline("foot_sliding_share", "standing sole-frames sliding > 0.1 m/s"),
+        Headline("self_contact_frames", "frames with self-contact > 1 cm", goal="0", ok=_is(0)),
     ],
     "gpcca": [
         Headline("joint_rmse_deg", "joint RMSE (deg)", goal="<= 4", ok=_le(4.0)),

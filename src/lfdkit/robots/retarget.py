@@ -150,7 +150,13 @@ def _metrics(
         both = contact[1:] & contact[:-1]
         m["foot_sliding_m_per_s"] = float(sp[both].mean()) if both.any() else 0.0
         m["foot_contact_fraction"] = [float(contact[:, 0].mean()), float(contact[:, 1].mean())]
-    return m
+    from lfdkit.robots.quality import retarget_quality
+    from lfdkit.robots.sim import trajectory_qpos
+
+    q = retarget_quality(robot, trajectory_qpos(robot, traj), traj.fps, feet).metrics()
+    for k in ("joint_limit_violations", "velocity_limit_violations"):  # the same counts as above
+        q.pop(k)
+    return {**m, **q}
 
 
 def retarget(
