@@ -161,6 +161,29 @@ def monocular() -> str:
                    "angle sets per frame after pruning (HOAP-2 / NAO)"], rows)  # fmt: skip
 
 
+_QUALITY = [("penetration_max_m", "floor penetration, max (m)", 3), ("penetration_frames_share", "frames > 1 cm into the floor", 2),
+            ("stance_foot_height_median_m", "lowest sole, median (m)", 3), ("stance_foot_height_p95_m", "lowest sole, p95 (m)", 3),
+            ("foot_sliding_mean_m_per_s", "foot sliding (m/s)", 2), ("foot_sliding_share", "standing sole-frames > 0.1 m/s", 2),
+            ("self_contact_frames", "frames with self-contact > 1 cm", 0), ("self_contact_max_m", "deepest self-contact (m)", 3),
+            ("velocity_limit_violations", "velocity-limit violations", 0), ("joint_limit_violations", "joint-limit violations", 0)]  # fmt: skip
+
+
+def retarget_quality() -> str:
+    """Per robot: each quality figure's mean over the shared clips and its worst clip."""
+    d = load("retarget_quality")["robots"]
+    names = list(d)
+    rows = []
+    for key, label, nd in _QUALITY:
+        cells = [label]
+        for r in names:
+            v = d[r]["summary"].get(key)
+            cells.append("-" if v is None else f"{_f(v['mean'], nd)} (worst {_f(v['worst'], nd)}, {v['worst_clip']})")
+        rows.append(cells)
+    rows.append(["clips with a self-contact"] + [f"{d[r]['summary']['clips_with_self_contact']} of {len(d[r]['clips'])}"
+                                                  for r in names])  # fmt: skip
+    return _table(["figure (mean over clips)"] + [f"{r} ({d[r]['mode']})" for r in names], rows)
+
+
 def monocular_clips() -> str:
     """Every shared clip through the CLI (render -> calibrate --from -> imitate): the summary, then per clip."""
     d = load("monocular_clips")
@@ -598,7 +621,8 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "interaction_spatial": interaction_spatial, "interaction_pairs": interaction_pairs,
                                         "interaction_latency": interaction_latency,
                                         "hyperspace_variants": hyperspace_variants,
-                                        "monocular_details": monocular_details, "monocular_clips": monocular_clips}
+                                        "monocular_details": monocular_details, "monocular_clips": monocular_clips,
+                                        "retarget_quality": retarget_quality}
 
 
 # ---------------------------------------------------------------------------- documents
