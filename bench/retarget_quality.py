@@ -1,6 +1,6 @@
 """Retargeting quality on every shared CMU clip (`lfdkit.robots.quality`, in every retarget report).
 
-Per robot (NAO and HOAP-2 full body at 30 Hz, JACO's right arm) and clip: penetration of any geom into
+Per robot (NAO, HOAP-2 and, from ../shared, the Unitree G1 full body at 30 Hz; JACO's right arm) and clip: penetration of any geom into
 the floor (max depth, share of frames deeper than 1 cm), the lowest sole's height (median, p95: above 0 =
 floating), foot sliding (mean horizontal speed of a sole within 2 cm of the floor, share faster than 0.1
 m/s), self-contact (frames with a contact deeper than 1 cm between non-adjacent bodies, the deepest, the
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import CMU, emit, machine, need  # noqa: E402
+from _common import CMU, SHARED, emit, machine, need  # noqa: E402
 
 FIGURES = ("penetration_max_m", "penetration_frames_share", "stance_foot_height_median_m", "stance_foot_height_p95_m",
            "foot_sliding_mean_m_per_s", "foot_sliding_share", "self_contact_frames", "self_contact_max_m",
@@ -53,8 +53,12 @@ def main() -> None:
 
     motions = {k: load_motion(p, asf=asf) for k, p, asf in _clips()}
     robots = {}
-    for name, mode in (("nao", "full"), ("hoap2", "full"), ("jaco", "arm")):
-        r = load_robot(name)
+    todo = [("nao", "full"), ("hoap2", "full"), ("jaco", "arm")]
+    g1 = SHARED / "robots" / "unitree_g1"
+    if (g1 / "g1_mocap_29dof.xml").exists():  # the shared copy of the Unitree G1 (not shipped with lfdkit)
+        todo.insert(2, ("g1", "full"))
+    for name, mode in todo:
+        r = load_robot(name, model_dir=g1) if name == "g1" else load_robot(name)
         rows = {}
         for k, m in motions.items():
             res = retarget(m, r, mode=mode)

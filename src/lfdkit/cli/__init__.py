@@ -70,6 +70,9 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     g.add_argument("--threads", default=None, metavar="N",
                    help="BLAS threads for the numerical code: a number or 'auto' (default 1, or $LFDKIT_THREADS; "
                    "1 is as fast on an idle machine and does not collapse on a busy one, docs/latent.md)")  # fmt: skip
+    g.add_argument("--model-dir", default=None, metavar="DIR",
+                   help="the folder holding a robot model lfdkit does not ship (the Unitree G1: g1_mocap_29dof.xml and "
+                   "meshes/); default $LFDKIT_G1_DIR, then the cache of `lfdkit robots fetch g1`")  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -102,6 +105,10 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.threads is not None:
         set_threads(args.threads)
+    if getattr(args, "model_dir", None):
+        from lfdkit.robots.g1 import G1_ENV
+
+        os.environ[G1_ENV] = str(args.model_dir)  # load_robot("g1") looks there first
     with blas_limits():
         return int(args.func(args) or 0)
 

@@ -29,6 +29,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     q = s.add_parser("list", help="name, dof, kind and source of each built-in robot")
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=_list)
+    q = s.add_parser("fetch", help="download a robot model lfdkit does not ship (g1: the Unitree G1, BSD-3, 19 MB)")
+    q.add_argument("name", choices=["g1"])
+    q.add_argument("--dest", help="folder (default: the cache, ~/.cache/lfdkit/robots/unitree_g1)")
+    q.add_argument("--url", help="where to download from (default: GMR's assets at a fixed commit)")
+    q.set_defaults(func=_fetch)
     q = s.add_parser("show", help="joints and limits of a robot (JSON with --json)")
     q.add_argument("name", help="built-in name or a .xml/.urdf model (with --mapping)")
     q.add_argument("--mapping", help="mapping JSON for a user model")
@@ -79,6 +84,16 @@ def _list(args: argparse.Namespace) -> int:
         for r in rows:
             dof = "-" if r["dof"] is None else r["dof"]
             print(f"{r['name']:<14}{dof:>4}  {r['kind']:<9}{r['source']:<11}{r['description']}")
+    return 0
+
+
+def _fetch(args: argparse.Namespace) -> int:
+    from lfdkit.progress import progress_enabled
+    from lfdkit.robots.g1 import G1_BASE_URL, fetch_g1
+
+    d = fetch_g1(args.dest, base_url=args.url or G1_BASE_URL, progress=progress_enabled())
+    log.info(f"the Unitree G1 is in {d}: use --robot g1")
+    print(d)
     return 0
 
 

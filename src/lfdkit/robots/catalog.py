@@ -27,7 +27,7 @@ from lfdkit.robots.robot import Robot
 
 __all__ = ["load_robot", "list_robots", "BUILTIN_ROBOTS"]
 
-BUILTIN_ROBOTS = ("jaco", "nao", "hoap2", "humanoid_cmu")
+BUILTIN_ROBOTS = ("jaco", "nao", "hoap2", "humanoid_cmu", "g1")
 
 
 def _models_dir() -> Path:
@@ -177,8 +177,24 @@ def _user_mapping(mapping: str | Path | dict | Mapping) -> dict | Mapping:
     return dict(mapping) if isinstance(mapping, dict) else load_mapping(mapping)
 
 
-def load_robot(name: str, mapping: str | Path | dict | Mapping | None = None) -> Robot:
-    """A built-in robot by name, or a user model path (``.xml``/``.urdf``) with ``mapping`` (JSON path or dict)."""
+def _g1(mapping, model_dir) -> Robot:
+    """The Unitree G1 from disk (:mod:`lfdkit.robots.g1`), its URDF's joint speed limits in the mapping."""
+    from lfdkit.robots.g1 import G1_URDF, find_g1, g1_model, g1_velocity_limits
+
+    folder = find_g1(model_dir)
+    mp = _builtin_mapping("g1") if mapping is None else _user_mapping(mapping)
+    if mapping is None and (folder / G1_URDF).exists():
+        mp["velocity_limits"] = {**mp.get("velocity_limits", {}), **g1_velocity_limits(folder / G1_URDF)}
+    return Robot(g1_model(folder), mp, source=f"Unitree G1 (BSD-3) from {folder}")
+
+
+def load_robot(
+    name: str, mapping: str | Path | dict | Mapping | None = None, *, model_dir: str | Path | None = None
+) -> Robot:
+    """A built-in robot by name, or a user model path (``.xml``/``.urdf``) with ``mapping`` (JSON path or dict).
+    ``model_dir``: where a robot that lfdkit does not ship (the G1) is (:func:`lfdkit.robots.g1.find_g1`)."""
+    if name == "g1":
+        return _g1(mapping, model_dir)
     if name in BUILTIN_ROBOTS:
         mp = _builtin_mapping(name) if mapping is None else _user_mapping(mapping)
         src = "lfdkit" if name in ("nao", "hoap2") else "dm_control"
@@ -201,10 +217,10 @@ def list_robots() -> list[dict[str, Any]]:
     for n in BUILTIN_ROBOTS:
         try:
             r = load_robot(n)
-        except MissingDependency as e:
+        except (MissingDependency, InvalidArgument) as e:  # an extra not installed; the G1 not downloaded
             mp = _builtin_mapping(n)
-            out.append({"name": n, "dof": None, "kind": mp["kind"], "source": "dm_control", "mass_kg": None,
-                        "available": False, "description": str(e)})  # fmt: skip
+            out.append({"name": n, "dof": None, "kind": mp["kind"], "source": "dm_control" if n != "g1" else "unitree",
+                        "mass_kg": None, "available": False, "description": str(e)})  # fmt: skip
             continue
         info = r.info()
         out.append(
