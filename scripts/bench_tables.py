@@ -587,6 +587,22 @@ def readme() -> str:
                      " / ".join(f"{v['fps_end_to_end']:.0f}" for v in c.values()) + " fps, MPJPE "
                      + " / ".join(f"{v['mpjpe_m']:.3f}" for v in c.values()) + " m",
                      ">= 60 fps, <= 0.05 m", "[vision](docs/vision.md)"])  # fmt: skip
+    if d := _maybe("monocular_clips"):
+        sm = d["summary"]
+        h = sm["height_and_clicked_joints"]
+        rows.append([f"monocular, the README's path on every shared clip ({sm['clips']})", "`python bench/monocular_clips.py`",
+                     f"{sm['succeeded']} of {sm['clips']} succeed; MPJPE {sm['mpjpe_m_mean']:.3f} mean / {sm['mpjpe_m_worst']:.3f} "
+                     f"worst (body from clicked joints + height: {h['mpjpe_m_mean']:.3f} / {h['mpjpe_m_worst']:.3f}); "
+                     f"min {sm['fps_min']:.0f} fps", "every clip; <= 0.05 / 0.07 m; >= 60 fps", "[vision](docs/vision.md)"])  # fmt: skip
+    if d := _maybe("retarget_quality"):
+        r = d["robots"]
+        full = [k for k in r if r[k]["mode"] == "full"]
+        rows.append([f"retargeting quality, every shared clip ({' / '.join(full)})", "`python bench/retarget_quality.py`",
+                     "lowest sole median " + " / ".join(f"{r[k]['summary']['stance_foot_height_median_m']['mean']:.3f}" for k in full)
+                     + " m; standing sole-frames sliding " + " / ".join(f"{r[k]['summary']['foot_sliding_share']['mean']:.2f}" for k in full)
+                     + "; clips with self-contact " + " / ".join(str(r[k]["summary"]["clips_with_self_contact"]) for k in full),
+                     "feet on the floor, no sliding, no self-contact (GMR on the G1: 0.04 m floating, 0.40 sliding)",
+                     "[robots](docs/robots.md)"])  # fmt: skip
     if d := _maybe("interaction_lopo"):
         sm = d["summary"]
         o = sm["ours"]
