@@ -75,3 +75,22 @@ def test_every_retarget_report_has_the_quality_figures(nao):
     assert 0.0 <= m["stance_foot_height_median_m"] < 0.01
     assert 0.0 <= m["foot_sliding_share"] <= 1.0 and m["self_contact_frames"] >= 0
     assert all("|" in p for p in m["self_contact_pairs"])
+
+
+@pytest.mark.skipif(not (CMU / "asfamc/35/35_01.amc").exists(), reason="the shared CMU data (../shared) is absent")
+@pytest.mark.parametrize("deg", [180, -150])
+def test_a_person_facing_any_way_at_the_start_is_followed_from_the_first_frame(nao, deg):
+    """The walk turned about the vertical: the same key error, and the first frame already converged."""
+    from lfdkit.motion.io import load_motion
+    from lfdkit.robots.retarget import retarget
+
+    m = load_motion(CMU / "asfamc/35/35_01.amc")
+    a = np.deg2rad(deg)
+    R = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    turned = m.copy(positions=m.positions @ R.T, local_rotations=None, root_translation=None)
+    base, res = retarget(m, nao), retarget(turned, nao)
+    assert abs(res.metrics["key_position_error_m"] - base.metrics["key_position_error_m"]) < 1e-3
+    tr = res.trajectory
+    first = nao.fk(tr.positions[0], list(res.targets), tr.base_pos[0], tr.base_quat[0])
+    err0 = np.linalg.norm(first - np.stack([res.targets[f][0] for f in res.targets]), axis=1)
+    assert err0.mean() < 0.02
