@@ -77,6 +77,8 @@ def test_standing_state_and_forward_model(hoap2_lift):
     assert np.all(sd > 0)
 
 
+@pytest.mark.slow  # a minute; by default the README's balance example (the CLI exits 1 if it falls) and the demo's
+# balance part (naive replay falls, stabilised stays up) hold the same figures
 def test_known_falling_motion_becomes_stable(hoap2_lift):
     robot, traj = hoap2_lift
     res = stabilize(robot, traj, seed=0)

@@ -66,8 +66,8 @@ def test_a_walk_within_the_g1s_limits(g1, tmp_path):
     assert m["key_position_error_m"] < 0.03
     arm = retarget(load_motion(CMU / "bvh/141_16.bvh"), g1, mode="arm", side="right").metrics
     assert arm["joint_limit_violations"] == 0 and arm["key_position_error_m"] < 0.05
-    rc = main(["retarget", str(CMU / "bvh/141_16.bvh"), "--robot", "g1", "--model-dir", str(G1), "--out",
-               str(tmp_path / "w.npz"), "-q"])  # fmt: skip
+    rc = main(["retarget", str(CMU / "asfamc/35/35_01.amc"), "--robot", "g1", "--model-dir", str(G1), "--out",
+               str(tmp_path / "walk_g1.npz"), "-q"])  # fmt: skip  (the README's command)
     assert rc == 0
 
 

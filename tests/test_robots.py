@@ -336,7 +336,7 @@ def test_batch_reports_failures_without_stopping(cmu_dir, tmp_path, capsys):
 def test_cli_robots_list_show(capsys):
     assert main(["robots", "list", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
-    assert {r["name"] for r in rows} == {"jaco", "nao", "hoap2", "humanoid_cmu"}
+    assert {r["name"] for r in rows} == {"jaco", "nao", "hoap2", "humanoid_cmu", "g1"}
     assert main(["robots", "show", "nao", "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     j = {x["name"]: x for x in info["joints"]}
