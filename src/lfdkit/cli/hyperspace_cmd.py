@@ -107,7 +107,8 @@ def _fit(args: argparse.Namespace) -> int:
         args,
         "hyperspace",
         {"robot": robot.name, "builtin_actions": args.builtin_actions, "demos": args.demos, "side": args.side},
-        metrics,    [args.out],
+        metrics,
+        [args.out],
     )
     log.info(
         f"fitted a hyperspace on {len(acts)} actions for {robot.name}: RANSAC inliers "
