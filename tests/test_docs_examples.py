@@ -34,6 +34,10 @@ NOT_RUN = {
 SLOW = {
     "balance.md::top": "the README's balance section runs the same CLI; tests/test_balance.py the API",
     "hyperspace.md::top": "the README's hyperspace section runs the same CLI; tests/test_hyperspace.py the API",
+    "README.md::Latent hyperspace and HRC tasks (paper 001)": "a minute; tests/test_hyperspace.py::test_cli_fit_imitate "
+    "runs hyperspace fit / imitate through the CLI and tests/test_hrc.py every HRC scenario",
+    "vision.md::top": "the README's monocular section runs render / calibrate / imitate; "
+    "tests/test_vision.py::test_cli_render_calibrate_imitate the imitate options shown here",
 }
 #: shared CMU files the examples name by their bare names
 CMU_FILES = ["asfamc/35/35_01.amc", "asfamc/35/35_02.amc", "asfamc/35/35_05.amc", "asfamc/35/35.asf",
