@@ -253,8 +253,6 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
 def _monocular(out: Path, seed: int) -> dict[str, Any]:
     """Paper 002, II: film a procedural wave in the colour suit, calibrate on labelled frames that show every
     part (labels and clicked joints) and the performer's height, track it and turn it into HOAP-2 commands."""
-    import numpy as np
-
     from lfdkit.errors import LfdError
     from lfdkit.motion.ops import resample, trim
     from lfdkit.motion.synth import synth
@@ -263,7 +261,6 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.robots.sim import write_video
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitRenderer, calibrate
-    from lfdkit.vision.calibrate import choose_calibration_frames, part_pixels
     from lfdkit.vision.lift import BodyProportions, torso_from_stature
     from lfdkit.vision.render import TRACKED
     from lfdkit.viz.vision_plots import overlay_with_robot
@@ -274,16 +271,14 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     r = SuitRenderer(m, size=(320, 240), seed=seed)
     try:
         frames, _ = r.render()
-        cand = np.unique(np.linspace(0, len(frames) - 1, 40).round().astype(int))
-        _, lab = r.render(cand.tolist(), labels=True)
+        idx, _, lab = r.calibration_frames()
     except LfdError as e:  # no offscreen rendering on this machine
         return {"summary": f"skipped: {e}"}
     truth = r.truth()
     # the labelling step (the paper's protocol): part labels and clicked joints of frames that show every part
     # -> colours, joint offsets and the performer's bone ratios; the performer's height gives the scale
-    pick = choose_calibration_frames(part_pixels(lab, len(r.spec.labels)))
     robot = load_robot("hoap2")
-    suit = calibrate(frames[cand[pick]], lab[pick], joints2d=truth["joints2d"][cand[pick]])
+    suit = calibrate(frames[idx], lab, joints2d=truth["joints2d"][idx])
     height = float(m.source["synth"]["height_m"])
     body = BodyProportions(torso_from_stature(height), suit.body_ratios)
     res = track(frames, suit, fovy=r.camera.fovy, robot=robot, body=body, seed=seed)
@@ -301,13 +296,13 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
         "commands_per_frame": res["commands_per_frame"],
         **feas.metrics(),
     }
-    metrics["calibration_frames"] = [int(x) for x in cand[pick]]
+    metrics["calibration_frames"] = idx
     write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2", "height_m": height,
                                                   "body": "height + clicked joints"}, metrics,
                  [d / "overlay.mp4", d / "hoap2.npz"])  # fmt: skip
     return {
         "summary": f"suit video of a wave tracked at {metrics['fps']:.0f} fps, MPJPE {metrics['mpjpe_m']:.3f} m "
-        f"(suit and body calibrated on {len(pick)} labelled frames and the performer's height); HOAP-2 commands from "
+        f"(suit and body calibrated on {len(idx)} labelled frames and the performer's height); HOAP-2 commands from "
         "the smoothest path over the arm angle sets "
         "within its joint limits",
         "metrics": metrics,
@@ -366,12 +361,12 @@ def _goal_cell(system: str, metric: str, value: Any) -> str:
     value meets it; "-" where the metric has no goal."""
     import html
 
-    from lfdkit.html_report import HEADLINES
+    from lfdkit.html_report import HEADLINES, goal_status
 
     for h in HEADLINES.get(system, []):
         if h.key == metric and h.ok is not None:
-            met = h.ok(value)
-            return f'<td class="{"met" if met else "miss"}">{"met" if met else "not met"} (goal {html.escape(h.goal)})</td>'
+            status, cls = goal_status(h, value)
+            return f'<td class="{cls}">{status} (goal {html.escape(h.goal)})</td>'
     return "<td>-</td>"
 
 

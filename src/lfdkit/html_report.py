@@ -23,7 +23,7 @@ from typing import Any
 
 from lfdkit.errors import InvalidArgument, ParseError
 
-__all__ = ["Headline", "HEADLINES", "RunReport", "load_runs", "format_value", "metric_cell", "write_html"]
+__all__ = ["Headline", "HEADLINES", "goal_status", "RunReport", "load_runs", "format_value", "metric_cell", "write_html"]
 
 IMAGE = (".png", ".jpg", ".jpeg", ".svg", ".gif")
 VIDEO = (".mp4", ".webm")
@@ -174,9 +174,6 @@ def metric_cell(key: str, v: Any, report: str | None = None) -> str:
             f"{html.escape(format_value(v))}</td>")  # fmt: skip
 
 
-_cell = metric_cell  # the sections use it under its short name
-
-
 def _flat(d: Any, prefix: str = "") -> Iterable[tuple[str, Any]]:
     """Nested metrics as (dotted key, scalar); lists of scalars stay one value, longer ones are skipped."""
     if isinstance(d, dict):
@@ -216,6 +213,13 @@ class _Assets:
         return dst.relative_to(self.root).as_posix()
 
 
+def goal_status(h: Headline, v: Any) -> tuple[str, str]:
+    """(status text, CSS class) of value ``v`` against headline ``h``'s goal: met / not met, or - without one."""
+    if h.ok is None:
+        return "-", ""
+    return ("met", "met") if h.ok(v) else ("not met", "miss")
+
+
 def _headlines(run: RunReport) -> str:
     m = run.data.get("metrics", {})
     rows = []
@@ -223,9 +227,8 @@ def _headlines(run: RunReport) -> str:
         found, v = _lookup(m, h.key)
         if not found:
             continue
-        status = "-" if h.ok is None else ("met" if h.ok(v) else "not met")
-        cls = {"met": "met", "not met": "miss"}.get(status, "")
-        rows.append(f"<tr><th>{html.escape(h.label)}</th>{_cell(h.key, v)}<td>{html.escape(h.paper)}</td>"
+        status, cls = goal_status(h, v)
+        rows.append(f"<tr><th>{html.escape(h.label)}</th>{metric_cell(h.key, v)}<td>{html.escape(h.paper)}</td>"
                     f'<td>{html.escape(h.goal)}</td><td class="{cls}">{status}</td></tr>')  # fmt: skip
     if not rows:
         return ""
@@ -246,7 +249,7 @@ def _section(run: RunReport, assets: _Assets, anchor: str) -> str:
         elif f.suffix.lower() in VIDEO:
             out.append(f'<figure><video controls muted preload="auto" src="{html.escape(assets.href(f))}"></video>'
                        f"<figcaption>{html.escape(f.name)}</figcaption></figure>")  # fmt: skip
-    metrics = "".join(f"<tr><th>{html.escape(k)}</th>{_cell(k, v)}</tr>" for k, v in _flat(d.get("metrics", {})))
+    metrics = "".join(f"<tr><th>{html.escape(k)}</th>{metric_cell(k, v)}</tr>" for k, v in _flat(d.get("metrics", {})))
     out.append(f'<details><summary>all metrics</summary><table class="metrics">{metrics}</table></details>')
     inputs = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(format_value(v))}</td></tr>"
                      for k, v in _flat(d.get("inputs", {})))  # fmt: skip

@@ -69,11 +69,9 @@ def feasible(traj, robot, args: argparse.Namespace):
 
 def stretch_frames(frames, n: int):
     """Video frames (T, H, W, 3) shown over ``n`` frames (a re-timed robot beside the human at its pace)."""
-    import numpy as np
+    from lfdkit.viz.replay3d import stretch
 
-    if len(frames) == n or len(frames) == 0:
-        return frames
-    return frames[np.clip(np.round(np.linspace(0, len(frames) - 1, n)).astype(int), 0, len(frames) - 1)]
+    return stretch(frames, n)
 
 
 def add_rosbag_arg(p: argparse.ArgumentParser) -> None:

@@ -121,45 +121,42 @@ def _render(args: argparse.Namespace) -> int:
     for dist in _distances(args.distance):
         r = SuitRenderer(m, camera=Camera(distance=dist, azimuth=args.azimuth), size=size, noise=args.noise,
                          blur=args.blur, seed=args.seed)  # fmt: skip
-        j2 = r.truth()["joints2d"]
+        truth = r.truth()
+        j2 = truth["joints2d"]
         if ((j2 >= 4) & (j2 < np.array(size) - 4)).all():
             break
     frames, _ = r.render()
     write_video(frames, args.out, m.fps)
-    np.savez_compressed(args.truth, **r.truth())
+    np.savez_compressed(args.truth, **truth)
     if args.calib_out:
         import json
 
         import imageio.v2 as imageio
 
         from lfdkit.errors import InvalidArgument
-        from lfdkit.vision.calibrate import choose_calibration_frames, part_pixels
         from lfdkit.vision.render import TRACKED
 
         n = args.calib_frames
         if not 1 <= n <= m.n_frames:
             raise InvalidArgument(f"--calib-frames must be within 1..{m.n_frames}, got {n}")
         # candidates over the whole clip: a part hidden in one frame (an ankle behind the other leg) is seen in another
-        cand = np.unique(np.linspace(0, m.n_frames - 1, max(n, min(m.n_frames, CALIB_CANDIDATES))).round().astype(int))
-        f0, lab = r.render(cand.tolist(), labels=True)
+        idx, f0, lab = r.calibration_frames(n, CALIB_CANDIDATES)
         names = r.spec.labels
-        pick = choose_calibration_frames(part_pixels(lab, len(names)), n, names=names)
-        idx = [int(cand[k]) for k in pick]
         d = Path(args.calib_out)
         d.mkdir(parents=True, exist_ok=True)
         entries = []
-        for j, k in enumerate(pick):
-            tag = "" if len(pick) == 1 else f"_{j:02d}"
-            imageio.imwrite(d / f"frame{tag}.png", f0[k])
-            imageio.imwrite(d / f"labels{tag}.png", lab[k].astype(np.uint8))
-            entries.append({"image": f"frame{tag}.png", "labels": f"labels{tag}.png", "clip_frame": int(cand[k])})
-        j2 = r.truth()["joints2d"][idx]
+        for j, clip_frame in enumerate(idx):
+            tag = "" if len(idx) == 1 else f"_{j:02d}"
+            imageio.imwrite(d / f"frame{tag}.png", f0[j])
+            imageio.imwrite(d / f"labels{tag}.png", lab[j].astype(np.uint8))
+            entries.append({"image": f"frame{tag}.png", "labels": f"labels{tag}.png", "clip_frame": clip_frame})
+        j2 = truth["joints2d"][idx]
         (d / "joints.json").write_text(json.dumps({"format": "lfdkit-joints2d", "joints": TRACKED,
                                                    "frames": np.round(j2, 2).tolist()}) + "\n")  # fmt: skip
         (d / "calib.json").write_text(json.dumps({"format": "lfdkit-calibration-frames", "frames": entries,
                                                   "joints": "joints.json", "parts": names, "camera_distance_m": dist}, indent=1) + "\n")  # fmt: skip
-        if len(pick) > n:
-            log.info(f"calibration: {len(pick)} frames ({', '.join(map(str, idx))}) so that every part is seen well")
+        if len(idx) > n:
+            log.info(f"calibration: {len(idx)} frames ({', '.join(map(str, idx))}) so that every part is seen well")
     log.info(f"rendered {len(frames)} frames at {args.size} from {dist:g} m; wrote {args.out} and {args.truth}")
     return 0
 

@@ -121,7 +121,7 @@ def retarget_quality(robot: Robot, qpos: np.ndarray, fps: float, feet: list[str]
             slide_mean, slide_share = float(speed[both].mean()), float((speed[both] > SLIDING_M_PER_S).mean())
         else:
             slide_mean, slide_share = 0.0, 0.0
-    q = robot.joints_of(Q) if Q.shape[1] != robot.n_joints else Q
+    q = robot.joints_of(Q)
     vel = np.abs(np.diff(q, axis=0)) * fps if T > 1 else np.zeros((0, q.shape[1]))
     return RetargetQuality(
         penetration_max_m=float(pen.max()) if floor_pairs else None,

@@ -146,6 +146,18 @@ class SuitRenderer:
             "fps": np.array(self.motion.fps),
         }
 
+    def calibration_frames(self, n: int = 1, candidates: int = 40) -> tuple[list[int], np.ndarray, np.ndarray]:
+        """At least ``n`` frames that together show every part of the suit, chosen among ``candidates`` spread
+        over the clip (:func:`lfdkit.vision.calibrate.choose_calibration_frames`): (clip frame indices, their
+        RGB frames (k, H, W, 3) uint8, their label images (k, H, W))."""
+        from lfdkit.vision.calibrate import choose_calibration_frames, part_pixels
+
+        T = self.motion.n_frames
+        cand = np.unique(np.linspace(0, T - 1, max(n, min(T, candidates))).round().astype(int))
+        rgb, lab = self.render(cand.tolist(), labels=True)
+        pick = choose_calibration_frames(part_pixels(lab, len(self.spec.labels)), n, names=self.spec.labels)
+        return [int(cand[k]) for k in pick], rgb[pick], lab[pick]
+
     def render(self, frames: list[int] | None = None, labels: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
         """RGB frames (N, H, W, 3) uint8 and, with ``labels``, label images (N, H, W) (0 = background)."""
         w, h = self.size
