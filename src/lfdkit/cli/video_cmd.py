@@ -52,6 +52,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--joints", help="joints.json: the joints clicked in those frames (calibrates the joint offsets)")
     q.add_argument("--out", required=True, help="suit.json")
     q.set_defaults(func=_calibrate)
+    q = s.add_parser("prior", help="fit a 3-D body pose prior on mocap files (for `video imitate --prior`)")
+    q.add_argument("motions", nargs="+", help="mocap files with the tracked joints (BVH, AMC with its ASF beside it, C3D)")
+    q.add_argument("--asf", help="the skeleton of every AMC given (default: the ASF beside each)")
+    q.add_argument("--components", type=int, default=12, help="principal components of the prior (default 12)")
+    q.add_argument("--out", required=True, help="prior.json")
+    q.set_defaults(func=_prior)
     q = s.add_parser("imitate", help="track a suit video and turn it into a humanoid's joint commands")
     q.add_argument("video")
     q.add_argument("--suit", required=True)
@@ -95,6 +101,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--joint-arm-path", action="store_true", help="one smoothest path over both arms (the paper's)")
     q.add_argument("--paper", action="store_true",
                    help="the paper's tracker: --elbow-peaks --joint-arm-path --no-level-ankles (TrackerConfig.paper())")  # fmt: skip
+    q.add_argument("--prior", metavar="FILE", help="a 3-D pose prior (`video prior`) that chooses each leg's and "
+                   "weighs each arm's front/back solutions; fit it on people other than the performer")  # fmt: skip
+    q.add_argument("--prior-weight", type=float, default=0.1, help="weight of an arm's prior cost in its path (default 0.1)")
+    q.add_argument("--smooth3d", type=float, default=None, metavar="FRAMES",
+                   help="temporal smoothing of the chosen 3-D poses and arm commands (frames; default: TrackerConfig's)")  # fmt: skip
     q.add_argument("--downsample", type=int, default=2, metavar="K",
                    help="part and joint maps at 1/K of the video's resolution (1: full: more exact on lossless frames, ~5x slower)")  # fmt: skip
     q.add_argument("--seed", type=int, default=0)
@@ -266,6 +277,21 @@ def _calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _prior(args: argparse.Namespace) -> int:
+    from lfdkit.errors import InvalidArgument
+    from lfdkit.vision.pose_prior import fit_prior_from_files
+
+    if args.components < 1:
+        raise InvalidArgument(f"--components must be >= 1, got {args.components}")
+    for m in args.motions:
+        if not Path(m).exists():
+            raise InvalidArgument(f"{m}: no such motion file")
+    prior = fit_prior_from_files(args.motions, asf=args.asf, n_components=args.components)
+    prior.save(args.out)
+    log.info(f"fitted a {len(prior.components)}-component pose prior on {len(args.motions)} motion(s); wrote {args.out}")
+    return 0
+
+
 def _frames(path: str):
     import imageio.v2 as imageio
 
@@ -294,7 +320,9 @@ def _tracker_config(args: argparse.Namespace):
 
     cfg = TrackerConfig.paper() if args.paper else TrackerConfig()
     changes = dict(candidates=args.candidates, paths=args.paths, smooth=args.smooth, seed=args.seed,
-                   limit_tolerance=args.limit_tolerance, downsample=args.downsample)  # fmt: skip
+                   limit_tolerance=args.limit_tolerance, downsample=args.downsample, prior_weight=args.prior_weight)  # fmt: skip
+    if args.smooth3d is not None:
+        changes["smooth3d"] = args.smooth3d
     if args.no_level_ankles:
         changes["level_ankles"] = None
     elif not args.paper:
@@ -313,6 +341,7 @@ def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitModel
     from lfdkit.vision.lift import BodyProportions, Floor, torso_from_stature
+    from lfdkit.vision.pose_prior import PosePrior
     from lfdkit.vision.render import TRACKED
 
     suit = SuitModel.load(args.suit)
@@ -332,7 +361,8 @@ def _imitate(args: argparse.Namespace) -> int:
     floor = None
     if args.camera_height is not None:
         floor = Floor.from_camera(args.camera_height, args.camera_pitch, ankle_height_m=args.ankle_height)
-    res = track(frames, suit, config=_tracker_config(args), body=body, fovy=fovy, robot=robot, floor=floor)
+    prior = PosePrior.load(args.prior) if args.prior else None
+    res = track(frames, suit, config=_tracker_config(args), body=body, fovy=fovy, robot=robot, floor=floor, prior=prior)
     traj = robot_trajectory(res, robot, 30.0)
     traj.meta.update(system="monocular", lost_frames=res["lost"])
     written, feas = feasible(traj, robot, args)
@@ -373,7 +403,7 @@ def _imitate(args: argparse.Namespace) -> int:
         err2d = np.linalg.norm(res["poses2d"][:n] - truth["joints2d"][:n], axis=2)
         metrics["pck_2d"] = float(np.nanmean(err2d < 0.05 * float(truth["size"][1])))  # within 5 % of the height
     finish_report(args, "monocular", {"video": args.video, "suit": args.suit, "robot": robot.name, "body": body_from,
-                                      "height_m": args.height}, metrics,
+                                      "height_m": args.height, "prior": args.prior}, metrics,
                   [args.out, args.overlay, args.rerun])
     extra = f", MPJPE {metrics['mpjpe_m']:.3f} m" if "mpjpe_m" in metrics else ""
     log.info(f"tracked {len(frames)} frames at {metrics['fps']:.1f} fps{extra}; wrote {args.out}")

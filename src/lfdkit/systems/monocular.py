@@ -33,6 +33,7 @@ from lfdkit.robots.robot import Robot
 from lfdkit.systems.monocular_config import TrackerConfig, _config  # noqa: F401  (re-exported)
 from lfdkit.vision.detect import Detector, apply_offsets
 from lfdkit.vision.lift import (
+    ARM_JOINTS,
     BodyProportions,
     Floor,
     fill_missing,
@@ -42,10 +43,11 @@ from lfdkit.vision.lift import (
     smooth_peaks,
     smoothest_path,
 )
+from lfdkit.vision.pose_prior import PosePrior
 from lfdkit.vision.render import TRACKED, focal_px, truth_in_camera
 from lfdkit.vision.suit import SuitModel
 
-__all__ = ["TrackerConfig", "TrackResult", "track", "lift_sequence", "robot_trajectory", "to_motion", "mpjpe", "truth_in_camera"]
+__all__ = ["TrackerConfig", "TrackResult", "track", "detect_sequence", "lift_sequence", "smooth_chosen", "robot_trajectory", "to_motion", "mpjpe", "truth_in_camera"]
 
 _NEED = ("neck", "l_hip", "r_hip")
 #: the joints of a lifted candidate: the tracked ones, then the pelvis
@@ -88,6 +90,7 @@ def track(
     fovy: float = 45.0,
     robot: Robot | None = None,
     floor: Floor | None = None,
+    prior: PosePrior | None = None,
     **settings: Any,
 ) -> TrackResult:
     """Track a suit video (``frames``: an iterable of (H, W, 3) images) with ``config`` (:class:`TrackerConfig`,
@@ -99,24 +102,36 @@ def track(
     over the ``robot``'s arm commands when given (see :func:`lift_sequence`), else over the 3-D poses.
     ``body``: the performer's proportions (default: the paper's); ``fovy``: the camera's vertical field of
     view (deg); ``floor`` (the camera's height and tilt, :class:`lfdkit.vision.lift.Floor`) lets a standing
-    leg be behind the hip.
+    leg be behind the hip; ``prior`` (:class:`lfdkit.vision.pose_prior.PosePrior`) chooses the legs' and
+    weighs the arms' front/back solutions (see :func:`lift_sequence`).
     """
     cfg = _config(config, settings)
-    body = body or BodyProportions()
-    det = Detector(suit, elbow_axes=cfg.elbow_axes, downsample=int(cfg.downsample))
+    t0 = time.perf_counter()
+    samples, lost = detect_sequence(frames, suit, config=cfg)
     w, h = suit.size
-    focal = focal_px(fovy, h)
+    out = lift_sequence(samples, body or BodyProportions(), focal_px(fovy, h), (w / 2, h / 2), config=cfg,
+                        robot=robot, floor=floor, prior=prior)  # fmt: skip
+    return TrackResult(**out, lost=lost, wall_s=time.perf_counter() - t0)
+
+
+def detect_sequence(
+    frames, suit: SuitModel, *, config: TrackerConfig | None = None, **settings: Any
+) -> tuple[list[np.ndarray | None], list[int]]:
+    """The first half of :func:`track`: per frame (an iterable of (H, W, 3) images) the part and joint maps
+    -> ``candidates`` 2-D poses (N, J, 2) px of :data:`TRACKED` (the peaks first), moved by the suit's
+    calibrated joint offsets (bent elbows at their limbs' crossing); None where the body is lost. Returns
+    (the candidates per frame, the lost frames' indices); :func:`lift_sequence` takes the candidates."""
+    cfg = _config(config, settings)
+    det = Detector(suit, elbow_axes=cfg.elbow_axes, downsample=int(cfg.downsample))
     rng = np.random.default_rng(cfg.seed)
-    candidates = cfg.candidates
     samples: list[np.ndarray | None] = []
     lost: list[int] = []
-    t0 = time.perf_counter()
     idx = [TRACKED.index(n) for n in _NEED]
     n = len(frames) if hasattr(frames, "__len__") else None
     for t, frame in enumerate(bar(frames, total=n, desc="tracking", unit="frame")):
         parts = det.part_maps(frame)
         maps = det.joint_maps(parts)
-        c2 = sample_candidates(maps, TRACKED, candidates, rng)
+        c2 = sample_candidates(maps, TRACKED, cfg.candidates, rng)
         if np.isnan(c2[0, idx]).any():
             lost.append(t)
             samples.append(None)
@@ -126,8 +141,7 @@ def track(
             e = TRACKED.index(name)
             c2[:, e] += x - c2[0, e]  # sampled candidates keep their spread around it
         samples.append(c2)
-    out = lift_sequence(samples, body, focal, (w / 2, h / 2), config=cfg, robot=robot, floor=floor)
-    return TrackResult(**out, lost=lost, wall_s=time.perf_counter() - t0)
+    return samples, lost
 
 
 def lift_sequence(
@@ -139,6 +153,7 @@ def lift_sequence(
     config: TrackerConfig | None = None,
     robot: Robot | None = None,
     floor: Floor | None = None,
+    prior: PosePrior | None = None,
     **settings: Any,
 ) -> dict[str, Any]:
     """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
@@ -157,7 +172,10 @@ def lift_sequence(
     ``frames_beyond_limits`` (frames where no set was within them: the nearest, clipped, is used).
     ``separate_arms`` (with a robot): one path per arm (:func:`arm_paths`), else one over both arms'
     combined commands (the paper's formulation; the sum of their steps vs the step of the concatenation).
-    ``level_ankles``: see :func:`lfdkit.vision.lift.lift`. The settings are ``config``'s (:class:`TrackerConfig`)
+    ``level_ankles``: see :func:`lfdkit.vision.lift.lift`. With a pose ``prior``: each leg's solution is the
+    one the prior finds most likely (:func:`lfdkit.vision.lift.lift`) and each arm candidate's cost under
+    the prior's marginal over that arm, times ``prior_weight``, joins its path cost. ``smooth3d``: the chosen
+    poses (relative to the pelvis) and arm commands smoothed over time. The settings are ``config``'s (:class:`TrackerConfig`)
     with ``settings`` changed."""
     cfg = _config(config, settings)
     paths, smooth, leg_depth, forearm_prior = cfg.paths, cfg.smooth, cfg.leg_depth, cfg.forearm_prior
@@ -168,12 +186,14 @@ def lift_sequence(
     ok = [t for t, c in enumerate(samples) if c is not None]
     peaks = smooth_peaks(samples, len(TRACKED), smooth)
     cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth,
-                                                         perspective=perspective, floor=floor, level_ankles=level_ankles)
+                                                         perspective=perspective, floor=floor, level_ankles=level_ankles,
+                                                         prior=prior)
                                                    for p in c]) for c in samples]  # fmt: skip
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)
     names = TRACKED + ["pelvis"]
-    unary = [forearm_cost(cands[t], names, body, forearm_prior) for t in ok]
+    unary = [forearm_cost(cands[t], names, body, forearm_prior)
+             + sum(_arm_prior(cands[t], side, body, prior, cfg, floor) for side in "lr") for t in ok]  # fmt: skip
     extra: dict[str, Any] = {}
     arms = arm_solvers(robot) if robot is not None else []
     if robot is not None and not ok:  # nothing tracked: the same keys, empty
@@ -186,10 +206,13 @@ def lift_sequence(
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
     elif ok and separate_arms:
-        un = [[forearm_cost(cands[t], names, body, forearm_prior, side) for t in ok] for side in "lr"]
+        un = [[forearm_cost(cands[t], names, body, forearm_prior, side) + _arm_prior(cands[t], side, body, prior, cfg, floor)
+               for t in ok] for side in "lr"]  # fmt: skip
         extra = _per_arm_paths(cands, ok, un, arms, robot, cfg, poses, best)
     elif ok:
         extra = _combined_arm_path(cands, ok, unary, arms, robot, cfg, poses, best)
+    if cfg.smooth3d > 0 and ok:
+        smooth_chosen([poses, best], [extra.get("arm_commands"), extra.get("best_arm_commands")], ok, cfg.smooth3d)
     missing = np.zeros((len(cands), len(TRACKED)), bool)
     missing[ok] = np.isnan(peaks[ok]).any(axis=2)
     if missing.any():
@@ -206,6 +229,33 @@ def lift_sequence(
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
         **extra,
     }
+
+
+def _arm_prior(cands: np.ndarray, side: str, body: BodyProportions, prior: PosePrior | None, cfg: TrackerConfig,
+               floor: Floor | None) -> np.ndarray:  # fmt: skip
+    """Each candidate's (K, J', 3) cost under the prior's marginal over one arm, times ``prior_weight`` (K,)."""
+    if prior is None or cfg.prior_weight == 0:
+        return np.zeros(len(cands))
+    up = (0.0, 1.0, 0.0) if floor is None else floor.up
+    return cfg.prior_weight * prior.cost(cands, body.torso_m, up, joints=ARM_JOINTS[side])
+
+
+def smooth_chosen(poses: list[np.ndarray], commands: list[np.ndarray | None], ok: list[int], sigma: float) -> None:
+    """Poses ((T, J', 3) each; relative to their pelvis, the last joint, which stays) and command arrays
+    ((T, A) each, or None) smoothed over time by a Gaussian of ``sigma`` frames within each unbroken run of
+    the tracked frames ``ok``, in place (the commands stay within the limits: a weighted mean of them)."""
+    from scipy.ndimage import gaussian_filter1d
+
+    for r in np.split(np.array(ok), np.flatnonzero(np.diff(ok) > 1) + 1):
+        if len(r) < 2:
+            continue
+        for P in poses:
+            rel = P[r] - P[r, -1:]
+            sm = gaussian_filter1d(np.nan_to_num(rel), sigma, axis=0, mode="nearest")
+            P[r] = np.where(np.isnan(rel), np.nan, sm) + P[r, -1:]
+        for q in commands:
+            if q is not None:
+                q[r] = gaussian_filter1d(q[r], sigma, axis=0, mode="nearest")
 
 
 def _per_arm_paths(cands, ok, unary_lr, arms, robot, cfg, poses, best) -> dict[str, Any]:

@@ -27,6 +27,10 @@ class TrackerConfig:
     separate_arms : with a robot, one smoothest path per arm (False: one over both, the paper's)
     level_ankles : without a floor, a leg goes behind the hip when that levels the ankles by more than this
         many metres (None: every thigh forward, the prior alone: the paper's)
+    prior_weight : with a pose prior (:class:`lfdkit.vision.pose_prior.PosePrior`), the weight of each arm
+        candidate's prior cost in its path's cost (the legs are chosen by the prior alone)
+    smooth3d : Gaussian smoothing of the chosen 3-D poses (relative to the pelvis) and the arm commands over
+        time, frames (0 = off)
     downsample : the part and joint maps at 1/downsample of the frame's resolution (1: full resolution,
         lower error on lossless frames at a fifth of the frame rate, docs/vision.md)
     seed : the candidates' sampling
@@ -42,6 +46,8 @@ class TrackerConfig:
     elbow_axes: float | None = 60.0
     separate_arms: bool = True
     level_ankles: float | None = 0.02
+    prior_weight: float = 0.1
+    smooth3d: float = 0.0
     downsample: int = 2
     seed: int = 0
 
@@ -54,6 +60,8 @@ class TrackerConfig:
                 f"need candidates >= 1, paths >= 1, smooth >= 0, forearm_prior >= 0, limit_tolerance >= 0; got "
                 f"{c.candidates}, {c.paths}, {c.smooth}, {c.forearm_prior}, {c.limit_tolerance}"
             )
+        if not (c.prior_weight >= 0 and c.smooth3d >= 0):
+            raise InvalidArgument(f"need prior_weight >= 0 and smooth3d >= 0, got {c.prior_weight}, {c.smooth3d}")
         if c.elbow_axes is not None and not 0 <= c.elbow_axes <= 180:
             raise InvalidArgument(f"elbow_axes is a bend in degrees (0-180) or None, got {c.elbow_axes}")
         if c.level_ankles is not None and not c.level_ankles >= 0:

@@ -19,11 +19,15 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lfdkit.errors import InvalidArgument
 from lfdkit.vision.detect import JointMaps, map_peak
+
+if TYPE_CHECKING:
+    from lfdkit.vision.pose_prior import PosePrior
 
 __all__ = [
     "smooth_peaks",
@@ -218,6 +222,7 @@ def lift(
     perspective: bool = True,
     floor: Floor | None = None,
     level_ankles: float | None = 0.02,
+    prior: PosePrior | None = None,
 ) -> np.ndarray:
     """One 2-D pose (J, 2) -> its front/back ambiguity set (S, J', 3) in camera coordinates (x right, y up,
     z toward the camera, metres), J' = the names plus ``pelvis`` (mid-hips) last; S = 2^4 arm-sign choices.
@@ -228,12 +233,15 @@ def lift(
     only): a leg whose thigh-back solution puts the ankle nearer a standing ankle's height takes it
     (:class:`Floor`). Without a floor, ``level_ankles`` (metres, perspective only; None: off): a leg takes
     its thigh-back solution when that brings the two ankles nearer one height along the torso's axis by
-    more than this per leg moved back (both feet of a standing person are on the floor)."""
+    more than this per leg moved back (both feet of a standing person are on the floor). ``prior``
+    (perspective only; :class:`lfdkit.vision.pose_prior.PosePrior`, over ``names`` + pelvis): each leg's
+    four solutions (knee nearer / further, ankle nearer / further) are all tried and the pair the prior
+    finds most likely is taken, in place of the knee-flexion prior and the floor or level-ankle cue."""
     plane = _torso_plane(pose2d, names, body, focal, centre)
     if plane is None:
         return np.full((1, len(names) + 1, 3), np.nan)
     if perspective:
-        return _lift_perspective(*plane, body, leg_depth, floor, level_ankles)
+        return _lift_perspective(*plane, body, leg_depth, floor, level_ankles, prior)
     _, P, j = plane
     dz = {}
     for a, b in BONES:
@@ -297,10 +305,12 @@ def _torso_plane(
 
 def _lift_perspective(
     rays: np.ndarray, P: np.ndarray, j: dict[str, int], body: BodyProportions, leg_depth: bool,
-    floor: Floor | None = None, level_ankles: float | None = None,
+    floor: Floor | None = None, level_ankles: float | None = None, prior: PosePrior | None = None,
 ) -> np.ndarray:  # fmt: skip
     P = P.copy()
-    if leg_depth:
+    if leg_depth and prior is not None:
+        _legs_by_prior(rays, P, j, body, prior, (0.0, 1.0, 0.0) if floor is None else floor.up)
+    elif leg_depth:
         f = 1.0 if P[j["l_hip"], 0] >= P[j["r_hip"], 0] else -1.0  # facing the camera: +z is forward
         options = {}
         for side in "lr":
@@ -341,6 +351,31 @@ def _lift_perspective(
             out[k, j[f"{side}_elbow"]] = elbows[se]
             out[k, j[f"{side}_wrist"]] = wrists[se][sw]
     return out
+
+
+#: the joints whose marginal under the pose prior chooses the legs
+LEG_JOINTS = ("l_hip", "l_knee", "l_ankle", "r_hip", "r_knee", "r_ankle")
+#: per side, the joints whose marginal under the pose prior weighs that arm's candidates
+ARM_JOINTS = {s: (f"{s}_shoulder", f"{s}_elbow", f"{s}_wrist") for s in "lr"}
+
+
+def _legs_by_prior(
+    rays: np.ndarray, P: np.ndarray, j: dict[str, int], body: BodyProportions, prior: PosePrior, up
+) -> None:
+    """Both legs' knees and ankles of ``P`` (J', 3), in place: of each leg's four solutions on the rays the
+    pair (16 combinations) with the lowest cost under the prior's marginal over the legs (``up``: the
+    world's up in camera coordinates)."""
+    options = {}
+    for side in "lr":
+        hip, knee, ankle = (f"{side}_{n}" for n in ("hip", "knee", "ankle"))
+        options[side] = [(kn, an) for kn in _on_ray(P[j[hip]], rays[j[knee]], body.length(hip, knee))
+                         for an in _on_ray(kn, rays[j[ankle]], body.length(knee, ankle))]  # fmt: skip
+    combos = list(itertools.product(range(4), repeat=2))
+    Q = np.repeat(P[None], len(combos), axis=0)
+    for k, (a, b) in enumerate(combos):
+        Q[k, j["l_knee"]], Q[k, j["l_ankle"]] = options["l"][a]
+        Q[k, j["r_knee"]], Q[k, j["r_ankle"]] = options["r"][b]
+    P[:] = Q[int(np.argmin(prior.cost(Q, body.torso_m, up, joints=LEG_JOINTS)))]
 
 
 def forearm_cost(

@@ -1,0 +1,235 @@
+"""Issue 27: the learned 3-D pose prior (``lfdkit.vision.pose_prior``) judged leave-one-subject-out on every
+shared CMU clip (the ASF/AMC subjects' walks, the BVH wave 141_16 and walk 16_11).
+
+Per clip, as ``bench/monocular_clips.py`` films it (320 x 240, the camera distance that keeps the body in
+view, the suit calibrated on the performer's own frames: the paper's protocol): the 2-D candidates are
+detected once, then lifted (HOAP-2 arm commands, the path over them) with
+- **current**: no prior, no 3-D smoothing (the tracker's defaults before this bench),
+- **held out**: a prior fitted on every subject but the clip's, with the settings (prior on / off and its
+  arm weight, the 3-D smoothing) chosen by an inner leave-one-subject-out over the training subjects only
+  (each inner prior fitted without the inner subject either): the held-out subject tunes nothing.
+MPJPE (m) with the body from the truth (as ``--truth``) and with the body a user calibrates (ratios from
+the clicked joints, scale from the height: span / 0.9, as ``bench/monocular_clips.py``), end-to-end fps
+(detection + lift, one process), joint-limit violations of the commands, the settings chosen per fold.
+Also: the procedural prior (``lfdkit.vision.pose_prior.procedural_prior``) on the same clips with the
+chosen settings of each fold, to show how far a prior of procedural performers carries to real people.
+
+Usage: ``python bench/monocular_prior.py [--out FILE] [--clips N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import CMU, emit, machine, need  # noqa: E402
+
+WEIGHTS = (None, 0.0, 0.1, 0.3)  # None: no prior; else the prior with that arm weight
+SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
+HEAD_ANKLE_PER_STATURE = 0.9  # as bench/monocular_clips.py
+NAMES: list[str] = []
+
+
+def _clips() -> dict[str, tuple[Path, Path | None, str]]:
+    """label -> (motion file, its ASF or None, subject)."""
+    out: dict[str, tuple[Path, Path | None, str]] = {}
+    for amc in sorted(CMU.glob("asfamc/*/*.amc")):
+        asf = sorted(amc.parent.glob("*.asf"))
+        out[amc.stem] = (amc, asf[0] if asf else None, amc.parent.name)
+    for bvh in sorted(CMU.glob("bvh/*.bvh")):
+        out[bvh.stem] = (bvh, None, bvh.stem.split("_")[0])
+    return out
+
+
+def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
+    """Render, calibrate and detect one clip once; its truth, bodies and 30 Hz joints for the priors."""
+    from lfdkit.motion.io import load_motion
+    from lfdkit.motion.ops import at_rate
+    from lfdkit.systems.monocular import detect_sequence, truth_in_camera
+    from lfdkit.vision import Camera, SuitRenderer, calibrate
+    from lfdkit.vision.lift import BodyProportions, torso_from_stature
+    from lfdkit.vision.pose_prior import motion_joints
+    from lfdkit.vision.render import TRACKED
+
+    names = TRACKED + ["pelvis"]
+    m = at_rate(load_motion(motion, asf=asf), 30.0, rel_tol=1e-6)
+    for dist in (4.0, 5.0, 6.0, 7.0):  # as `video render --distance auto`
+        r = SuitRenderer(m, camera=Camera(distance=dist), size=(320, 240), seed=0)
+        truth = r.truth()
+        j2 = truth["joints2d"]
+        if ((j2 >= 4) & (j2 < np.array((320, 240)) - 4)).all():
+            break
+    frames, _ = r.render()
+    idx, f0, lab = r.calibration_frames(1, 40)
+    suit = calibrate(f0, lab, joints2d=truth["joints2d"][idx], joint_names=TRACKED)
+    t0 = time.perf_counter()
+    samples, lost = detect_sequence(frames, suit)
+    detect_s = time.perf_counter() - t0
+    cam = truth_in_camera(truth)
+    z = truth["joints3d"][..., 2]
+    i = {n: k for k, n in enumerate(TRACKED)}
+    span = float(np.median(z[:, i["head"]] - np.minimum(z[:, i["l_ankle"]], z[:, i["r_ankle"]])))
+    user = BodyProportions(torso_from_stature(span / HEAD_ANKLE_PER_STATURE), suit.body_ratios)
+    return {"label": label, "samples": samples, "lost": lost, "detect_s": detect_s, "frames": len(frames),
+            "cam": cam, "fovy": float(truth["fovy"]), "truth_body": BodyProportions.from_points(cam, names),
+            "user_body": user, "joints": motion_joints(m, names), "distance": dist}  # fmt: skip
+
+
+def _lift(clip: dict, prior, weight: float | None, body_key: str = "truth_body") -> tuple[dict, float]:
+    from lfdkit.robots import load_robot
+    from lfdkit.systems.monocular import lift_sequence
+    from lfdkit.vision.render import focal_px
+
+    t0 = time.perf_counter()
+    res = lift_sequence([None if c is None else c.copy() for c in clip["samples"]], clip[body_key],
+                        focal_px(clip["fovy"], 240), (160.0, 120.0), robot=load_robot("hoap2"),
+                        prior=prior if weight is not None else None, prior_weight=weight or 0.0, smooth3d=0.0)  # fmt: skip
+    return res, time.perf_counter() - t0
+
+
+def _smoothed(res: dict, sigma: float) -> tuple[np.ndarray, np.ndarray | None]:
+    from lfdkit.systems.monocular import smooth_chosen
+
+    P = res["poses3d"].copy()
+    q = None if res.get("arm_commands") is None else res["arm_commands"].copy()
+    ok = [t for t in range(len(P)) if np.isfinite(P[t]).all()]
+    if sigma > 0:
+        smooth_chosen([P], [q], ok, sigma)
+    return P, q
+
+
+def _grid(clip: dict, prior) -> np.ndarray:
+    """MPJPE (len(WEIGHTS), len(SIGMAS)) of one clip, body from the truth."""
+    from lfdkit.metrics import mpjpe
+
+    out = np.zeros((len(WEIGHTS), len(SIGMAS)))
+    for a, w in enumerate(WEIGHTS):
+        res, _ = _lift(clip, prior, w)
+        for b, s in enumerate(SIGMAS):
+            out[a, b] = mpjpe(_smoothed(res, s)[0], clip["cam"])
+    return out
+
+
+def _fit(clips: dict, exclude: set[str]):
+    from lfdkit.vision.pose_prior import PosePrior
+
+    return PosePrior.fit([c["joints"] for c in clips.values() if c["subject"] not in exclude], NAMES,
+                         sources=sorted({c["subject"] for c in clips.values() if c["subject"] not in exclude}))  # fmt: skip
+
+
+def _inner_job(args: tuple) -> tuple[str, str, np.ndarray]:
+    clips, outer, inner = args
+    prior = _fit(clips, {outer, inner})
+    g = sum(_grid(c, prior) for c in clips.values() if c["subject"] == inner)
+    n = sum(c["subject"] == inner for c in clips.values())
+    return outer, inner, g / n
+
+
+def _violations(q: np.ndarray | None, robot) -> int:
+    if q is None:
+        return 0
+    from lfdkit.robots.arm_commands import arm_limits, arm_solvers
+
+    lo, hi = arm_limits(arm_solvers(robot))
+    ok = np.isfinite(q).all(axis=1)
+    return int(((q[ok] < lo - 1e-9) | (q[ok] > hi + 1e-9)).any(axis=1).sum())
+
+
+def main() -> None:
+    global NAMES
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out")
+    ap.add_argument("--clips", type=int, help="only the first N clips (a quick look)")
+    ap.add_argument("--workers", type=int, default=2, help="processes for the inner selection")
+    a = ap.parse_args()
+    need(CMU)
+    from lfdkit.metrics import mpjpe
+    from lfdkit.robots import load_robot
+    from lfdkit.vision.pose_prior import procedural_prior
+    from lfdkit.vision.render import TRACKED
+
+    NAMES = TRACKED + ["pelvis"]
+    robot = load_robot("hoap2")
+    listed = _clips()
+    if a.clips:
+        listed = dict(list(listed.items())[: a.clips])
+    clips = {}
+    for label, (motion, asf, subject) in listed.items():
+        clips[label] = {**_prepare(label, motion, asf), "subject": subject}
+        print(label, "detected", file=sys.stderr, flush=True)
+    subjects = sorted({c["subject"] for c in clips.values()})
+    jobs = [(clips, s, u) for s in subjects for u in subjects if u != s]
+    inner: dict[str, list[np.ndarray]] = {s: [] for s in subjects}
+    with ProcessPoolExecutor(a.workers) as ex:
+        for s, _u, g in ex.map(_inner_job, jobs):
+            inner[s].append(g)
+    builtin = procedural_prior()
+    rows, folds = {}, {}
+    for s in subjects:
+        g = np.mean(inner[s], axis=0)  # the mean over the training subjects (each subject one vote)
+        wa, sb = np.unravel_index(int(np.argmin(g)), g.shape)
+        w, sigma = WEIGHTS[wa], SIGMAS[sb]
+        folds[s] = {"prior": w is not None, "prior_weight": w, "smooth3d": sigma,
+                    "inner_mpjpe_m": round(float(g[wa, sb]), 4), "inner_current_m": round(float(g[0, 0]), 4)}  # fmt: skip
+        prior = _fit(clips, {s})
+        for label, c in clips.items():
+            if c["subject"] != s:
+                continue
+            cur, _ = _lift(c, None, None)
+            res, lift_s = _lift(c, prior, w)
+            P, q = _smoothed(res, sigma)
+            ures, _ = _lift(c, prior, w, "user_body")
+            uP, _ = _smoothed(ures, sigma)
+            cres, _ = _lift(c, None, None, "user_body")
+            bres, _ = _lift(c, builtin, w if w is not None else 0.1)
+            rows[label] = {
+                "subject": s, "frames": c["frames"], "camera_distance_m": c["distance"],
+                "mpjpe_m_current": round(mpjpe(cur["poses3d"], c["cam"]), 4),
+                "mpjpe_m_held_out_prior": round(mpjpe(P, c["cam"]), 4),
+                "mpjpe_m_current_user_body": round(mpjpe(cres["poses3d"], c["cam"]), 4),
+                "mpjpe_m_held_out_prior_user_body": round(mpjpe(uP, c["cam"]), 4),
+                "mpjpe_m_procedural_prior": round(mpjpe(_smoothed(bres, sigma)[0], c["cam"]), 4),
+                "fps": round(c["frames"] / (c["detect_s"] + lift_s), 1),
+                "joint_limit_violations": _violations(q, robot),
+                "prior_frames": int(sum(len(x["joints"]) for x in clips.values() if x["subject"] != s)),
+            }  # fmt: skip
+            print(label, rows[label], file=sys.stderr, flush=True)
+
+    def stat(key: str) -> dict:
+        v = {k: r[key] for k, r in rows.items()}
+        worst = max(v, key=v.get)
+        return {"mean": round(float(np.mean(list(v.values()))), 4), "worst": v[worst], "worst_clip": worst}
+
+    per_subject = {}
+    for s in subjects:
+        v = [r["mpjpe_m_held_out_prior"] for r in rows.values() if r["subject"] == s]
+        per_subject[s] = round(float(np.mean(v)), 4)
+    worst_subject = max(per_subject, key=per_subject.get)
+    summary = {
+        "clips": len(rows), "subjects": len(subjects),
+        **{k: stat(k) for k in ("mpjpe_m_current", "mpjpe_m_held_out_prior", "mpjpe_m_current_user_body",
+                                "mpjpe_m_held_out_prior_user_body", "mpjpe_m_procedural_prior")},
+        "worst_subject": {"subject": worst_subject, "mpjpe_m": per_subject[worst_subject]},
+        "wave_141_16": rows.get("141_16", {}).get("mpjpe_m_held_out_prior"),
+        "fps_min": min(r["fps"] for r in rows.values()),
+        "joint_limit_violations": sum(r["joint_limit_violations"] for r in rows.values()),
+        "chosen_settings": {f"{k}": sum(1 for f in folds.values() if (f["prior_weight"], f["smooth3d"]) == k)
+                            for k in sorted({(f["prior_weight"], f["smooth3d"]) for f in folds.values()}, key=str)},
+    }  # fmt: skip
+    emit({"benchmark": "monocular_prior", "machine": machine(),
+          "protocol": "leave one subject out over the shared CMU clips; settings by an inner leave-one-subject-out "
+                      "over the training subjects; HOAP-2 arm commands; 320 x 240",
+          "grid": {"prior_weight": list(WEIGHTS), "smooth3d": list(SIGMAS)},
+          "summary": summary, "per_subject_mpjpe_m": per_subject, "folds": folds,
+          "goal": {"mpjpe_m_mean": 0.05, "mpjpe_m_worst_subject": 0.07, "wave_m": 0.05, "fps": 60},
+          "clips": rows}, a.out)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
