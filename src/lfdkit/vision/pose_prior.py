@@ -29,7 +29,14 @@ import numpy as np
 
 from lfdkit.errors import FormatError, InvalidArgument
 
-__all__ = ["PosePrior", "gravity_frame", "motion_joints", "fit_prior_from_files", "fit_procedural_prior", "procedural_prior"]
+__all__ = [
+    "PosePrior",
+    "gravity_frame",
+    "motion_joints",
+    "fit_prior_from_files",
+    "fit_procedural_prior",
+    "procedural_prior",
+]
 
 #: file format tag of a saved prior
 FORMAT = "lfdkit-pose-prior"
