@@ -4,7 +4,7 @@ shared CMU clip (the ASF/AMC subjects' walks, the BVH wave 141_16 and walk 16_11
 Per clip, as ``bench/monocular_clips.py`` films it (320 x 240, the camera distance that keeps the body in
 view, the suit calibrated on the performer's own frames: the paper's protocol): the 2-D candidates are
 detected once, then lifted (HOAP-2 arm commands, the path over them) with
-- **current**: no prior, no 3-D smoothing (the tracker's defaults before this bench),
+- **current**: no prior, no 3-D smoothing (the tracker before this bench),
 - **held out**: a prior fitted on every subject but the clip's, with the settings (prior on / off and its
   arm weight, the 3-D smoothing) chosen by an inner leave-one-subject-out over the training subjects only
   (each inner prior fitted without the inner subject either): the held-out subject tunes nothing.
@@ -30,7 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, emit, machine, need  # noqa: E402
 
-WEIGHTS = (None, 0.0, 0.1, 0.3)  # None: no prior; else the prior with that arm weight
+WEIGHTS = (None, 0.0, 0.1, 0.3, 1.0)  # None: no prior; else the prior with that arm weight
 SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
 HEAD_ANKLE_PER_STATURE = 0.9  # as bench/monocular_clips.py
 NAMES: list[str] = []
@@ -187,7 +187,7 @@ def main() -> None:
             ures, _ = _lift(c, prior, w, "user_body")
             uP, _ = _smoothed(ures, sigma)
             cres, _ = _lift(c, None, None, "user_body")
-            bres, _ = _lift(c, builtin, w if w is not None else 0.1)
+            bres, _ = _lift(c, builtin, w if w is not None else 0.3)
             rows[label] = {
                 "subject": s, "frames": c["frames"], "camera_distance_m": c["distance"],
                 "mpjpe_m_current": round(mpjpe(cur["poses3d"], c["cam"]), 4),

@@ -207,6 +207,30 @@ def monocular_clips() -> str:
                    "torso / head-ankle span", "fps", "limit violations"], rows)  # fmt: skip
 
 
+def monocular_prior() -> str:
+    """The pose prior left out per subject: the summary, then per clip."""
+    d = load("monocular_prior")
+    s, g = d["summary"], d["goal"]
+
+    def both(key: str) -> str:
+        return f"mean **{_f(s[key]['mean'], 3)}**, worst {_f(s[key]['worst'], 3)} ({s[key]['worst_clip']})"
+
+    rows = [[f"**all {s['clips']} clips, {s['subjects']} subjects**", both("mpjpe_m_current"),
+             both("mpjpe_m_held_out_prior") + f"; worst subject {_f(s['worst_subject']['mpjpe_m'], 3)} "
+             f"({s['worst_subject']['subject']}) (goal {g['mpjpe_m_mean']} / {g['mpjpe_m_worst_subject']})",
+             both("mpjpe_m_current_user_body"), both("mpjpe_m_held_out_prior_user_body"),
+             both("mpjpe_m_procedural_prior"), f"min {_f(s['fps_min'], 0)}", str(s["joint_limit_violations"])]]
+    for k, v in d["clips"].items():
+        f = d["folds"][v["subject"]]
+        rows.append([f"{k} (fold: {'prior, arm weight ' + str(f['prior_weight']) if f['prior'] else 'no prior'}, "
+                     f"3-D smoothing {f['smooth3d']:g})", _f(v["mpjpe_m_current"], 3), _f(v["mpjpe_m_held_out_prior"], 3),
+                     _f(v["mpjpe_m_current_user_body"], 3), _f(v["mpjpe_m_held_out_prior_user_body"], 3),
+                     _f(v["mpjpe_m_procedural_prior"], 3), _f(v["fps"], 0), str(v["joint_limit_violations"])])
+    return _table(["clip (the settings its fold chose on the other subjects)", "MPJPE (m), current",
+                   "MPJPE (m), prior of the other subjects", "current, body from clicked joints + height",
+                   "prior, body from clicked joints + height", "procedural prior", "fps", "limit violations"], rows)  # fmt: skip
+
+
 _ABLATION = {
     "no_joint_offsets": "no joint offsets",
     "no_smoothing": "no temporal smoothing",
@@ -594,6 +618,13 @@ def readme() -> str:
                      f"{sm['succeeded']} of {sm['clips']} succeed; MPJPE {sm['mpjpe_m_mean']:.3f} mean / {sm['mpjpe_m_worst']:.3f} "
                      f"worst (body from clicked joints + height: {h['mpjpe_m_mean']:.3f} / {h['mpjpe_m_worst']:.3f}); "
                      f"min {sm['fps_min']:.0f} fps", "every clip; <= 0.05 / 0.07 m; >= 60 fps", "[vision](docs/vision.md)"])  # fmt: skip
+    if d := _maybe("monocular_prior"):
+        sm = d["summary"]
+        rows.append([f"monocular, the pose prior left out per subject ({sm['subjects']} subjects, {sm['clips']} clips)",
+                     "`python bench/monocular_prior.py`",
+                     f"MPJPE {sm['mpjpe_m_held_out_prior']['mean']:.3f} mean, worst subject {sm['worst_subject']['mpjpe_m']:.3f} "
+                     f"(without: {sm['mpjpe_m_current']['mean']:.3f}); wave {sm['wave_141_16']:.3f}",
+                     "<= 0.05 mean / 0.07 worst; wave <= 0.05", "[vision](docs/vision.md)"])  # fmt: skip
     if d := _maybe("retarget_quality"):
         r = d["robots"]
         full = [k for k in r if r[k]["mode"] == "full"]
@@ -638,6 +669,7 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "interaction_latency": interaction_latency,
                                         "hyperspace_variants": hyperspace_variants,
                                         "monocular_details": monocular_details, "monocular_clips": monocular_clips,
+                                        "monocular_prior": monocular_prior,
                                         "retarget_quality": retarget_quality}
 
 

@@ -252,7 +252,8 @@ def _balance(out: Path, seed: int) -> dict[str, Any]:
 
 def _monocular(out: Path, seed: int) -> dict[str, Any]:
     """Paper 002, II: film a procedural wave in the colour suit, calibrate on labelled frames that show every
-    part (labels and clicked joints) and the performer's height, track it and turn it into HOAP-2 commands."""
+    part (labels and clicked joints) and the performer's height, track it with the pose prior of other
+    procedural performers and turn it into HOAP-2 commands."""
     from lfdkit.errors import LfdError
     from lfdkit.motion.ops import resample, trim
     from lfdkit.motion.synth import synth
@@ -262,6 +263,7 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.systems.monocular import mpjpe, robot_trajectory, track, truth_in_camera
     from lfdkit.vision import SuitRenderer, calibrate
     from lfdkit.vision.lift import BodyProportions, torso_from_stature
+    from lfdkit.vision.pose_prior import PROCEDURAL_SEEDS, procedural_prior
     from lfdkit.vision.render import TRACKED
     from lfdkit.viz.vision_plots import overlay_with_robot
 
@@ -281,7 +283,10 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
     suit = calibrate(frames[idx], lab, joints2d=truth["joints2d"][idx])
     height = float(m.source["synth"]["height_m"])
     body = BodyProportions(torso_from_stature(height), suit.body_ratios)
-    res = track(frames, suit, fovy=r.camera.fovy, robot=robot, body=body, seed=seed)
+    # the prior of other procedural performers (how people of this population stand and move); none when
+    # the seed makes the demo's performer one of them
+    prior = procedural_prior() if seed + 1 not in PROCEDURAL_SEEDS else None
+    res = track(frames, suit, fovy=r.camera.fovy, robot=robot, body=body, prior=prior, seed=seed)
     cam = truth_in_camera(truth)
     traj = robot_trajectory(res, robot, 30.0)
     written, feas = make_feasible(traj, robot)
@@ -297,12 +302,14 @@ def _monocular(out: Path, seed: int) -> dict[str, Any]:
         **feas.metrics(),
     }
     metrics["calibration_frames"] = idx
+    prior_from = f"procedural performers {PROCEDURAL_SEEDS.start}-{PROCEDURAL_SEEDS.stop - 1}" if prior else None
     write_report(d / "report.json", "monocular", {"motion": "synth:wave", "robot": "hoap2", "height_m": height,
-                                                  "body": "height + clicked joints"}, metrics,
+                                                  "body": "height + clicked joints", "prior": prior_from}, metrics,
                  [d / "overlay.mp4", d / "hoap2.npz"])  # fmt: skip
     return {
         "summary": f"suit video of a wave tracked at {metrics['fps']:.0f} fps, MPJPE {metrics['mpjpe_m']:.3f} m "
-        f"(suit and body calibrated on {len(idx)} labelled frames and the performer's height); HOAP-2 commands from "
+        f"(suit and body calibrated on {len(idx)} labelled frames and the performer's height"
+        f"{', the pose prior of other performers' if prior else ''}); HOAP-2 commands from "
         "the smoothest path over the arm angle sets "
         "within its joint limits",
         "metrics": metrics,

@@ -103,7 +103,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the paper's tracker: --elbow-peaks --joint-arm-path --no-level-ankles (TrackerConfig.paper())")  # fmt: skip
     q.add_argument("--prior", metavar="FILE", help="a 3-D pose prior (`video prior`) that chooses each leg's and "
                    "weighs each arm's front/back solutions; fit it on people other than the performer")  # fmt: skip
-    q.add_argument("--prior-weight", type=float, default=0.1, help="weight of an arm's prior cost in its path (default 0.1)")
+    q.add_argument("--prior-weight", type=float, default=0.3, help="weight of an arm's prior cost in its path (default 0.3)")
     q.add_argument("--smooth3d", type=float, default=None, metavar="FRAMES",
                    help="temporal smoothing of the chosen 3-D poses and arm commands (frames; default: TrackerConfig's)")  # fmt: skip
     q.add_argument("--downsample", type=int, default=2, metavar="K",
@@ -344,6 +344,7 @@ def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.vision.pose_prior import PosePrior
     from lfdkit.vision.render import TRACKED
 
+    prior = PosePrior.load(args.prior) if args.prior else None  # before the video: a bad file fails at once
     suit = SuitModel.load(args.suit)
     robot = load_robot(args.robot, args.mapping)
     frames = _frames(args.video)
@@ -361,7 +362,6 @@ def _imitate(args: argparse.Namespace) -> int:
     floor = None
     if args.camera_height is not None:
         floor = Floor.from_camera(args.camera_height, args.camera_pitch, ankle_height_m=args.ankle_height)
-    prior = PosePrior.load(args.prior) if args.prior else None
     res = track(frames, suit, config=_tracker_config(args), body=body, fovy=fovy, robot=robot, floor=floor, prior=prior)
     traj = robot_trajectory(res, robot, 30.0)
     traj.meta.update(system="monocular", lost_frames=res["lost"])

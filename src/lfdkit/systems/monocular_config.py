@@ -31,6 +31,8 @@ class TrackerConfig:
         candidate's prior cost in its path's cost (the legs are chosen by the prior alone)
     smooth3d : Gaussian smoothing of the chosen 3-D poses (relative to the pelvis) and the arm commands over
         time, frames (0 = off)
+    (``prior_weight`` and ``smooth3d``: what the inner leave-one-subject-out of ``bench/monocular_prior.py``
+    chose in every fold)
     downsample : the part and joint maps at 1/downsample of the frame's resolution (1: full resolution,
         lower error on lossless frames at a fifth of the frame rate, docs/vision.md)
     seed : the candidates' sampling
@@ -46,8 +48,8 @@ class TrackerConfig:
     elbow_axes: float | None = 60.0
     separate_arms: bool = True
     level_ankles: float | None = 0.02
-    prior_weight: float = 0.1
-    smooth3d: float = 0.0
+    prior_weight: float = 0.3
+    smooth3d: float = 3.0
     downsample: int = 2
     seed: int = 0
 
@@ -72,8 +74,9 @@ class TrackerConfig:
 
     @classmethod
     def paper(cls, **changes: Any) -> TrackerConfig:
-        """The paper's choices: elbows at their map peaks, one path over both arms, no ankle levelling."""
-        return cls(elbow_axes=None, separate_arms=False, level_ankles=None).with_(**changes)
+        """The paper's choices: elbows at their map peaks, one path over both arms, no ankle levelling, no 3-D
+        smoothing."""
+        return cls(elbow_axes=None, separate_arms=False, level_ankles=None, smooth3d=0.0).with_(**changes)
 
     def with_(self, **changes: Any) -> TrackerConfig:
         """A copy with some settings changed (unknown names raise, listing the valid ones)."""

@@ -157,6 +157,17 @@ class PosePrior:
         e = _features(np.asarray(P, float), self.names, np.asarray(up, float), torso_m) - self.mean
         if joints is None:
             return 0.5 * np.einsum("nd,de,ne->n", e, self.precision(), e)
+        sel, prec = self.marginal(joints)
+        e = e[:, sel]
+        return 0.5 * np.einsum("nd,de,ne->n", e, prec, e)
+
+    def kept_coordinates(self) -> np.ndarray:
+        """Flat indices (D,) into (joints x 3) of the feature coordinates: all but the pelvis's, the right
+        hip's (the left one's mirror) and the left hip's forward one (the frame fixes them)."""
+        return _kept(self.names)
+
+    def marginal(self, joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """(feature indices (d,), precision (d, d)) of the prior's marginal over ``joints``' coordinates."""
         key = tuple(joints)
         cache = self.__dict__.setdefault("_marginals", {})
         if key not in cache:
@@ -167,9 +178,7 @@ class PosePrior:
             flat = {3 * j[n] + c for n in joints for c in range(3)}
             sel = np.array([k for k, f in enumerate(_kept(self.names)) if f in flat])
             cache[key] = (sel, np.linalg.inv(self.covariance()[np.ix_(sel, sel)]))
-        sel, prec = cache[key]
-        e = e[:, sel]
-        return 0.5 * np.einsum("nd,de,ne->n", e, prec, e)
+        return cache[key]
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(json.dumps({
@@ -183,8 +192,8 @@ class PosePrior:
             raise InvalidArgument(f"{p}: no such pose prior (write one with `lfdkit video prior`)")
         try:
             d = json.loads(p.read_text())
-            if d.get("format") != FORMAT:
-                raise ValueError(f"format {d.get('format')!r}, expected {FORMAT!r}")
+            if not isinstance(d, dict) or d.get("format") != FORMAT:
+                raise ValueError(f"format {d.get('format') if isinstance(d, dict) else None!r}, expected {FORMAT!r}")
             out = cls(list(d["names"]), np.array(d["mean"], float), np.array(d["components"], float),
                       np.array(d["variances"], float), float(d["noise"]), list(d.get("sources", [])))  # fmt: skip
         except (ValueError, KeyError, TypeError) as e:
