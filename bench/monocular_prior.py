@@ -11,7 +11,8 @@ detected once, then lifted (HOAP-2 arm commands, the path over them) with
 MPJPE (m) with the body from the truth (as ``--truth``) and with the body a user calibrates (ratios from
 the clicked joints, scale from the height: span / 0.9, as ``bench/monocular_clips.py``), end-to-end fps
 (detection + lift, one process), joint-limit violations of the commands, the settings chosen per fold.
-Also: the procedural prior (``lfdkit.vision.pose_prior.procedural_prior``) on the same clips with the
+Also: the lift alone on the true 2-D joints (no detection error), without and with the fold's prior: what
+the 2-D detection costs. And the procedural prior (``lfdkit.vision.pose_prior.procedural_prior``) on the same clips with the
 chosen settings of each fold, to show how far a prior of procedural performers carries to real people.
 
 Usage: ``python bench/monocular_prior.py [--out FILE] [--clips N]``.
@@ -76,18 +77,21 @@ def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
     i = {n: k for k, n in enumerate(TRACKED)}
     span = float(np.median(z[:, i["head"]] - np.minimum(z[:, i["l_ankle"]], z[:, i["r_ankle"]])))
     user = BodyProportions(torso_from_stature(span / HEAD_ANKLE_PER_STATURE), suit.body_ratios)
-    return {"label": label, "samples": samples, "lost": lost, "detect_s": detect_s, "frames": len(frames),
+    true2d = [truth["joints2d"][t][None].astype(float) for t in range(len(frames))]
+    return {"label": label, "samples": samples, "true2d": true2d, "lost": lost, "detect_s": detect_s, "frames": len(frames),
             "cam": cam, "fovy": float(truth["fovy"]), "truth_body": BodyProportions.from_points(cam, names),
             "user_body": user, "joints": motion_joints(m, names), "distance": dist}  # fmt: skip
 
 
-def _lift(clip: dict, prior, weight: float | None, body_key: str = "truth_body") -> tuple[dict, float]:
+def _lift(
+    clip: dict, prior, weight: float | None, body_key: str = "truth_body", samples: str = "samples"
+) -> tuple[dict, float]:
     from lfdkit.robots import load_robot
     from lfdkit.systems.monocular import lift_sequence
     from lfdkit.vision.render import focal_px
 
     t0 = time.perf_counter()
-    res = lift_sequence([None if c is None else c.copy() for c in clip["samples"]], clip[body_key],
+    res = lift_sequence([None if c is None else c.copy() for c in clip[samples]], clip[body_key],
                         focal_px(clip["fovy"], 240), (160.0, 120.0), robot=load_robot("hoap2"),
                         prior=prior if weight is not None else None, prior_weight=weight or 0.0, smooth3d=0.0)  # fmt: skip
     return res, time.perf_counter() - t0
@@ -188,6 +192,8 @@ def main() -> None:
             uP, _ = _smoothed(ures, sigma)
             cres, _ = _lift(c, None, None, "user_body")
             bres, _ = _lift(c, builtin, w if w is not None else 0.3)
+            t0res, _ = _lift(c, None, None, samples="true2d")
+            tres, _ = _lift(c, prior, w, samples="true2d")
             rows[label] = {
                 "subject": s, "frames": c["frames"], "camera_distance_m": c["distance"],
                 "mpjpe_m_current": round(mpjpe(cur["poses3d"], c["cam"]), 4),
@@ -195,6 +201,9 @@ def main() -> None:
                 "mpjpe_m_current_user_body": round(mpjpe(cres["poses3d"], c["cam"]), 4),
                 "mpjpe_m_held_out_prior_user_body": round(mpjpe(uP, c["cam"]), 4),
                 "mpjpe_m_procedural_prior": round(mpjpe(_smoothed(bres, sigma)[0], c["cam"]), 4),
+                # the lift alone: the true 2-D joints (no detection error), without / with the fold's prior
+                "mpjpe_m_true_2d_current": round(mpjpe(t0res["poses3d"], c["cam"]), 4),
+                "mpjpe_m_true_2d_held_out_prior": round(mpjpe(_smoothed(tres, sigma)[0], c["cam"]), 4),
                 "fps": round(c["frames"] / (c["detect_s"] + lift_s), 1),
                 "joint_limit_violations": _violations(q, robot),
                 "prior_frames": int(sum(len(x["joints"]) for x in clips.values() if x["subject"] != s)),
@@ -214,7 +223,8 @@ def main() -> None:
     summary = {
         "clips": len(rows), "subjects": len(subjects),
         **{k: stat(k) for k in ("mpjpe_m_current", "mpjpe_m_held_out_prior", "mpjpe_m_current_user_body",
-                                "mpjpe_m_held_out_prior_user_body", "mpjpe_m_procedural_prior")},
+                                "mpjpe_m_held_out_prior_user_body", "mpjpe_m_procedural_prior",
+                                "mpjpe_m_true_2d_current", "mpjpe_m_true_2d_held_out_prior")},
         "worst_subject": {"subject": worst_subject, "mpjpe_m": per_subject[worst_subject]},
         "wave_141_16": rows.get("141_16", {}).get("mpjpe_m_held_out_prior"),
         "fps_min": min(r["fps"] for r in rows.values()),
