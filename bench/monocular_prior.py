@@ -31,7 +31,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, emit, machine, need  # noqa: E402
 
-WEIGHTS = (None, 0.0, 0.1, 0.3, 1.0)  # None: no prior; else the prior with that arm weight
+WEIGHTS = (None, 0.0, 0.1, 0.3, 1.0, 3.0)  # None: no prior; else the prior with that arm weight
 SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
 HEAD_ANKLE_PER_STATURE = 0.9  # as bench/monocular_clips.py
 NAMES: list[str] = []
@@ -205,6 +205,8 @@ def main() -> None:
                 "mpjpe_m_true_2d_current": round(mpjpe(t0res["poses3d"], c["cam"]), 4),
                 "mpjpe_m_true_2d_held_out_prior": round(mpjpe(_smoothed(tres, sigma)[0], c["cam"]), 4),
                 "fps": round(c["frames"] / (c["detect_s"] + lift_s), 1),
+                "detect_fps": round(c["frames"] / c["detect_s"], 1),
+                "lift_ms_per_frame": round(1000 * lift_s / c["frames"], 2),
                 "joint_limit_violations": _violations(q, robot),
                 "prior_frames": int(sum(len(x["joints"]) for x in clips.values() if x["subject"] != s)),
             }  # fmt: skip

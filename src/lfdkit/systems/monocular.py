@@ -47,7 +47,18 @@ from lfdkit.vision.pose_prior import PosePrior
 from lfdkit.vision.render import TRACKED, focal_px, truth_in_camera
 from lfdkit.vision.suit import SuitModel
 
-__all__ = ["TrackerConfig", "TrackResult", "track", "detect_sequence", "lift_sequence", "smooth_chosen", "robot_trajectory", "to_motion", "mpjpe", "truth_in_camera"]
+__all__ = [
+    "TrackerConfig",
+    "TrackResult",
+    "track",
+    "detect_sequence",
+    "lift_sequence",
+    "smooth_chosen",
+    "robot_trajectory",
+    "to_motion",
+    "mpjpe",
+    "truth_in_camera",
+]
 
 _NEED = ("neck", "l_hip", "r_hip")
 #: the joints of a lifted candidate: the tracked ones, then the pelvis
@@ -192,8 +203,7 @@ def lift_sequence(
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)
     names = TRACKED + ["pelvis"]
-    unary = [forearm_cost(cands[t], names, body, forearm_prior)
-             + sum(_arm_prior(cands[t], side, body, prior, cfg, floor) for side in "lr") for t in ok]  # fmt: skip
+    arm_prior = _arm_prior([cands[t] for t in ok], body, prior, cfg, floor)  # per side, per tracked frame (K,)
     extra: dict[str, Any] = {}
     arms = arm_solvers(robot) if robot is not None else []
     if robot is not None and not ok:  # nothing tracked: the same keys, empty
@@ -201,15 +211,19 @@ def lift_sequence(
         extra = {"arm_joints": [j for a in arms for j in a.joints], "arm_commands": none, "best_arm_commands": none,
                  "commands_per_frame": 0.0, "pruned_fraction": 0.0, "frames_beyond_limits": 0}  # fmt: skip
     elif ok and robot is None:
+        unary = [forearm_cost(cands[t], names, body, forearm_prior) + arm_prior["l"][k] + arm_prior["r"][k]
+                 for k, t in enumerate(ok)]  # fmt: skip
         choice, _ = smoothest_path([cands[t] for t in ok], paths, unary)
         for k, t in enumerate(ok):
             poses[t] = cands[t][choice[k]]
             best[t] = cands[t][0]
     elif ok and separate_arms:
-        un = [[forearm_cost(cands[t], names, body, forearm_prior, side) + _arm_prior(cands[t], side, body, prior, cfg, floor)
-               for t in ok] for side in "lr"]  # fmt: skip
+        un = [[forearm_cost(cands[t], names, body, forearm_prior, side) + arm_prior[side][k] for k, t in enumerate(ok)]
+              for side in "lr"]  # fmt: skip
         extra = _per_arm_paths(cands, ok, un, arms, robot, cfg, poses, best)
     elif ok:
+        unary = [forearm_cost(cands[t], names, body, forearm_prior) + arm_prior["l"][k] + arm_prior["r"][k]
+                 for k, t in enumerate(ok)]  # fmt: skip
         extra = _combined_arm_path(cands, ok, unary, arms, robot, cfg, poses, best)
     if cfg.smooth3d > 0 and ok:
         smooth_chosen([poses, best], [extra.get("arm_commands"), extra.get("best_arm_commands")], ok, cfg.smooth3d)
@@ -231,13 +245,16 @@ def lift_sequence(
     }
 
 
-def _arm_prior(cands: np.ndarray, side: str, body: BodyProportions, prior: PosePrior | None, cfg: TrackerConfig,
-               floor: Floor | None) -> np.ndarray:  # fmt: skip
-    """Each candidate's (K, J', 3) cost under the prior's marginal over one arm, times ``prior_weight`` (K,)."""
-    if prior is None or cfg.prior_weight == 0:
-        return np.zeros(len(cands))
+def _arm_prior(cands: list[np.ndarray], body: BodyProportions, prior: PosePrior | None, cfg: TrackerConfig,
+               floor: Floor | None) -> dict[str, list[np.ndarray]]:  # fmt: skip
+    """Per side, per frame, each candidate's ((K, J', 3) per frame) cost under the prior's marginal over that
+    arm, times ``prior_weight`` ((K,) per frame; zeros without a prior): one call over every frame."""
+    if prior is None or cfg.prior_weight == 0 or not cands:
+        return {side: [np.zeros(len(c)) for c in cands] for side in "lr"}
     up = (0.0, 1.0, 0.0) if floor is None else floor.up
-    return cfg.prior_weight * prior.cost(cands, body.torso_m, up, joints=ARM_JOINTS[side])
+    every, sizes = np.concatenate(cands), np.cumsum([len(c) for c in cands])[:-1]
+    return {side: np.split(cfg.prior_weight * prior.cost(every, body.torso_m, up, joints=ARM_JOINTS[side]), sizes)
+            for side in "lr"}  # fmt: skip
 
 
 def smooth_chosen(poses: list[np.ndarray], commands: list[np.ndarray | None], ok: list[int], sigma: float) -> None:
