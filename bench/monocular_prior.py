@@ -4,7 +4,8 @@ shared CMU clip (the ASF/AMC subjects' walks, the BVH wave 141_16 and walk 16_11
 Per clip, as ``bench/monocular_clips.py`` films it (320 x 240, the camera distance that keeps the body in
 view, the suit calibrated on the performer's own frames: the paper's protocol): the 2-D candidates are
 detected once, then lifted (HOAP-2 arm commands, the path over them) with
-- **current**: no prior, no 3-D smoothing (the tracker before this bench),
+- **current**: no prior, no 3-D smoothing (the tracker before this bench); also no prior with the fold's
+  3-D smoothing (what the smoothing alone gives),
 - **held out**: a prior fitted on every subject but the clip's, with the settings (prior on / off and its
   arm weight, the 3-D smoothing) chosen by an inner leave-one-subject-out over the training subjects only
   (each inner prior fitted without the inner subject either): the held-out subject tunes nothing.
@@ -191,13 +192,14 @@ def main() -> None:
             ures, _ = _lift(c, prior, w, "user_body")
             uP, _ = _smoothed(ures, sigma)
             cres, _ = _lift(c, None, None, "user_body")
-            bres, _ = _lift(c, builtin, w if w is not None else 0.3)
+            bres, _ = _lift(c, builtin, w if w is not None else 3.0)
             t0res, _ = _lift(c, None, None, samples="true2d")
             tres, _ = _lift(c, prior, w, samples="true2d")
             rows[label] = {
                 "subject": s, "frames": c["frames"], "camera_distance_m": c["distance"],
                 "mpjpe_m_current": round(mpjpe(cur["poses3d"], c["cam"]), 4),
                 "mpjpe_m_held_out_prior": round(mpjpe(P, c["cam"]), 4),
+                "mpjpe_m_no_prior_fold_smoothing": round(mpjpe(_smoothed(cur, sigma)[0], c["cam"]), 4),
                 "mpjpe_m_current_user_body": round(mpjpe(cres["poses3d"], c["cam"]), 4),
                 "mpjpe_m_held_out_prior_user_body": round(mpjpe(uP, c["cam"]), 4),
                 "mpjpe_m_procedural_prior": round(mpjpe(_smoothed(bres, sigma)[0], c["cam"]), 4),
@@ -224,7 +226,8 @@ def main() -> None:
     worst_subject = max(per_subject, key=per_subject.get)
     summary = {
         "clips": len(rows), "subjects": len(subjects),
-        **{k: stat(k) for k in ("mpjpe_m_current", "mpjpe_m_held_out_prior", "mpjpe_m_current_user_body",
+        **{k: stat(k) for k in ("mpjpe_m_current", "mpjpe_m_held_out_prior", "mpjpe_m_no_prior_fold_smoothing",
+                                "mpjpe_m_current_user_body",
                                 "mpjpe_m_held_out_prior_user_body", "mpjpe_m_procedural_prior",
                                 "mpjpe_m_true_2d_current", "mpjpe_m_true_2d_held_out_prior")},
         "worst_subject": {"subject": worst_subject, "mpjpe_m": per_subject[worst_subject]},

@@ -218,6 +218,7 @@ def monocular_prior() -> str:
     rows = [[f"**all {s['clips']} clips, {s['subjects']} subjects**", both("mpjpe_m_current"),
              both("mpjpe_m_held_out_prior") + f"; worst subject {_f(s['worst_subject']['mpjpe_m'], 3)} "
              f"({s['worst_subject']['subject']}) (goal {g['mpjpe_m_mean']} / {g['mpjpe_m_worst_subject']})",
+             both("mpjpe_m_no_prior_fold_smoothing"),
              both("mpjpe_m_current_user_body"), both("mpjpe_m_held_out_prior_user_body"),
              both("mpjpe_m_procedural_prior"), f"{_f(s['mpjpe_m_true_2d_current']['mean'], 3)} / "
              f"**{_f(s['mpjpe_m_true_2d_held_out_prior']['mean'], 3)}**", f"min {_f(s['fps_min'], 0)}",
@@ -226,12 +227,14 @@ def monocular_prior() -> str:
         f = d["folds"][v["subject"]]
         rows.append([f"{k} (fold: {'prior, arm weight ' + str(f['prior_weight']) if f['prior'] else 'no prior'}, "
                      f"3-D smoothing {f['smooth3d']:g})", _f(v["mpjpe_m_current"], 3), _f(v["mpjpe_m_held_out_prior"], 3),
+                     _f(v["mpjpe_m_no_prior_fold_smoothing"], 3),
                      _f(v["mpjpe_m_current_user_body"], 3), _f(v["mpjpe_m_held_out_prior_user_body"], 3),
                      _f(v["mpjpe_m_procedural_prior"], 3),
                      f"{_f(v['mpjpe_m_true_2d_current'], 3)} / {_f(v['mpjpe_m_true_2d_held_out_prior'], 3)}",
                      _f(v["fps"], 0), str(v["joint_limit_violations"])])
     return _table(["clip (the settings its fold chose on the other subjects)", "MPJPE (m), current",
-                   "MPJPE (m), prior of the other subjects", "current, body from clicked joints + height",
+                   "MPJPE (m), prior of the other subjects", "no prior, the fold's 3-D smoothing",
+                   "current, body from clicked joints + height",
                    "prior, body from clicked joints + height", "procedural prior",
                    "true 2-D joints: current / prior", "fps", "limit violations"], rows)  # fmt: skip
 

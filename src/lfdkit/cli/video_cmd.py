@@ -103,7 +103,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the paper's tracker: --elbow-peaks --joint-arm-path --no-level-ankles (TrackerConfig.paper())")  # fmt: skip
     q.add_argument("--prior", metavar="FILE", help="a 3-D pose prior (`video prior`) that chooses each leg's and "
                    "weighs each arm's front/back solutions; fit it on people other than the performer")  # fmt: skip
-    q.add_argument("--prior-weight", type=float, default=0.3, help="weight of an arm's prior cost in its path (default 0.3)")
+    q.add_argument("--prior-weight", type=float, default=3.0, help="weight of an arm's prior cost in its path (default 3)")
     q.add_argument("--smooth3d", type=float, default=None, metavar="FRAMES",
                    help="temporal smoothing of the chosen 3-D poses and arm commands (frames; default: TrackerConfig's)")  # fmt: skip
     q.add_argument("--downsample", type=int, default=2, metavar="K",
