@@ -117,6 +117,38 @@ def test_the_prior_chooses_legs_and_arms_of_an_unseen_performer(prior):
         assert with_prior < ratio * without, (kind, with_prior, without)
 
 
+def test_a_leg_out_of_view_keeps_the_other_legs_choice(prior):
+    m = resample(synth("walk", 3), 30.0)
+    r = SuitRenderer(m, size=(320, 240))
+    tr = r.truth()
+    T = truth_in_camera(tr)
+    body = BodyProportions.from_points(T, NAMES)
+    s = [tr["joints2d"][t][None].astype(float) for t in range(len(T))]
+    f = focal_px(r.camera.fovy, 240)
+    full = lift_sequence([c.copy() for c in s], body, f, (160, 120), prior=prior, smooth3d=0)["poses3d"]
+    cut = [c.copy() for c in s]
+    for c in cut:
+        c[0, TRACKED.index("l_ankle")] = np.nan  # the left ankle past the frame's edge
+    res = lift_sequence(cut, body, f, (160, 120), prior=prior, smooth3d=0)
+    part = res["poses3d"]
+    none = lift_sequence([c.copy() for c in s], body, f, (160, 120), smooth3d=0)["poses3d"]
+    rk, ra = NAMES.index("r_knee"), NAMES.index("r_ankle")
+    assert np.isfinite(part[:, [rk, ra, NAMES.index("l_knee")]]).all()
+    assert res["missing"][:, TRACKED.index("l_ankle")].all()  # reported, a stand-in in the poses
+
+    def err(P):  # the right leg's error relative to the pelvis (m)
+        return float(np.linalg.norm((P - P[:, -1:])[:, [rk, ra]] - (T - T[:, -1:])[:, [rk, ra]], axis=2).mean())
+
+    assert err(part) < err(full) + 0.01 < err(none)  # chosen from what is seen, still better than no prior
+
+
+def test_a_prior_of_other_joints_is_refused(prior):
+    odd = PosePrior(["neck", "l_hip", "r_hip", "pelvis"], np.zeros(8), np.zeros((1, 8)), np.ones(1), 0.1, [])
+    s = [np.zeros((1, len(TRACKED), 2))]
+    with pytest.raises(InvalidArgument, match="not the tracked ones"):
+        lift_sequence(s, BodyProportions(), 300.0, (160, 120), prior=odd)
+
+
 def test_smooth_chosen_smooths_relative_poses_and_commands_within_runs():
     rng = np.random.default_rng(1)
     T = 40

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from lfdkit.base import Result
+from lfdkit.errors import InvalidArgument
 from lfdkit.metrics import mpjpe
 from lfdkit.motion.motion import Motion
 from lfdkit.progress import bar
@@ -189,6 +190,8 @@ def lift_sequence(
     poses (relative to the pelvis) and arm commands smoothed over time. The settings are ``config``'s (:class:`TrackerConfig`)
     with ``settings`` changed."""
     cfg = _config(config, settings)
+    if prior is not None and list(prior.names) != _NAMES:
+        raise InvalidArgument(f"the pose prior's joints {prior.names} are not the tracked ones {_NAMES}")
     paths, smooth, leg_depth, forearm_prior = cfg.paths, cfg.smooth, cfg.leg_depth, cfg.forearm_prior
     perspective, limit_tolerance, separate_arms, level_ankles = (
         cfg.perspective, cfg.limit_tolerance, cfg.separate_arms, cfg.level_ankles)  # fmt: skip
@@ -323,7 +326,6 @@ def robot_trajectory(res: dict[str, Any], robot: Robot, fps: float = 30.0, which
     """:func:`track`'s result -> the robot's ``JointTrajectory`` over the tracked (not lost) frames: the
     chosen poses retargeted (``full``: legs, torso, head by IK), the arms set to the path's closed-form
     angles when the result has them. ``which`` = ``path`` or ``best`` (each frame's best candidate)."""
-    from lfdkit.errors import InvalidArgument
     from lfdkit.robots.retarget import retarget
 
     if which not in ("path", "best"):

@@ -375,7 +375,9 @@ def _legs_by_prior(
     for k, (a, b) in enumerate(combos):
         Q[k, j["l_knee"]], Q[k, j["l_ankle"]] = options["l"][a]
         Q[k, j["r_knee"]], Q[k, j["r_ankle"]] = options["r"][b]
-    P[:] = Q[int(np.argmin(prior.cost(Q, body.torso_m, up, joints=LEG_JOINTS)))]
+    # a joint out of view (NaN, and the ankle below a NaN knee): the marginal over the joints the legs have
+    seen = tuple(n for n in LEG_JOINTS if np.isfinite(Q[:, j[n]]).all())
+    P[:] = Q[int(np.argmin(prior.cost(np.nan_to_num(Q), body.torso_m, up, joints=seen)))]
 
 
 def forearm_cost(
