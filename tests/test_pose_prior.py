@@ -167,6 +167,14 @@ def test_smooth_chosen_smooths_relative_poses_and_commands_within_runs():
     assert rel.std(axis=0).mean() < 0.6 * rel0.std(axis=0).mean()
     assert (q[ok] >= -1).all() and (q[ok] <= 1).all()
     assert np.allclose(q[:20].mean(0), q0[:20].mean(0), atol=0.15)  # a run is smoothed on its own
+    # a NaN entry (an arm out of view, filled in later) stays NaN and does not spread to its neighbours
+    q = np.zeros((10, 2))
+    q[4, 0] = np.nan
+    P = np.zeros((10, len(NAMES), 3))
+    P[4, 3] = np.nan
+    smooth_chosen([P], [q], list(range(10)), 3.0)
+    assert np.isnan(q[4, 0]) and np.isfinite(np.delete(q, 4, axis=0)).all() and np.isfinite(q[:, 1]).all()
+    assert np.isnan(P[4, 3]).all() and np.isfinite(np.delete(P, 4, axis=0)).all() and np.allclose(np.nan_to_num(P), 0)
 
 
 def test_save_load_and_bad_files(prior, tmp_path):

@@ -228,8 +228,6 @@ def lift_sequence(
         unary = [forearm_cost(cands[t], names, body, forearm_prior) + arm_prior["l"][k] + arm_prior["r"][k]
                  for k, t in enumerate(ok)]  # fmt: skip
         extra = _combined_arm_path(cands, ok, unary, arms, robot, cfg, poses, best)
-    if cfg.smooth3d > 0 and ok:
-        smooth_chosen([poses, best], [extra.get("arm_commands"), extra.get("best_arm_commands")], ok, cfg.smooth3d)
     missing = np.zeros((len(cands), len(TRACKED)), bool)
     missing[ok] = np.isnan(peaks[ok]).any(axis=2)
     if missing.any():
@@ -238,6 +236,8 @@ def lift_sequence(
         if robot is not None:  # arm angles of the stand-ins, the set nearest the chosen one
             for key, P in (("arm_commands", poses), ("best_arm_commands", best)):
                 refill_commands(extra[key], P, missing, arms, robot, limit_tolerance, names=_NAMES)
+    if cfg.smooth3d > 0 and ok:  # after the stand-ins: they move with their parents
+        smooth_chosen([poses, best], [extra.get("arm_commands"), extra.get("best_arm_commands")], ok, cfg.smooth3d)
     return {
         "poses3d": poses,
         "best3d": best,
@@ -263,19 +263,27 @@ def _arm_prior(cands: list[np.ndarray], body: BodyProportions, prior: PosePrior 
 def smooth_chosen(poses: list[np.ndarray], commands: list[np.ndarray | None], ok: list[int], sigma: float) -> None:
     """Poses ((T, J', 3) each; relative to their pelvis, the last joint, which stays) and command arrays
     ((T, A) each, or None) smoothed over time by a Gaussian of ``sigma`` frames within each unbroken run of
-    the tracked frames ``ok``, in place (the commands stay within the limits: a weighted mean of them)."""
-    from scipy.ndimage import gaussian_filter1d
-
+    the tracked frames ``ok``, in place (the commands stay within the limits: a weighted mean of them). A
+    NaN entry (a joint out of view, filled in later) stays NaN and takes no part in its neighbours' means."""
     for r in np.split(np.array(ok), np.flatnonzero(np.diff(ok) > 1) + 1):
         if len(r) < 2:
             continue
         for P in poses:
-            rel = P[r] - P[r, -1:]
-            sm = gaussian_filter1d(np.nan_to_num(rel), sigma, axis=0, mode="nearest")
-            P[r] = np.where(np.isnan(rel), np.nan, sm) + P[r, -1:]
+            P[r] = _nan_gaussian(P[r] - P[r, -1:], sigma) + P[r, -1:]
         for q in commands:
             if q is not None:
-                q[r] = gaussian_filter1d(q[r], sigma, axis=0, mode="nearest")
+                q[r] = _nan_gaussian(q[r], sigma)
+
+
+def _nan_gaussian(x: np.ndarray, sigma: float) -> np.ndarray:
+    """A Gaussian filter along axis 0 over the finite entries only (normalised convolution); NaN stays NaN."""
+    from scipy.ndimage import gaussian_filter1d
+
+    good = np.isfinite(x)
+    num = gaussian_filter1d(np.where(good, x, 0.0), sigma, axis=0, mode="nearest")
+    den = gaussian_filter1d(good.astype(float), sigma, axis=0, mode="nearest")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(good, num / den, np.nan)
 
 
 def _per_arm_paths(cands, ok, unary_lr, arms, robot, cfg, poses, best) -> dict[str, Any]:
