@@ -331,7 +331,7 @@ def test_lift_sequence_stands_in_for_missing_joints():
     P = np.array([[base[n] for n in TRACKED]], float).repeat(12, 0) + rng.normal(0, 0.3, (12, len(TRACKED), 2))
     k = TRACKED.index("l_knee")
     P[4:8, k] = np.nan
-    out = lift_sequence([p[None] for p in P], BodyProportions(), 290.0, (160.0, 120.0))
+    out = lift_sequence([p[None] for p in P], BodyProportions(), 290.0, (160.0, 120.0), smooth3d=0)  # the stand-ins as made
     assert out["missing"][:, k].tolist() == [False] * 4 + [True] * 4 + [False] * 4
     assert out["missing"].sum() == 4 and np.isfinite(out["poses3d"]).all()
     hip = TRACKED.index("l_hip")
