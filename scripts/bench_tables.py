@@ -241,7 +241,8 @@ def monocular_prior() -> str:
 
 _ABLATION = {
     "no_joint_offsets": "no joint offsets",
-    "no_smoothing": "no temporal smoothing",
+    "no_smoothing": "no temporal smoothing of the 2-D peaks",
+    "no_3d_smoothing": "no 3-D smoothing of the chosen poses and commands",
     "no_leg_depth": "legs in the torso plane",
     "no_forearm_prior": "no forearm prior (with robot angles the joint limits do its work)",
     "scaled_orthographic": "scaled-orthographic lifting instead of the camera rays (no ankle levelling there)",
