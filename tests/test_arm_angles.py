@@ -92,7 +92,7 @@ def test_track_with_a_robot_gives_smooth_commands_within_limits():
         pytest.skip(f"no offscreen rendering here: {e}")
     robot = load_robot("hoap2")
     suit = calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0])
-    res = track(frames, suit, robot=robot)
+    res = track(frames, suit, robot=robot, smooth3d=0)  # the path search itself, before any smoothing
     assert res["frames_beyond_limits"] == 0 and 0.5 < res["pruned_fraction"] < 1.0
     assert 1 <= res["commands_per_frame"] < 256
     traj, alone = robot_trajectory(res, robot), robot_trajectory(res, robot, which="best")

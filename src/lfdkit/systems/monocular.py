@@ -186,8 +186,9 @@ def lift_sequence(
     combined commands (the paper's formulation; the sum of their steps vs the step of the concatenation).
     ``level_ankles``: see :func:`lfdkit.vision.lift.lift`. With a pose ``prior``: each leg's solution is the
     one the prior finds most likely (:func:`lfdkit.vision.lift.lift`) and each arm candidate's cost under
-    the prior's marginal over that arm, times ``prior_weight``, joins its path cost. ``smooth3d``: the chosen
-    poses (relative to the pelvis) and arm commands smoothed over time. The settings are ``config``'s (:class:`TrackerConfig`)
+    the prior's marginal over that arm, times ``prior_weight``, joins its path cost. ``smooth3d``: the path's
+    poses (relative to the pelvis) and arm commands smoothed over time (``best3d`` and ``best_arm_commands``
+    stay each frame's own choice). The settings are ``config``'s (:class:`TrackerConfig`)
     with ``settings`` changed."""
     cfg = _config(config, settings)
     if prior is not None and list(prior.names) != _NAMES:
@@ -236,8 +237,8 @@ def lift_sequence(
         if robot is not None:  # arm angles of the stand-ins, the set nearest the chosen one
             for key, P in (("arm_commands", poses), ("best_arm_commands", best)):
                 refill_commands(extra[key], P, missing, arms, robot, limit_tolerance, names=_NAMES)
-    if cfg.smooth3d > 0 and ok:  # after the stand-ins: they move with their parents
-        smooth_chosen([poses, best], [extra.get("arm_commands"), extra.get("best_arm_commands")], ok, cfg.smooth3d)
+    if cfg.smooth3d > 0 and ok:  # after the stand-ins: they move with their parents; ``best`` stays each frame's own
+        smooth_chosen([poses], [extra.get("arm_commands")], ok, cfg.smooth3d)
     return {
         "poses3d": poses,
         "best3d": best,
