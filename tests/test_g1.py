@@ -38,7 +38,9 @@ def test_loads_with_soles_on_the_floor_and_the_urdf_speed_limits(g1):
     soles = g1.fk(g1.neutral, ["left_sole", "right_sole"])
     assert np.all(np.abs(soles[:, 2]) < 3e-3)  # the contact spheres' bottom, standing on the floor
     lim = dict(zip(g1.joints, g1.velocity_limits, strict=True))
-    assert lim["left_hip_roll_joint"] == 20.0 and lim["left_wrist_pitch_joint"] == 22.0 and lim["waist_roll_joint"] == 37.0
+    assert (
+        lim["left_hip_roll_joint"] == 20.0 and lim["left_wrist_pitch_joint"] == 22.0 and lim["waist_roll_joint"] == 37.0
+    )
 
 
 def test_where_the_model_is_looked_for(nowhere, monkeypatch, tmp_path):
@@ -66,8 +68,19 @@ def test_a_walk_within_the_g1s_limits(g1, tmp_path):
     assert m["key_position_error_m"] < 0.03
     arm = retarget(load_motion(CMU / "bvh/141_16.bvh"), g1, mode="arm", side="right").metrics
     assert arm["joint_limit_violations"] == 0 and arm["key_position_error_m"] < 0.05
-    rc = main(["retarget", str(CMU / "asfamc/35/35_01.amc"), "--robot", "g1", "--model-dir", str(G1), "--out",
-               str(tmp_path / "walk_g1.npz"), "-q"])  # fmt: skip  (the README's command)
+    rc = main(
+        [
+            "retarget",
+            str(CMU / "asfamc/35/35_01.amc"),
+            "--robot",
+            "g1",
+            "--model-dir",
+            str(G1),
+            "--out",
+            str(tmp_path / "walk_g1.npz"),
+            "-q",
+        ]
+    )  # fmt: skip  (the README's command)
     assert rc == 0
 
 
@@ -97,3 +110,60 @@ def test_fetch_downloads_what_the_model_names_and_checks_it(server, tmp_path, no
         fetch_g1(tmp_path / "bad", base_url=server + "/nothing-here", progress=False)
     assert main(["robots", "fetch", "g1", "--dest", str(tmp_path / "cli"), "--url", server, "-q"]) == 0
     assert main(["robots", "fetch", "g1", "--dest", str(tmp_path / "x"), "--url", server + "/nope", "-q"]) == 2
+
+
+def test_arm_angles_on_the_g1_are_close_not_exact(g1):
+    """The paper's closed-form arm angles (II-E) assume the shoulder's axes meet and the elbow lies on the
+    upper arm's roll axis (exact on HOAP-2 and NAO, test_arm_angles); the G1's arm axes are offset, so on
+    its arms (shoulder pitch, roll, yaw, elbow; the wrists held) the best of the four sets reproduces the
+    upper-arm and forearm directions to a few degrees (measured: median 3, max 7), not to 1e-9."""
+    from lfdkit.robots.arm_angles import ArmAngles
+
+    rng = np.random.default_rng(2)
+    unit = lambda v: v / np.linalg.norm(v, axis=-1, keepdims=True)  # noqa: E731
+    for side in ("left", "right"):
+        arm, names = ArmAngles(g1, side), g1.mapping["arms"][side]
+        links = [names["shoulder"], names["elbow"], names["wrist"]]
+        q = rng.uniform(arm.lower, arm.upper, (200, 4))
+        Q = np.tile(g1.neutral, (200, 1))
+        Q[:, g1.joint_index(arm.joints)] = q
+        s, e, w = np.moveaxis(g1.fk(Q, links), 1, 0)
+        sets = arm.solve(e - s, w - e)
+        worst = []
+        for k in range(4):
+            Q[:, g1.joint_index(arm.joints)] = sets[:, k]
+            s2, e2, w2 = np.moveaxis(g1.fk(Q, links), 1, 0)
+            cos = np.minimum((unit(e2 - s2) * unit(e - s)).sum(-1), (unit(w2 - e2) * unit(w - e)).sum(-1))
+            worst.append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+        err = np.min(worst, axis=0)
+        assert np.median(err) < 4.0 and err.max() < 8.0, (side, np.median(err), err.max())
+
+
+def test_a_suit_video_to_the_g1(g1):
+    """Monocular imitation (paper 002, II) to the G1: a procedural wave filmed in the suit, tracked with the
+    G1's arm angles; every command within its limits, the trajectory's arms = the path, and the robot waves
+    with the person's hand."""
+    from lfdkit.motion.ops import resample, trim
+    from lfdkit.motion.synth import synth
+    from lfdkit.systems.monocular import robot_trajectory, track
+    from lfdkit.vision import SuitRenderer, calibrate
+    from lfdkit.vision.render import TRACKED
+
+    r = SuitRenderer(trim(resample(synth("wave", 1), 30.0), 0, 45), size=(160, 120), seed=0)
+    try:
+        frames, _ = r.render()
+        f0, lab = r.render([0], labels=True)
+    except Exception as e:  # noqa: BLE001
+        pytest.skip(f"no offscreen rendering here: {e}")
+    res = track(frames, calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0]), robot=g1)
+    traj = robot_trajectory(res, g1)
+    assert g1.limit_violations(traj.positions) == 0
+    idx = [traj.joints.index(n) for n in res["arm_joints"]]
+    np.testing.assert_allclose(traj.positions[:, idx], res["arm_commands"])
+    J = r.truth()["joints3d"]
+    person = J[:, TRACKED.index("r_wrist"), 2] > J[:, TRACKED.index("l_wrist"), 2] + 0.1
+    q = np.tile(g1.neutral, (traj.n_frames, 1))
+    q[:, g1.joint_index(traj.joints)] = traj.positions
+    hands = g1.mapping["arms"]
+    W = g1.fk(q, [hands["right"]["wrist"], hands["left"]["wrist"]])
+    assert person.mean() > 0.5 and (W[person, 0, 2] > W[person, 1, 2]).mean() > 0.9
