@@ -116,7 +116,7 @@ def test_arm_angles_on_the_g1_are_close_not_exact(g1):
     """The paper's closed-form arm angles (II-E) assume the shoulder's axes meet and the elbow lies on the
     upper arm's roll axis (exact on HOAP-2 and NAO, test_arm_angles); the G1's arm axes are offset, so on
     its arms (shoulder pitch, roll, yaw, elbow; the wrists held) the best of the four sets reproduces the
-    upper-arm and forearm directions to a few degrees (measured: median 3, max 7), not to 1e-9."""
+    upper-arm and forearm directions to a few degrees, not to 1e-9 (a regression past that fails here)."""
     from lfdkit.robots.arm_angles import ArmAngles
 
     rng = np.random.default_rng(2)

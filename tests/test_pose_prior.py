@@ -101,30 +101,28 @@ def test_a_knee_bent_forward_is_less_likely_than_the_real_one(prior):
     assert np.mean(good_c[bent] < bad_c[bent]) > 0.9
 
 
+def _true_projections(kind: str) -> tuple[np.ndarray, BodyProportions, list[np.ndarray], float]:
+    """Procedural performer 3 (in no prior here) filmed at 320 x 240: its camera-frame truth (T, J', 3), its
+    body, its true 2-D joints as one candidate per frame, the focal length (px)."""
+    r = SuitRenderer(resample(synth(kind, 3), 30.0), size=(320, 240))
+    tr = r.truth()
+    T = truth_in_camera(tr)
+    s = [tr["joints2d"][t][None].astype(float) for t in range(len(T))]
+    return T, BodyProportions.from_points(T, NAMES), s, focal_px(r.camera.fovy, 240)
+
+
 def test_the_prior_chooses_legs_and_arms_of_an_unseen_performer(prior):
     """Lifting the true projections of performer 3 (not in the prior): the prior's choices are nearer the
     truth than the knee-flexion and forearm priors'."""
     for kind, ratio in (("walk", 0.8), ("wave", 0.5)):
-        m = resample(synth(kind, 3), 30.0)
-        r = SuitRenderer(m, size=(320, 240))
-        tr = r.truth()
-        T = truth_in_camera(tr)
-        body = BodyProportions.from_points(T, NAMES)
-        s = [tr["joints2d"][t][None].astype(float) for t in range(len(T))]
-        f = focal_px(r.camera.fovy, 240)
+        T, body, s, f = _true_projections(kind)
         without = mpjpe(lift_sequence([c.copy() for c in s], body, f, (160, 120))["poses3d"], T)
         with_prior = mpjpe(lift_sequence([c.copy() for c in s], body, f, (160, 120), prior=prior)["poses3d"], T)
         assert with_prior < ratio * without, (kind, with_prior, without)
 
 
 def test_a_leg_out_of_view_keeps_the_other_legs_choice(prior):
-    m = resample(synth("walk", 3), 30.0)
-    r = SuitRenderer(m, size=(320, 240))
-    tr = r.truth()
-    T = truth_in_camera(tr)
-    body = BodyProportions.from_points(T, NAMES)
-    s = [tr["joints2d"][t][None].astype(float) for t in range(len(T))]
-    f = focal_px(r.camera.fovy, 240)
+    T, body, s, f = _true_projections("walk")
     full = lift_sequence([c.copy() for c in s], body, f, (160, 120), prior=prior, smooth3d=0)["poses3d"]
     cut = [c.copy() for c in s]
     for c in cut:

@@ -10,10 +10,10 @@ lean, swing their arms and bend their knees, not where they stand or face. The l
 marginals (:meth:`PosePrior.cost` with ``joints``) to choose each leg's solution among the four on its
 rays and to weigh each arm's front/back candidates (:func:`lfdkit.systems.monocular.lift_sequence`).
 
-Tried and left out: moving every joint along its ray to the depths most likely under the prior (Gauss-
-Newton with soft bone lengths): on held-out CMU walks it pulled the poses toward the mean walk, worse than
-choosing among the lift's exact solutions (MPJPE 0.088 vs 0.079 m; the wave 0.13 vs 0.06 m: a raised arm is
-far from every walk).
+Tried and left out (docs/vision.md has the figures): moving every joint along its ray to the depths most
+likely under the prior (Gauss-Newton with soft bone lengths) pulled held-out walks toward the mean walk and
+a raised arm toward a hanging one: a prior is a better judge among the lift's exact solutions than a
+replacement for them.
 
 Fitted from any Motion with the tracked landmarks (:meth:`PosePrior.fit`, :func:`fit_prior_from_files`,
 ``lfdkit video prior``); judged leave-one-subject-out (``bench/monocular_prior.py``).
@@ -160,11 +160,6 @@ class PosePrior:
         sel, prec = self.marginal(joints)
         e = e[:, sel]
         return 0.5 * np.einsum("nd,de,ne->n", e, prec, e)
-
-    def kept_coordinates(self) -> np.ndarray:
-        """Flat indices (D,) into (joints x 3) of the feature coordinates: all but the pelvis's, the right
-        hip's (the left one's mirror) and the left hip's forward one (the frame fixes them)."""
-        return _kept(self.names)
 
     def marginal(self, joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
         """(feature indices (d,), precision (d, d)) of the prior's marginal over ``joints``' coordinates."""
