@@ -54,3 +54,27 @@ def need(path: Path) -> None:
     if not path.exists():
         print(json.dumps({"skipped": f"shared data not found at {path}"}))
         sys.exit(0)
+
+
+def shared_clips() -> list[tuple[str, Path, Path | None, str]]:
+    """Every shared CMU clip: (label, motion file, its ASF or None, subject), the ASF/AMC walks first, then the
+    BVH files (whose subject is the number before the underscore)."""
+    out = []
+    for amc in sorted(CMU.glob("asfamc/*/*.amc")):
+        asf = sorted(amc.parent.glob("*.asf"))
+        out.append((amc.stem, amc, asf[0] if asf else None, amc.parent.name))
+    return out + [(b.stem, b, None, b.stem.split("_")[0]) for b in sorted(CMU.glob("bvh/*.bvh"))]
+
+
+#: the head joint above the ankle joint per metre of stature (0.936 - 0.039, Drillis & Contini 1966)
+HEAD_ANKLE_PER_STATURE = 0.9
+
+
+def head_ankle_span(joints3d, names: list[str]) -> float:
+    """The median height (m) of the head joint above the lower ankle of world joints (T, J, 3), z up: with
+    :data:`HEAD_ANKLE_PER_STATURE`, what stands in for a performer's measured height."""
+    import numpy as np
+
+    i = {n: k for k, n in enumerate(names)}
+    z = np.asarray(joints3d)[..., 2]
+    return float(np.median(z[:, i["head"]] - np.minimum(z[:, i["l_ankle"]], z[:, i["r_ankle"]])))

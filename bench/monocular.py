@@ -69,17 +69,13 @@ def _film(path: Path, max_frames: int):
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import resample, trim
     from lfdkit.systems.monocular import truth_in_camera
-    from lfdkit.vision import Camera, SuitRenderer
     from lfdkit.vision.lift import BodyProportions
-    from lfdkit.vision.render import TRACKED
+    from lfdkit.vision.render import TRACKED, framing_renderer
 
     m = resample(load_motion(path), 30.0)
     m = trim(m, 0, min(max_frames, m.n_frames))
-    for dist in (4.0, 5.0, 6.0, 7.0):
-        r = SuitRenderer(m, camera=Camera(distance=dist), size=(320, 240), seed=0)
-        j2 = r.truth()["joints2d"]
-        if (j2 >= 4).all() and (j2[..., 0] < 316).all() and (j2[..., 1] < 236).all():
-            break
+    r = framing_renderer(m, size=(320, 240), seed=0)
+    dist = r.camera.distance
     frames, _ = r.render()
     truth = r.truth()
     cam = truth_in_camera(truth)

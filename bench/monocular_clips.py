@@ -27,18 +27,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import CMU, emit, machine, need  # noqa: E402
-
-
-def _clips() -> dict[str, tuple[Path, Path | None]]:
-    """label -> (motion file, its ASF or None) for every shared clip."""
-    out: dict[str, tuple[Path, Path | None]] = {}
-    for amc in sorted(CMU.glob("asfamc/*/*.amc")):
-        asf = sorted(amc.parent.glob("*.asf"))
-        out[amc.stem] = (amc, asf[0] if asf else None)
-    for bvh in sorted(CMU.glob("bvh/*.bvh")):
-        out[bvh.stem] = (bvh, None)
-    return out
+from _common import CMU, HEAD_ANKLE_PER_STATURE, emit, head_ankle_span, machine, need, shared_clips  # noqa: E402
 
 
 def _first_frame_refuses(calib_dir: Path, motion: Path, asf: Path | None) -> bool:
@@ -55,10 +44,6 @@ def _first_frame_refuses(calib_dir: Path, motion: Path, asf: Path | None) -> boo
     return bool((part_pixels(lab, len(r.spec.labels)) < 3).any())
 
 
-#: the head joint above the ankle joint per metre of stature (0.936 - 0.039, Drillis & Contini 1966)
-HEAD_ANKLE_PER_STATURE = 0.9
-
-
 def _span_and_torso_ratio(truth: Path) -> tuple[float, float]:
     """(median head-joint-above-lower-ankle span (m), median torso / span) of a rendered clip's truth."""
     from lfdkit.systems.monocular import truth_in_camera
@@ -67,9 +52,7 @@ def _span_and_torso_ratio(truth: Path) -> tuple[float, float]:
 
     t = dict(np.load(truth))
     names = TRACKED + ["pelvis"]
-    i = {n: k for k, n in enumerate(names)}
-    z = t["joints3d"][..., 2]
-    span = float(np.median(z[:, i["head"]] - np.minimum(z[:, i["l_ankle"]], z[:, i["r_ankle"]])))
+    span = head_ankle_span(t["joints3d"], TRACKED)
     torso = BodyProportions.from_points(truth_in_camera(t), names).torso_m
     return span, torso / span
 
@@ -82,7 +65,7 @@ def main() -> None:
     need(CMU)
     from lfdkit.cli import main as cli
 
-    clips = _clips()
+    clips = {label: (motion, asf) for label, motion, asf, _ in shared_clips()}
     if a.clips:
         clips = dict(list(clips.items())[: a.clips])
     rows: dict[str, dict] = {}

@@ -30,23 +30,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import CMU, emit, machine, need  # noqa: E402
+from _common import CMU, HEAD_ANKLE_PER_STATURE, emit, head_ankle_span, machine, need, shared_clips  # noqa: E402
 
 WEIGHTS = (None, 0.0, 0.1, 0.3, 1.0, 3.0)  # None: no prior; else the prior with that arm weight
 SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
-HEAD_ANKLE_PER_STATURE = 0.9  # as bench/monocular_clips.py
 NAMES: list[str] = []
-
-
-def _clips() -> dict[str, tuple[Path, Path | None, str]]:
-    """label -> (motion file, its ASF or None, subject)."""
-    out: dict[str, tuple[Path, Path | None, str]] = {}
-    for amc in sorted(CMU.glob("asfamc/*/*.amc")):
-        asf = sorted(amc.parent.glob("*.asf"))
-        out[amc.stem] = (amc, asf[0] if asf else None, amc.parent.name)
-    for bvh in sorted(CMU.glob("bvh/*.bvh")):
-        out[bvh.stem] = (bvh, None, bvh.stem.split("_")[0])
-    return out
 
 
 def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
@@ -54,19 +42,15 @@ def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import at_rate
     from lfdkit.systems.monocular import detect_sequence, truth_in_camera
-    from lfdkit.vision import Camera, SuitRenderer, calibrate
+    from lfdkit.vision import calibrate
     from lfdkit.vision.lift import BodyProportions, torso_from_stature
     from lfdkit.vision.pose_prior import motion_joints
-    from lfdkit.vision.render import TRACKED
+    from lfdkit.vision.render import TRACKED, framing_renderer
 
     names = TRACKED + ["pelvis"]
     m = at_rate(load_motion(motion, asf=asf), 30.0, rel_tol=1e-6)
-    for dist in (4.0, 5.0, 6.0, 7.0):  # as `video render --distance auto`
-        r = SuitRenderer(m, camera=Camera(distance=dist), size=(320, 240), seed=0)
-        truth = r.truth()
-        j2 = truth["joints2d"]
-        if ((j2 >= 4) & (j2 < np.array((320, 240)) - 4)).all():
-            break
+    r = framing_renderer(m, size=(320, 240), seed=0)  # as `video render --distance auto`
+    truth, dist = r.truth(), r.camera.distance
     frames, _ = r.render()
     idx, f0, lab = r.calibration_frames(1, 40)
     suit = calibrate(f0, lab, joints2d=truth["joints2d"][idx], joint_names=TRACKED)
@@ -74,10 +58,8 @@ def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
     samples, lost = detect_sequence(frames, suit)
     detect_s = time.perf_counter() - t0
     cam = truth_in_camera(truth)
-    z = truth["joints3d"][..., 2]
-    i = {n: k for k, n in enumerate(TRACKED)}
-    span = float(np.median(z[:, i["head"]] - np.minimum(z[:, i["l_ankle"]], z[:, i["r_ankle"]])))
-    user = BodyProportions(torso_from_stature(span / HEAD_ANKLE_PER_STATURE), suit.body_ratios)
+    height = head_ankle_span(truth["joints3d"], TRACKED) / HEAD_ANKLE_PER_STATURE
+    user = BodyProportions(torso_from_stature(height), suit.body_ratios)
     true2d = [truth["joints2d"][t][None].astype(float) for t in range(len(frames))]
     return {"label": label, "samples": samples, "true2d": true2d, "lost": lost, "detect_s": detect_s, "frames": len(frames),
             "cam": cam, "fovy": float(truth["fovy"]), "truth_body": BodyProportions.from_points(cam, names),
@@ -139,11 +121,10 @@ def _inner_job(args: tuple) -> tuple[str, str, np.ndarray]:
 def _violations(q: np.ndarray | None, robot) -> int:
     if q is None:
         return 0
-    from lfdkit.robots.arm_commands import arm_limits, arm_solvers
+    from lfdkit.robots.arm_commands import arm_limits, arm_solvers, limit_excess
 
-    lo, hi = arm_limits(arm_solvers(robot))
     ok = np.isfinite(q).all(axis=1)
-    return int(((q[ok] < lo - 1e-9) | (q[ok] > hi + 1e-9)).any(axis=1).sum())
+    return int((limit_excess(q[ok], *arm_limits(arm_solvers(robot))) > 1e-9).sum())
 
 
 def main() -> None:
@@ -161,14 +142,14 @@ def main() -> None:
 
     NAMES = TRACKED + ["pelvis"]
     robot = load_robot("hoap2")
-    listed = _clips()
-    if a.clips:
-        listed = dict(list(listed.items())[: a.clips])
+    listed = shared_clips()[: a.clips] if a.clips else shared_clips()
     clips = {}
-    for label, (motion, asf, subject) in listed.items():
+    for label, motion, asf, subject in listed:
         clips[label] = {**_prepare(label, motion, asf), "subject": subject}
         print(label, "detected", file=sys.stderr, flush=True)
     subjects = sorted({c["subject"] for c in clips.values()})
+    if len(subjects) < 3:  # an inner fold leaves two subjects out of the prior
+        raise SystemExit(f"the nested leave-one-subject-out needs clips of >= 3 subjects, got {len(subjects)}")
     jobs = [(clips, s, u) for s in subjects for u in subjects if u != s]
     inner: dict[str, list[np.ndarray]] = {s: [] for s in subjects}
     with ProcessPoolExecutor(a.workers) as ex:

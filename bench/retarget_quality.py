@@ -17,16 +17,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import CMU, SHARED, emit, machine, need  # noqa: E402
+from _common import CMU, SHARED, emit, machine, need, shared_clips  # noqa: E402
 
 FIGURES = ("penetration_max_m", "penetration_frames_share", "stance_foot_height_median_m", "stance_foot_height_p95_m",
            "foot_sliding_mean_m_per_s", "foot_sliding_share", "self_contact_frames", "self_contact_max_m",
            "joint_limit_violations", "velocity_limit_violations")  # fmt: skip
-
-
-def _clips() -> list[tuple[str, Path, Path | None]]:
-    out = [(a.stem, a, sorted(a.parent.glob("*.asf"))[0]) for a in sorted(CMU.glob("asfamc/*/*.amc"))]
-    return out + [(b.stem, b, None) for b in sorted(CMU.glob("bvh/*.bvh"))]
 
 
 def _summary(rows: dict[str, dict]) -> dict:
@@ -51,7 +46,7 @@ def main() -> None:
     from lfdkit.robots import load_robot
     from lfdkit.robots.retarget import retarget
 
-    motions = {k: load_motion(p, asf=asf) for k, p, asf in _clips()}
+    motions = {k: load_motion(p, asf=asf) for k, p, asf, _ in shared_clips()}
     robots = {}
     todo = [("nao", "full"), ("hoap2", "full"), ("jaco", "arm")]
     g1 = SHARED / "robots" / "unitree_g1"

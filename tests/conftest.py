@@ -66,3 +66,19 @@ def synth_files(tmp_path_factory) -> dict[str, Path]:
     write_amc(asf.motion_from_channels(m.channels, 120.0, {"path": "x", "format": "synth"}), asf, d / "77_01.amc")
     write_bvh(m, d / "77_01.bvh")
     return {"asf": d / "77.asf", "amc": d / "77_01.amc", "bvh": d / "77_01.bvh", "dir": d}
+
+
+def suit_wave():
+    """A short procedural wave (performer 1, 45 frames) filmed in the suit at 160 x 120 and the suit
+    calibrated on its first frame: (renderer, frames (T, H, W, 3), suit); skipped without offscreen GL."""
+    from lfdkit.motion.ops import resample, trim
+    from lfdkit.motion.synth import synth
+    from lfdkit.vision import SuitRenderer, calibrate
+
+    r = SuitRenderer(trim(resample(synth("wave", 1), 30.0), 0, 45), size=(160, 120), seed=0)
+    try:
+        frames, _ = r.render()
+        f0, lab = r.render([0], labels=True)
+    except Exception as e:  # noqa: BLE001 - no GL backend
+        pytest.skip(f"no offscreen rendering here: {e}")
+    return r, frames, calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0])

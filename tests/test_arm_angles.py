@@ -79,19 +79,11 @@ def test_track_with_a_robot_gives_smooth_commands_within_limits():
     """A procedural wave filmed in the suit, tracked with HOAP-2's angles: every command within the
     limits, the trajectory's arms = the path, the robot waves with the person's hand, and the path about
     as smooth as each frame's best candidate alone and far smoother than a random in-limit choice."""
-    from lfdkit.motion.ops import resample, trim
-    from lfdkit.motion.synth import synth
     from lfdkit.systems.monocular import robot_trajectory, track
-    from lfdkit.vision import SuitRenderer, calibrate
+    from tests.conftest import suit_wave
 
-    r = SuitRenderer(trim(resample(synth("wave", 1), 30.0), 0, 45), size=(160, 120), seed=0)
-    try:
-        frames, _ = r.render()
-        f0, lab = r.render([0], labels=True)
-    except Exception as e:  # noqa: BLE001
-        pytest.skip(f"no offscreen rendering here: {e}")
+    r, frames, suit = suit_wave()
     robot = load_robot("hoap2")
-    suit = calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0])
     res = track(frames, suit, robot=robot, smooth3d=0)  # the path search itself, before any smoothing
     assert res["frames_beyond_limits"] == 0 and 0.5 < res["pruned_fraction"] < 1.0
     assert 1 <= res["commands_per_frame"] < 256

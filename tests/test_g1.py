@@ -143,19 +143,12 @@ def test_a_suit_video_to_the_g1(g1):
     """Monocular imitation (paper 002, II) to the G1: a procedural wave filmed in the suit, tracked with the
     G1's arm angles; every command within its limits, the trajectory's arms = the path, and the robot waves
     with the person's hand."""
-    from lfdkit.motion.ops import resample, trim
-    from lfdkit.motion.synth import synth
     from lfdkit.systems.monocular import robot_trajectory, track
-    from lfdkit.vision import SuitRenderer, calibrate
     from lfdkit.vision.render import TRACKED
+    from tests.conftest import suit_wave
 
-    r = SuitRenderer(trim(resample(synth("wave", 1), 30.0), 0, 45), size=(160, 120), seed=0)
-    try:
-        frames, _ = r.render()
-        f0, lab = r.render([0], labels=True)
-    except Exception as e:  # noqa: BLE001
-        pytest.skip(f"no offscreen rendering here: {e}")
-    res = track(frames, calibrate(f0[0], lab[0], joints2d=r.truth()["joints2d"][0]), robot=g1)
+    r, frames, suit = suit_wave()
+    res = track(frames, suit, robot=g1)
     traj = robot_trajectory(res, g1)
     assert g1.limit_violations(traj.positions) == 0
     idx = [traj.joints.index(n) for n in res["arm_joints"]]

@@ -124,18 +124,14 @@ def _render(args: argparse.Namespace) -> int:
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import at_rate
     from lfdkit.robots.sim import write_video
-    from lfdkit.vision import Camera, SuitRenderer
+    from lfdkit.vision.render import framing_renderer
 
     m = load_motion(args.motion, asf=args.asf)
     m = at_rate(m, 30.0, rel_tol=1e-6)
     size = size_arg(args.size)
-    for dist in _distances(args.distance):
-        r = SuitRenderer(m, camera=Camera(distance=dist, azimuth=args.azimuth), size=size, noise=args.noise,
+    r = framing_renderer(m, _distances(args.distance), azimuth=args.azimuth, size=size, noise=args.noise,
                          blur=args.blur, seed=args.seed)  # fmt: skip
-        truth = r.truth()
-        j2 = truth["joints2d"]
-        if ((j2 >= 4) & (j2 < np.array(size) - 4)).all():
-            break
+    dist, truth = r.camera.distance, r.truth()
     frames, _ = r.render()
     write_video(frames, args.out, m.fps)
     np.savez_compressed(args.truth, **truth)
@@ -177,7 +173,9 @@ def _distances(arg: str) -> list[float]:
     from lfdkit.errors import InvalidArgument
 
     if arg == "auto":
-        return [4.0, 5.0, 6.0, 7.0]
+        from lfdkit.vision.render import AUTO_DISTANCES
+
+        return list(AUTO_DISTANCES)
     try:
         d = float(arg)
     except ValueError:

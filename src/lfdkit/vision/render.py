@@ -14,7 +14,7 @@ from lfdkit.motion.motion import Motion
 from lfdkit.progress import bar
 from lfdkit.vision.suit import JOINTS, PARTS, PATCHES, SuitSpec
 
-__all__ = ["Camera", "SuitRenderer", "TRACKED"]
+__all__ = ["Camera", "SuitRenderer", "TRACKED", "AUTO_DISTANCES", "framing_renderer"]
 
 #: the 2-D/3-D joints the pipeline tracks (upper-body joints from part pairs, lower-body patches, head)
 TRACKED = ["head", *JOINTS, *PATCHES]
@@ -198,6 +198,25 @@ class SuitRenderer:
         finally:
             r.close()
         return out, lab
+
+
+#: camera distances (m) tried, nearest first, by :func:`framing_renderer` (``video render --distance auto``)
+AUTO_DISTANCES = (4.0, 5.0, 6.0, 7.0)
+
+
+def framing_renderer(
+    motion: Motion, distances=AUTO_DISTANCES, *, azimuth: float = 0.0, size: tuple[int, int] = (320, 240),
+    margin: float = 4.0, **kw,
+) -> SuitRenderer:  # fmt: skip
+    """The renderer (``kw``: :class:`SuitRenderer`'s noise, blur, seed) filming ``motion`` from the nearest of
+    ``distances`` (m) that keeps every tracked joint ``margin`` px inside the frame over the whole clip (a walk
+    toward the camera needs more); the furthest when none does. Its distance: ``.camera.distance``."""
+    for dist in distances:
+        r = SuitRenderer(motion, camera=Camera(distance=dist, azimuth=azimuth), size=size, **kw)
+        j2 = r.truth()["joints2d"]
+        if ((j2 >= margin) & (j2 < np.array(size) - margin)).all():
+            break
+    return r
 
 
 def truth_in_camera(truth: dict) -> np.ndarray:
