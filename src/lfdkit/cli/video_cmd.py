@@ -61,7 +61,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q = s.add_parser("imitate", help="track a suit video and turn it into a humanoid's joint commands")
     q.add_argument("video")
     q.add_argument("--suit", required=True)
-    q.add_argument("--robot", required=True, help="hoap2 or nao")
+    q.add_argument("--robot", required=True, help="a humanoid with two arms: hoap2, nao, or g1 (its model "
+                   "from --model-dir, $LFDKIT_G1_DIR or `lfdkit robots fetch g1`)")  # fmt: skip
     q.add_argument("--mapping")
     q.add_argument("--out", required=True)
     q.add_argument("--truth", help="ground truth .npz from `video render` (for mpjpe_m, pck_2d; sets the camera)")
