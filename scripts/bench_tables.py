@@ -583,6 +583,14 @@ def readme() -> str:
                      " / ".join(f"{r[k]['single_process_fps']:.0f}" for k in ("nao", "hoap2", "jaco")) + " frames/s one "
                      f"process; {sum(r[k]['joint_limit_violations'] for k in r)} limit violations",
                      ">= 500 frames/s full body (GMR: 35-70)", "[robots](docs/robots.md)"])  # fmt: skip
+        if g := d.get("g1_120hz"):
+            c = g["clips"]
+            rows.append(["Unitree G1 full body at 120 Hz (16_11 / 141_16), plants and self-collision on",
+                         "same script", " / ".join(f"{c[k]['fps_best']:.0f}" for k in c) + " frames/s one process ("
+                         f"{g['ratio_to_gmr_worst']:.1f}x GMR's best); key error "
+                         + " / ".join(f"{c[k]['key_position_error_m'] * 100:.1f}" for k in c) + " cm",
+                         f">= {g['goal_fps']} frames/s, >= {g['goal_ratio_to_gmr']:.0f}x GMR ({g['gmr_fps'][0]:.0f}-"
+                         f"{g['gmr_fps'][1]:.0f})", "[robots](docs/robots.md)"])  # fmt: skip
     if d := _maybe("feasibility"):
         r = d["robots"]
         bad = sum(v["joint_limit_violations"] + v["velocity_limit_violations"] + v["acceleration_limit_violations"]

@@ -66,6 +66,8 @@ def test_a_walk_within_the_g1s_limits(g1, tmp_path):
     assert m["joint_limit_violations"] == 0 and m["velocity_limit_violations"] == 0
     assert m["penetration_max_m"] < 0.01 and 0.0 <= m["stance_foot_height_median_m"] < 0.01
     assert m["key_position_error_m"] < 0.03
+    # the IK's plants and self-collision limit: the hands swing past the hips, the stance feet stay put
+    assert m["self_contact_frames"] == 0 and m["foot_sliding_share"] < 0.2
     arm = retarget(load_motion(CMU / "bvh/141_16.bvh"), g1, mode="arm", side="right").metrics
     assert arm["joint_limit_violations"] == 0 and arm["key_position_error_m"] < 0.05
     rc = main(

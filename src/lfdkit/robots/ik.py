@@ -15,6 +15,7 @@ import mink
 import numpy as np
 
 from lfdkit.errors import InvalidArgument
+from lfdkit.robots.collision_limit import SelfCollisionLimit
 from lfdkit.robots.robot import Robot
 
 __all__ = ["IKSolver", "IKTask"]
@@ -41,6 +42,10 @@ class IKSolver:
     velocity_limits : enforce ``robot.velocity_limits`` (per frame time ``1 / fps``)
     iterations : QP iterations per :meth:`solve` call
     tol : stop iterating once every position error is below this (metres)
+    collision_pairs : MuJoCo geom id pairs kept apart (:class:`~lfdkit.robots.collision_limit.SelfCollisionLimit`:
+        a pair within ``collision_margin`` m closes at most to ``collision_gap``, one nearer is pushed out); a
+        step whose QP has no solution so (targets, limits and pairs at odds) only keeps the pairs from closing,
+        and if that has none either, is solved without them
     """
 
     def __init__(
@@ -55,6 +60,9 @@ class IKSolver:
         iterations: int = 3,
         tol: float = 5e-4,
         damping: float = 1e-4,
+        collision_pairs: Sequence[tuple[int, int]] = (),
+        collision_margin: float = 0.025,
+        collision_gap: float = 0.005,
     ) -> None:
         self.robot = robot
         model = robot.model
@@ -77,6 +85,10 @@ class IKSolver:
         if velocity_limits:
             vel = {j: float(v) for j, v in zip(robot.joints, robot.velocity_limits, strict=True)}
             self.limits.append(mink.VelocityLimit(model, vel))
+        self._collision = (
+            [SelfCollisionLimit(model, collision_pairs, margin=collision_margin, gap=collision_gap)] if len(collision_pairs) else []
+        )
+        self.collision_fallbacks = 0  # QP iterations without a solution under the collision limit (then relaxed)
         frozen: list[int] = []
         if joints is not None:
             keep = set(robot.joint_index(list(joints)))
@@ -137,18 +149,10 @@ class IKSolver:
         n = self.iterations if iterations is None else iterations
         step = dt / n
         tasks = self._mink_tasks + self.extra
-        for _ in range(n):
-            vel = mink.solve_ik(
-                conf,
-                tasks,
-                step,
-                "daqp",
-                damping=self.damping,
-                limits=self.limits,
-                constraints=self.constraints or None,
-            )
+        for i in range(n):
+            vel = self._step(conf, tasks, step)
             conf.integrate_inplace(vel, step)
-            if self.tol and self.max_error(targets) < self.tol:
+            if i < n - 1 and self.tol and self.max_error(targets) < self.tol:
                 break
         q = conf.q.copy()
         lo, hi = self.robot.lower, self.robot.upper
@@ -156,6 +160,17 @@ class IKSolver:
         q[qa] = np.clip(q[qa], lo, hi)  # the QP keeps limits up to its tolerance; make them exact
         self.qpos = q
         return q
+
+    def _step(self, conf: mink.Configuration, tasks: list, step: float) -> np.ndarray:
+        kw = {"damping": self.damping, "constraints": self.constraints or None}
+        for repel in (True, False) if self._collision else ():  # pushed out; else kept from closing; else free
+            for lim in self._collision:
+                lim.repel = repel
+            try:
+                return mink.solve_ik(conf, tasks, step, "daqp", limits=self.limits + self._collision, **kw)
+            except mink.NoSolutionFound:
+                self.collision_fallbacks += 1
+        return mink.solve_ik(conf, tasks, step, "daqp", limits=self.limits, **kw)
 
     def max_error(self, targets: Mapping[str, np.ndarray | tuple]) -> float:
         d = self.configuration.data

@@ -19,7 +19,7 @@ import numpy as np
 
 from lfdkit.robots.robot import Robot
 
-__all__ = ["RetargetQuality", "retarget_quality", "DEEP_M", "NEAR_FLOOR_M", "SLIDING_M_PER_S"]
+__all__ = ["RetargetQuality", "retarget_quality", "self_contact_pairs", "near_pairs", "floor_geoms", "robot_geoms", "DEEP_M", "NEAR_FLOOR_M", "SLIDING_M_PER_S"]
 
 DEEP_M = 0.01  #: a contact deeper than this counts (penetration, self-contact)
 NEAR_FLOOR_M = 0.02  #: a foot this close to the floor stands on it (sliding)
@@ -46,11 +46,12 @@ class RetargetQuality:
         return asdict(self)
 
 
-def _floor_geoms(m: mujoco.MjModel) -> list[int]:
+def floor_geoms(m: mujoco.MjModel) -> list[int]:
+    """The world's planes (the floor the penetration figures measure against)."""
     return [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0 and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
 
 
-def _robot_geoms(m: mujoco.MjModel) -> list[int]:
+def robot_geoms(m: mujoco.MjModel) -> list[int]:
     """Geoms of the robot's bodies that collide (contype or conaffinity set), else all of them."""
     on_robot = [g for g in range(m.ngeom) if m.geom_bodyid[g] > 0]
     colliding = [g for g in on_robot if m.geom_contype[g] or m.geom_conaffinity[g]]
@@ -68,15 +69,71 @@ def _self_pairs(m: mujoco.MjModel, geoms: list[int]) -> list[tuple[int, int]]:
     return out
 
 
+def near_pairs(m: mujoco.MjModel, d: mujoco.MjData, a: np.ndarray, b: np.ndarray, margin: float) -> np.ndarray:
+    """Which geom pairs ``a[k]``, ``b[k]`` (int arrays) may be within ``margin`` m at the current pose (bool
+    (n,)): their bounding spheres and their world boxes (each geom's oriented box ``geom_aabb``, boxed in
+    world axes) both come that close. Conservative: a pair it rules out is farther than ``margin``; a mesh's
+    bounding sphere is loose (a G1 hip link's reaches 10 cm), the box rules out most of what it lets by.
+    Geoms without a bounding sphere (planes, height fields) are always kept."""
+    a, b = np.asarray(a, int), np.asarray(b, int)
+    rb = m.geom_rbound
+    xpos = d.geom_xpos
+    diff = xpos[a] - xpos[b]
+    near = np.einsum("ij,ij->i", diff, diff) <= (rb[a] + rb[b] + margin) ** 2
+    k = np.flatnonzero(near)
+    box = m.geom_aabb  # (ngeom, 6): centre, half-sizes in the geom's frame
+
+    def world(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        R = d.geom_xmat[g].reshape(-1, 3, 3)
+        return xpos[g] + np.einsum("nij,nj->ni", R, box[g, :3]), np.einsum("nij,nj->ni", np.abs(R), box[g, 3:])
+
+    ca, ha = world(a[k])
+    cb, hb = world(b[k])
+    near[k] = np.all(np.abs(ca - cb) <= ha + hb + margin, axis=1)
+    return near | (rb[a] <= 0) | (rb[b] <= 0)
+
+
 def _depths(m: mujoco.MjModel, d: mujoco.MjData, pairs: list[tuple[int, int]]) -> np.ndarray:
-    """Penetration depth (m, >= 0) of each pair at the current pose (bounding spheres first)."""
+    """Penetration depth (m, >= 0) of each pair at the current pose (:func:`near_pairs` first)."""
     out = np.zeros(len(pairs))
-    for k, (a, b) in enumerate(pairs):
-        if np.linalg.norm(d.geom_xpos[a] - d.geom_xpos[b]) > m.geom_rbound[a] + m.geom_rbound[b]:
-            continue
-        dist = mujoco.mj_geomDistance(m, d, a, b, 0.0, None)
-        out[k] = max(0.0, -dist)
+    if not pairs:
+        return out
+    ab = np.asarray(pairs, int)
+    for k in np.flatnonzero(near_pairs(m, d, ab[:, 0], ab[:, 1], 0.0)):
+        out[k] = max(0.0, -mujoco.mj_geomDistance(m, d, int(ab[k, 0]), int(ab[k, 1]), 0.0, None))
     return out
+
+
+def self_contact_pairs(robot: Robot, min_chain_joints: int = 0) -> list[tuple[int, int]]:
+    """The geom id pairs whose contact counts as self-contact: colliding geoms (contype or conaffinity set,
+    else every geom) on bodies that are not parent and child, less the pairs that already overlap in the
+    neutral pose (the model's design).
+
+    ``min_chain_joints``: also leave out pairs of a body and its descendant with fewer joints than this
+    between them (a wrist link and the link two joints up the arm: their joint limits keep them apart; the
+    retargeting IK leaves these to the limits, a third of its distance queries on the G1)."""
+    m = robot.model
+    d = mujoco.MjData(m)
+    pairs = _self_pairs(m, robot_geoms(m))
+    d.qpos[:] = robot.qpos(robot.neutral)
+    mujoco.mj_kinematics(m, d)
+    designed = _depths(m, d, pairs) > 0.0
+    out = [p for p, skip in zip(pairs, designed, strict=True) if not skip]
+    if min_chain_joints > 0:
+        out = [p for p in out if _chain_joints(m, *map(int, m.geom_bodyid[list(p)])) >= min_chain_joints]
+    return out
+
+
+def _chain_joints(m: mujoco.MjModel, a: int, b: int) -> int | float:
+    """Joints between body ``a`` and body ``b`` when one descends from the other, else infinity."""
+    for lo, hi in ((a, b), (b, a)):
+        n, x = 0, hi
+        while x > 0 and x != lo:
+            n += int(m.body_jntnum[x])
+            x = int(m.body_parentid[x])
+        if x == lo:
+            return n
+    return float("inf")
 
 
 def retarget_quality(robot: Robot, qpos: np.ndarray, fps: float, feet: list[str] | None = None) -> RetargetQuality:
@@ -85,13 +142,9 @@ def retarget_quality(robot: Robot, qpos: np.ndarray, fps: float, feet: list[str]
     m = robot.model
     d = mujoco.MjData(m)
     Q = np.asarray(qpos, float)
-    floor = _floor_geoms(m)
-    geoms = _robot_geoms(m)
-    pairs = _self_pairs(m, geoms)
-    d.qpos[:] = robot.qpos(robot.neutral)
-    mujoco.mj_kinematics(m, d)
-    designed = _depths(m, d, pairs) > 0.0
-    pairs = [p for p, skip in zip(pairs, designed, strict=True) if not skip]
+    floor = floor_geoms(m)
+    geoms = robot_geoms(m)
+    pairs = self_contact_pairs(robot)
     floor_pairs = [(f, g) for f in floor for g in geoms]
     ids = [robot.frame_id(f) for f in feet or []]
     T = len(Q)

@@ -17,14 +17,17 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from lfdkit.errors import InvalidArgument
 from lfdkit.motion.motion import Motion
 from lfdkit.motion.ops import at_rate
 from lfdkit.progress import bar
+from lfdkit.robots.footplant import floor_height, foot_contacts, pin_plants
 from lfdkit.robots.ik import IKSolver, IKTask
 from lfdkit.robots.mapping import HUMAN_FRAMES
+from lfdkit.robots.quality import floor_geoms, robot_geoms, self_contact_pairs
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
@@ -166,7 +169,7 @@ def retarget(
     mode: str | None = None,
     side: str = "right",
     fps: float = 30.0,
-    iterations: int = 2,
+    iterations: int | None = None,
     velocity_limits: bool | None = None,
 ) -> RetargetResult:
     """Retarget a human motion to a robot.
@@ -178,7 +181,8 @@ def retarget(
     mode : "full" (humanoids, default) or "arm" (default for arm robots)
     side : arm used in "arm" mode
     fps : output frame rate (the motion is resampled first)
-    iterations : IK iterations per frame (warm-started)
+    iterations : IK iterations per frame (warm-started); default one per 1/60 s of frame interval (2 at
+        30 Hz, 1 at 60 Hz and above: at 120 Hz a second iteration changes the key-position error by < 1 mm)
     velocity_limits : enforce the robot's joint-velocity limits; default True in "full" mode and False
         in "arm" mode (kinesthetic pairing moves the arm at the human's pace, as when a person guides a
         back-driven arm; ``required_time_scale`` in the metrics says how much slower it must be executed)
@@ -193,6 +197,8 @@ def retarget(
     if not (np.isfinite(fps) and fps > 0):
         raise InvalidArgument(f"fps must be positive, got {fps}")
     m = at_rate(motion, fps)
+    if iterations is None:
+        iterations = max(1, round(60.0 / fps))
     t0 = time.perf_counter()
     vlim = (mode == "full") if velocity_limits is None else bool(velocity_limits)
     if mode == "full":
@@ -252,17 +258,20 @@ def _full(
     need = [lm for lm in HUMAN_FRAMES if lm not in ("torso", "neck")]  # torso/neck are optional
     _check_motion(m, need)
     body = _RobotBody.of(robot)
-    tg, s, R_pel, R_chest = _full_targets(m, body, need)
-    traj = _full_ik(m, robot, body, tg, R_pel, R_chest, iterations, vlim)
+    tg, s, R_pel, R_chest, plants = _full_targets(m, body, need)
+    traj = _full_ik(m, robot, body, tg, R_pel, R_chest, plants, iterations, vlim)
     traj.meta["scale"] = s
     fr = body.fr
     return traj, {fr[k]: tg[k] for k in tg if k in fr}, body.soles
 
 
-def _full_targets(m: Motion, body: _RobotBody, need: list[str]) -> tuple[dict[str, np.ndarray], float, np.ndarray, np.ndarray]:
-    """The robot's frame targets (T, 3) per mapping key, the leg-length scale, and the human pelvis and chest
-    axes (T, 3, 3): the human's limb directions at the robot's limb lengths, the pelvis path scaled by the
-    leg ratio, the ankles on the floor when the human's are."""
+def _full_targets(
+    m: Motion, body: _RobotBody, need: list[str]
+) -> tuple[dict[str, np.ndarray], float, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """The robot's frame targets (T, 3) per mapping key, the leg-length scale, the human pelvis and chest
+    axes (T, 3, 3) and the feet's plants ("l", "r" -> (T,) bool): the human's limb directions at the robot's
+    limb lengths, the pelvis path scaled by the leg ratio, an ankle on the floor and held still (xy) while
+    the human's foot is planted (:mod:`lfdkit.robots.footplant`)."""
     rpos, off, L, Rr = body.rpos, body.off, body.L, body.Rr
     H = {k: m.landmark(k) for k in need + (["torso"] if m.has_landmarks("torso") else [])}
     R_pel = human_body_axes(m, "l_hip", "r_hip", "pelvis", "torso" if "torso" in H else "head")
@@ -273,10 +282,11 @@ def _full_targets(m: Motion, body: _RobotBody, need: list[str]) -> tuple[dict[st
     )
     robot_leg = L["l_hip-knee"] + L["l_knee-ankle"]
     s = robot_leg / human_leg
-    floor_h = float(min(np.percentile(H["l_ankle"][:, 2], 2), np.percentile(H["r_ankle"][:, 2], 2)))
+    floor_h = floor_height(H["l_ankle"], H["r_ankle"])
     T = m.n_frames
     sole_z0, ankle_h = body.sole_z0, body.ankle_h
     tg: dict[str, np.ndarray] = {}
+    plants: dict[str, np.ndarray] = {}
     pel = np.empty((T, 3))
     pel[:, :2] = rpos["pelvis"][:2] + s * (H["pelvis"][:, :2] - H["pelvis"][0, :2])
     # pelvis height: keep the robot's standing hip-to-floor distance when the human stands straight
@@ -287,10 +297,11 @@ def _full_targets(m: Motion, body: _RobotBody, need: list[str]) -> tuple[dict[st
         hip = pel + np.einsum("tij,j->ti", R_pel, off[f"{sd}_hip"])
         knee = hip + L[f"{sd}_hip-knee"] * _unit(H[f"{sd}_knee"] - H[f"{sd}_hip"])
         ankle = knee + L[f"{sd}_knee-ankle"] * _unit(H[f"{sd}_ankle"] - H[f"{sd}_knee"])
-        on_floor = (H[f"{sd}_ankle"][:, 2] - floor_h) < 0.03
-        ankle[on_floor, 2] = sole_z0 + ankle_h
+        plant, flat = foot_contacts(H[f"{sd}_ankle"], floor_h, m.fps)
         ankle[:, 2] = np.maximum(ankle[:, 2], sole_z0 + ankle_h)
-        tg[f"{sd}_knee"], tg[f"{sd}_ankle"] = knee, ankle
+        ankle[plant, 2] = sole_z0 + ankle_h
+        tg[f"{sd}_knee"], tg[f"{sd}_ankle"] = knee, pin_plants(ankle, plant, m.fps, anchor=flat)
+        plants[sd] = (plant, flat)
     chest = pel + np.einsum("tij,j->ti", R_pel, Rr.T @ (rpos[body.chest_key] - rpos["pelvis"]))
     tg["chest"] = chest
     if "torso" in body.fr:
@@ -301,13 +312,15 @@ def _full_targets(m: Motion, body: _RobotBody, need: list[str]) -> tuple[dict[st
         wr = el + L[f"{sd}_elbow-wrist"] * _unit(H[f"{sd}_wrist"] - H[f"{sd}_elbow"])
         tg[f"{sd}_elbow"], tg[f"{sd}_wrist"] = el, wr
     tg["head"] = chest + np.einsum("tij,j->ti", R_chest, off["head"])
-    return tg, s, R_pel, R_chest
+    return tg, s, R_pel, R_chest, plants
 
 
 def _full_ik(m: Motion, robot: Robot, body: _RobotBody, tg: dict[str, np.ndarray], R_pel: np.ndarray,
-             R_chest: np.ndarray, iterations: int, vlim: bool) -> JointTrajectory:  # fmt: skip
+             R_chest: np.ndarray, plants: dict[str, np.ndarray], iterations: int,
+             vlim: bool) -> JointTrajectory:  # fmt: skip
     """Track the targets frame by frame: pelvis pose, chest orientation, limb positions, soles flat along the
-    pelvis heading; the base lifted by any sole penetration."""
+    pelvis heading (a planted sole's heading held), the robot's self-contact pairs kept apart; the first frame
+    starts facing the person's heading; the base lifted by any sole penetration."""
     fr, Rr, soles = body.fr, body.Rr, body.soles
     pel, chest = tg["pelvis"], tg["chest"]
     Rw_pel = R_pel @ Rr.T  # rotates robot model-frame vectors into the world, following the human pelvis
@@ -322,20 +335,20 @@ def _full_ik(m: Motion, robot: Robot, body: _RobotBody, tg: dict[str, np.ndarray
     tasks.append(IKTask(fr["head"], 0.3, 0.0))
     for sole in soles:
         tasks.append(IKTask(sole, 0.0, 0.5))
-    ik = IKSolver(robot, tasks, iterations=iterations, posture_cost=_posture_costs(robot, 1e-2), velocity_limits=vlim)
-    q0 = robot.qpos(robot.neutral, pel[0] + (body.base0 - body.rpos["pelvis"]))
-    ik.reset(q0)
+    ik = IKSolver(robot, tasks, iterations=iterations, posture_cost=_posture_costs(robot, 1e-2), velocity_limits=vlim,
+                  collision_pairs=self_contact_pairs(robot, min_chain_joints=3))  # fmt: skip
+    heading = np.unwrap(np.arctan2(R_pel[:, 1, 0], R_pel[:, 0, 0]))  # the pelvis's forward axis, about z (rad)
+    ik.reset(_facing(robot, body, pel[0], heading[0]))
+    feet = _FootGeoms.of(robot, soles)
     dt = 1.0 / m.fps
     T = m.n_frames
     Q = np.empty((T, robot.n_joints))
     BP = np.empty((T, 3))
     BQ = np.empty((T, 4))
-    yaw_only = np.zeros((T, 3, 3))
-    for t in range(T):
-        fwd = R_pel[t][:, 0].copy()
-        fwd[2] = 0
-        fwd /= np.linalg.norm(fwd) + 1e-12
-        yaw_only[t] = np.stack([fwd, np.cross([0, 0, 1.0], fwd), [0, 0, 1.0]], 1) @ Rr.T
+    sole_rot = {
+        sole: _yaw_matrix(pin_plants(heading[:, None], *plants[sd][:1], m.fps, anchor=plants[sd][1])[:, 0]) @ Rr.T
+        for sole, sd in zip(soles, "lr", strict=True)
+    }
     for t in bar(range(T), desc=f"retarget -> {robot.name}", unit="frame"):
         targets: dict[str, Any] = {fr["pelvis"]: (pel[t], Rw_pel[t])}
         if "torso" in fr:
@@ -345,18 +358,71 @@ def _full_ik(m: Motion, robot: Robot, body: _RobotBody, tg: dict[str, np.ndarray
                 targets[fr[f"{sd}_{part}"]] = tg[f"{sd}_{part}"][t]
         targets[fr["head"]] = tg["head"][t]
         for sole in soles:
-            targets[sole] = (np.zeros(3), yaw_only[t])
+            targets[sole] = (np.zeros(3), sole_rot[sole][t])
         # first frame: converge from the neutral pose without the velocity limit (dt = 1 s)
         qpos = ik.solve(targets, dt if t else 1.0, iterations=iterations if t else max(30, iterations))
-        # never through the floor: lift the base by any sole penetration
+        # never through the floor: lift the base by the deepest sole or foot geom (a toe pitched down)
         robot.forward(robot.joints_of(qpos), *robot.base_of(qpos))
-        zmin = min(robot.frame_pos(sole)[2] for sole in soles)
+        zmin = min(min(robot.frame_pos(sole)[2] for sole in soles), feet.lowest(robot.data))
         if zmin < 0:
             qpos[robot._free_qadr + 2] -= zmin
             ik.qpos = qpos
         Q[t] = robot.joints_of(qpos)
         BP[t], BQ[t] = robot.base_of(qpos)
     return JointTrajectory(Q, robot.joints, m.fps, robot.name, BP, BQ, {})
+
+
+@dataclass
+class _FootGeoms:
+    """The colliding geoms of the bodies that carry the soles, and the floor plane they must stay above."""
+
+    model: mujoco.MjModel
+    floor: int | None
+    geoms: list[int]
+
+    @classmethod
+    def of(cls, robot: Robot, soles: list[str]) -> _FootGeoms:
+        m = robot.model
+        bodies = set()
+        for sole in soles:
+            kind, i = robot.frame_id(sole)
+            bodies.add(int(m.site_bodyid[i]) if kind == "site" else i)
+        floor = floor_geoms(m)
+        geoms = [g for g in robot_geoms(m) if int(m.geom_bodyid[g]) in bodies]
+        return cls(m, floor[0] if floor else None, geoms)
+
+    def lowest(self, data: mujoco.MjData, horizon: float = 0.05) -> float:
+        """Signed distance (m) of the lowest foot geom to the floor (``horizon`` when none is nearer)."""
+        if self.floor is None:
+            return horizon
+        ft = np.empty(6)
+        return min((mujoco.mj_geomDistance(self.model, data, self.floor, g, horizon, ft) for g in self.geoms), default=horizon)
+
+
+def _yaw_matrix(yaw: np.ndarray) -> np.ndarray:
+    """Rotations (T, 3, 3) about the world's z by ``yaw`` (T,) rad."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.zeros((len(yaw), 3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s, s, c, 1.0
+    return R
+
+
+def _facing(robot: Robot, body: _RobotBody, pelvis: np.ndarray, yaw: float) -> np.ndarray:
+    """The neutral pose turned about z by ``yaw`` (rad, the person's heading) with the pelvis frame at
+    ``pelvis`` (3,): where the first frame's IK starts (from the model's own facing, a person who starts
+    facing away would be half a turn from the start, where the IK's orientation error has no direction)."""
+    q = robot.qpos(robot.neutral)
+    if not robot.floating:
+        return q
+    a = robot._free_qadr
+    Rz = _yaw_matrix(np.array([yaw]))[0] @ body.Rr.T
+    R0 = np.empty(9)
+    mujoco.mju_quat2Mat(R0, q[a + 3 : a + 7])
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, (Rz @ R0.reshape(3, 3)).ravel())
+    q[a : a + 3] = pelvis + Rz @ (body.base0 - body.rpos["pelvis"])
+    q[a + 3 : a + 7] = quat
+    return q
 
 
 # ---------------------------------------------------------------------------- arm
