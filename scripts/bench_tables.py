@@ -184,6 +184,24 @@ def retarget_quality() -> str:
     return _table(["figure (mean over clips)"] + [f"{r} ({d[r]['mode']})" for r in names], rows)
 
 
+def retarget_speed() -> str:
+    """Frames/s of one process per robot (the CMU 35 walks at 30 Hz) and the G1 at 120 Hz beside GMR."""
+    d = load("retarget_speed")
+    rows = [[f"{k} ({r['mode']}), 35_01/02/05 at 30 Hz", f"{r['single_process_fps']:.0f}", f"{r['batch_fps_wall']:.0f}",
+             f"{_f(r['key_position_error_m_mean'], 3)}", "-", str(r["joint_limit_violations"])]
+            for k, r in d["robots"].items()]  # fmt: skip
+    if g := d.get("g1_120hz"):
+        for k, c in g["clips"].items():
+            rows.append([f"**g1 (full), {k} at 120 Hz**, plants and self-collision on",
+                         f"**{c['fps_best']:.0f}** (best of {g['repeats']}; runs " + ", ".join(f"{x:.0f}" for x in c["fps_runs"])
+                         + f"); **{c['fps_best'] / max(g['gmr_fps']):.1f}x** GMR's {max(g['gmr_fps']):.0f}", "-",
+                         _f(c["key_position_error_m"], 3),
+                         f"{c['self_contact_frames']} self-contact frames, sliding share {_f(c['foot_sliding_share'], 2)}",
+                         f"{c['joint_limit_violations']} joint, {c['velocity_limit_violations']} velocity"])  # fmt: skip
+    return _table(["robot, clips", "frames/s, one process", "frames/s, batch of 2 workers", "key-position error (m)",
+                   "quality", "limit violations"], rows)  # fmt: skip
+
+
 def monocular_clips() -> str:
     """Every shared clip through the CLI (render -> calibrate --from -> imitate): the summary, then per clip."""
     d = load("monocular_clips")
@@ -649,7 +667,8 @@ def readme() -> str:
                      "lowest sole median " + " / ".join(f"{r[k]['summary']['stance_foot_height_median_m']['mean']:.3f}" for k in full)
                      + " m; standing sole-frames sliding " + " / ".join(f"{r[k]['summary']['foot_sliding_share']['mean']:.2f}" for k in full)
                      + "; clips with self-contact " + " / ".join(str(r[k]["summary"]["clips_with_self_contact"]) for k in full),
-                     "feet on the floor, no sliding, no self-contact (GMR on the G1: 0.04 m floating, 0.40 sliding)",
+                     "G1: median within 1 cm, sliding < 0.20, no self-contact (GMR on the G1: 0.04 m floating, 0.40 "
+                     "sliding, hands in the hips)",
                      "[robots](docs/robots.md)"])  # fmt: skip
     if d := _maybe("interaction_lopo"):
         sm = d["summary"]
@@ -687,7 +706,7 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "hyperspace_variants": hyperspace_variants,
                                         "monocular_details": monocular_details, "monocular_clips": monocular_clips,
                                         "monocular_prior": monocular_prior,
-                                        "retarget_quality": retarget_quality}
+                                        "retarget_quality": retarget_quality, "retarget_speed": retarget_speed}
 
 
 # ---------------------------------------------------------------------------- documents

@@ -56,10 +56,15 @@ def test_step_equals_batch_inference(setup):
     _, _, train, models = setup
     g = models["decomposed"]
     out = g.infer(train.human[:10])
+    # certainty is 1 / predictive variance; at training frames that variance is k** - k K^-1 k, a difference of
+    # two numbers near the prior variance, so the two code paths agree to rounding of the prior variance, not
+    # of the (tiny) result: compare variances with a tolerance scaled by each component's prior variance
+    prior_var = np.array([1.0 / comp.prior_certainty for comp in g.components_])
     for t in range(10):
         r, c, _ = g.step(train.human[t])
         np.testing.assert_allclose(r, out["robot"][t], atol=1e-10)
-        np.testing.assert_allclose(c, out["certainty"][t], rtol=1e-4)
+        var, ref = 1.0 / c, 1.0 / out["certainty"][t]
+        assert np.all(np.abs(var - ref) <= 1e-4 * ref + 1e-6 * prior_var), (var, ref, prior_var)
 
 
 def test_refit_forgets_the_batched_predictor(setup):
