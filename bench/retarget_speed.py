@@ -1,13 +1,14 @@
 """Retargeting throughput on the real CMU walks: NAO, HOAP-2 full body, JACO arm (kinesthetic pairing),
 and the Unitree G1 full body at 120 Hz beside GMR.
 
-Per robot: frames/s of one process (IK only, after loading), and of the batch engine with two worker
+Per robot: frames/s of one process (IK only, after loading and one warm-up clip: the first call in a
+process also pays imports and caches), and of the batch engine with two worker
 processes over the clips repeated ``--copies`` times (wall clock, including start-up). The G1 (from
 ../shared, skipped without it): the two clips GMR was run on here (16_11, 141_16, 120 Hz input, one
 process, foot plants and self-collision avoidance on as by default), the best of ``--repeats`` runs per
-clip (the machine is shared), with the key-position error and the quality figures of the run. Peer: GMR
+clip (the machine is shared: on these VMs the same run's CPU time varies up to 2x from run to run), with the key-position error and the quality figures of the run. Peer: GMR
 (``YanjieZe/GMR``, mink-based) measured 85-112 frames/s on this machine for these clips (issue 24); its
-README says 35-70. Usage: ``python bench/retarget_speed.py [--repeats 3] [--out FILE]``.
+README says 35-70. Usage: ``python bench/retarget_speed.py [--repeats 5] [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ def _g1(repeats: int) -> dict | None:
     if not (model / "g1_mocap_29dof.xml").exists():
         return None
     robot = load_robot("g1", model_dir=model)
+    retarget(load_motion(CMU / "bvh" / "141_16.bvh"), robot, mode="full", fps=120.0)  # warm-up, not counted
     clips = {}
     for name in ("16_11", "141_16"):
         m = load_motion(CMU / "bvh" / f"{name}.bvh")
@@ -55,7 +57,7 @@ def _g1(repeats: int) -> dict | None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--copies", type=int, default=4)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out")
     a = ap.parse_args()
     need(CMU)
@@ -69,6 +71,7 @@ def main() -> None:
     rows = {}
     for robot, mode in (("nao", "full"), ("hoap2", "full"), ("jaco", "arm")):
         r = load_robot(robot)
+        retarget(motions[0], r, mode=mode)  # warm-up, not counted
         frames, wall, viol, err, pen = 0, 0.0, 0, [], []
         for m in motions:
             res = retarget(m, r, mode=mode)

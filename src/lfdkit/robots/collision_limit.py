@@ -18,7 +18,7 @@ contact normal Jacobian). Three changes from ``mink.CollisionAvoidanceLimit``, e
   ``gap`` each step they stay apart. When the QP has no solution so (the targets, the limits and the
   pairs at odds) the caller may set ``repel = False``.
 * Distances are cached between calls. A pair's distance cannot shrink by more than its two geoms moved
-  (each geom's centre displacement plus its bounding radius times the change of its rotation matrix); a
+  (each geom's centre displacement plus its bounding radius times the angle it turned); a
   pair whose last distance, less that motion, is still beyond ``margin`` is not asked again. Frame to frame
   most pairs are skipped (a third of the G1's distance queries are left; mesh distances are what cost).
 """
@@ -80,7 +80,8 @@ class SelfCollisionLimit(mink.Limit):
         diff = pos[self._ia] - pos[self._ib]
         lb = np.sqrt(np.einsum("ij,ij->i", diff, diff)) - self._rb[self._ia] - self._rb[self._ib]
         if self._lb is not None:
-            moved = np.linalg.norm(pos - self._pos, axis=1) + self._rb * np.linalg.norm(mat - self._mat, axis=1)
+            # a rotation by theta moves a point r from the centre by 2 r sin(theta / 2) = r |dR|_F / sqrt(2)
+            moved = np.linalg.norm(pos - self._pos, axis=1) + self._rb * np.linalg.norm(mat - self._mat, axis=1) / np.sqrt(2.0)
             lb = np.maximum(lb, self._lb - moved[self._ia] - moved[self._ib])
         self._pos, self._mat = pos.copy(), mat.copy()
         return lb

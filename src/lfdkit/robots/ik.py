@@ -16,9 +16,12 @@ import numpy as np
 
 from lfdkit.errors import InvalidArgument
 from lfdkit.robots.collision_limit import SelfCollisionLimit
+from lfdkit.robots.frame_tasks import FrameTasks
 from lfdkit.robots.robot import Robot
 
 __all__ = ["IKSolver", "IKTask"]
+
+_EYE3 = np.eye(3)
 
 
 @dataclass(frozen=True)
@@ -68,14 +71,11 @@ class IKSolver:
         model = robot.model
         self.configuration = mink.Configuration(model)
         self.tasks = list(tasks)
-        self._mink_tasks: list[mink.FrameTask] = []
-        for t in self.tasks:
-            kind, _ = robot.frame_id(t.frame)
-            self._mink_tasks.append(
-                mink.FrameTask(
-                    t.frame, kind, position_cost=t.position_cost, orientation_cost=t.orientation_cost, lm_damping=1.0
-                )
-            )
+        self._frames = FrameTasks(model, [(t.frame, robot.frame_id(t.frame)[0]) for t in self.tasks],
+                                  [t.position_cost for t in self.tasks], [t.orientation_cost for t in self.tasks],
+                                  lm_damping=1.0)  # fmt: skip
+        self._P = np.zeros((len(self.tasks), 3))
+        self._R = np.tile(np.eye(3), (len(self.tasks), 1, 1))
         self.posture = mink.PostureTask(model, cost=posture_cost)
         self.posture.set_target(robot.qpos(robot.neutral))
         self.extra: list = [self.posture]
@@ -86,7 +86,9 @@ class IKSolver:
             vel = {j: float(v) for j, v in zip(robot.joints, robot.velocity_limits, strict=True)}
             self.limits.append(mink.VelocityLimit(model, vel))
         self._collision = (
-            [SelfCollisionLimit(model, collision_pairs, margin=collision_margin, gap=collision_gap)] if len(collision_pairs) else []
+            [SelfCollisionLimit(model, collision_pairs, margin=collision_margin, gap=collision_gap)]
+            if len(collision_pairs)
+            else []
         )
         self.collision_fallbacks = 0  # QP iterations without a solution under the collision limit (then relaxed)
         frozen: list[int] = []
@@ -133,22 +135,22 @@ class IKSolver:
 
         Returns the full MuJoCo qpos; joint limits always hold.
         """
-        for t, mt in zip(self.tasks, self._mink_tasks, strict=True):
+        rotated = False
+        for i, t in enumerate(self.tasks):
             if t.frame not in targets:
                 raise InvalidArgument(f"IK target for frame {t.frame!r} missing")
             v = targets[t.frame]
             if isinstance(v, tuple):
-                pos, rot = v
-                R = mink.SO3.from_matrix(np.asarray(rot, float))
+                self._P[i], self._R[i] = v
+                rotated = True
             else:
-                pos = v
-                R = mink.SO3.identity()
-            mt.set_target(mink.SE3.from_rotation_and_translation(R, np.asarray(pos, float)))
+                self._P[i], self._R[i] = v, _EYE3
+        self._frames.set_targets(self._P, self._R if rotated else None)
         conf = self.configuration
         conf.update(self.qpos)
         n = self.iterations if iterations is None else iterations
         step = dt / n
-        tasks = self._mink_tasks + self.extra
+        tasks = [self._frames, *self.extra]
         for i in range(n):
             vel = self._step(conf, tasks, step)
             conf.integrate_inplace(vel, step)

@@ -395,8 +395,14 @@ class _FootGeoms:
         """Signed distance (m) of the lowest foot geom to the floor (``horizon`` when none is nearer)."""
         if self.floor is None:
             return horizon
+        # a geom whose world box is above the floor by more than ``horizon`` needs no distance query
+        g = np.asarray(self.geoms, int)
+        R = data.geom_xmat[g].reshape(-1, 3, 3)
+        box = self.model.geom_aabb[g]
+        bottom = data.geom_xpos[g, 2] + np.einsum("nj,nj->n", R[:, 2], box[:, :3]) - np.einsum("nj,nj->n", np.abs(R[:, 2]), box[:, 3:])
+        near = g[bottom - data.geom_xpos[self.floor, 2] < horizon]
         ft = np.empty(6)
-        return min((mujoco.mj_geomDistance(self.model, data, self.floor, g, horizon, ft) for g in self.geoms), default=horizon)
+        return min((mujoco.mj_geomDistance(self.model, data, self.floor, int(k), horizon, ft) for k in near), default=horizon)
 
 
 def _yaw_matrix(yaw: np.ndarray) -> np.ndarray:
