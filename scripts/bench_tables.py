@@ -496,6 +496,32 @@ def gplvm() -> str:
     return "\n\n".join(out) + "\n"
 
 
+def gplvm_basins() -> str:
+    """Why lfdkit ends below GPy on some pairs: the frames per pair and N = 1000's repeats; the start's noise
+    level at N = 400; the repeated-frames case fitted three ways."""
+    d = load("gplvm_basins")
+    fails = {(r["pair"], r["N"]): not r["ll_at_least_as_good"] for r in _maybe("gplvm_vs_gpy")["rows"]} \
+        if _maybe("gplvm_vs_gpy") else {}  # fmt: skip
+    rows = [[r["pair"], str(r["frames"]), f"{r['frames'] / 1000:.2f}", str(1000 - r["distinct_rows_1000"]),
+             {True: "**no**", False: "yes", None: "-"}[fails.get((r["pair"], 1000))]] for r in d["frames"]]  # fmt: skip
+    out = [_table(["subjects", "frames", "frames per row at N = 1000", "repeated rows at N = 1000",
+                   "lfdkit ll >= GPy at N = 1000 (gplvm_vs_gpy)"], rows)]  # fmt: skip
+    starts = [k for k in d["basins_400"][0] if k.startswith("noise_init_")]
+    rows = [[r["pair"], _f(r["gpy_ll"], 0)] + [("**" if r[k]["ll"] >= r["gpy_ll"] else "") + _f(r[k]["ll"], 0)
+            + ("**" if r[k]["ll"] >= r["gpy_ll"] else "") for k in starts] for r in d["basins_400"]]  # fmt: skip
+    out.append(_table(["subjects (N = 400)", "GPy ll"] + [f"lfdkit ll, noise_init {k.split('_')[-1]}" for k in starts], rows))
+    rp = d["repeated_frames_1000"]
+    rows = [[name, _f(rp[k]["ll"], 0), f"{rp[k]['noise_variance']:.2g}", _f(rp[k]["s"], 1)]
+            for name, k in (("GPy (direct from PCA)", "gpy"), ("lfdkit default (multiscale)", "lfdkit_multiscale"),
+                            ("lfdkit, schedule='direct' (GPy's procedure)", "lfdkit_direct"))]  # fmt: skip
+    out.append(_table([f"{rp['pair']}, N = {rp['N']} ({rp['distinct_rows']} distinct rows)", "log-likelihood",
+                       "noise variance", "s"], rows))  # fmt: skip
+    sm = d["summary"]
+    out.append(f"N = 400: the default start reaches GPy on {sm['default_at_least_gpy_400']} of {sm['pairs']} pairs; "
+               f"the best of the three starts on {sm['best_start_at_least_gpy_400']} of {sm['pairs']}.")  # fmt: skip
+    return "\n\n".join(out)
+
+
 def gplvm_final_iter() -> str:
     """The finest multiscale level run further (``final_iter``), beside the default fit and GPy, per pair."""
     d, base = load("gplvm_final_iter"), {(r["pair"], r["N"]): r for r in load("gplvm_vs_gpy")["rows"]}
@@ -706,7 +732,8 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "hyperspace_variants": hyperspace_variants,
                                         "monocular_details": monocular_details, "monocular_clips": monocular_clips,
                                         "monocular_prior": monocular_prior,
-                                        "retarget_quality": retarget_quality, "retarget_speed": retarget_speed}
+                                        "retarget_quality": retarget_quality, "retarget_speed": retarget_speed,
+                                        "gplvm_basins": gplvm_basins}
 
 
 # ---------------------------------------------------------------------------- documents
