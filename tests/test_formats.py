@@ -73,6 +73,42 @@ def test_interaction_txt(interaction_dir):
     assert m.source["filled_joints"] == []
 
 
+def _facing_sides(m, partner) -> float:
+    """(left shoulder - right shoulder) along the person's left, facing the partner, z up (m; > 0: right-handed)."""
+    fwd = partner.landmark("torso")[:10].mean(0) - m.landmark("torso")[:10].mean(0)
+    fwd[2] = 0.0
+    left = np.cross([0.0, 0.0, 1.0], fwd / np.linalg.norm(fwd))
+    return float((m.landmark("l_shoulder") - m.landmark("r_shoulder"))[:10].mean(0) @ left)
+
+
+def test_interaction_txt_is_right_handed_on_a_hand_made_pair(tmp_path):
+    """The sensor frame (x, y up, z depth away from the sensor) is left-handed. Two people facing each other
+    along x, seen from the sensor: A at x = -500 mm faces +x, so (y up, depth away) puts A's left at larger
+    depth and A's right shoulder at smaller depth; B at +500 faces -x, its right shoulder at larger depth."""
+    files = {}
+    for name, x0, right_dz in (("a", -500.0, -200.0), ("b", 500.0, 200.0)):
+        torso = np.array([x0, 1000.0, 1500.0])
+        j = [torso, torso + [0, 300, 0], torso + [0, 200, right_dz], torso + [0, 200, -right_dz],
+             torso + [0, 0, right_dz], torso + [0, 0, -right_dz], torso + [0, -200, right_dz], torso + [0, -200, -right_dz]]  # fmt: skip
+        files[name] = tmp_path / f"{name}.txt"
+        files[name].write_text("\n".join("0.033 8 " + " ".join(f"{v:.1f}" for p in j for v in p) for _ in range(12)) + "\n")
+    a, b = load_motion(files["a"]), load_motion(files["b"])
+    assert _facing_sides(a, b) == pytest.approx(0.4) and _facing_sides(b, a) == pytest.approx(0.4)
+    assert np.all(a.landmark("head")[:, 2] > a.landmark("torso")[:, 2])
+
+
+def test_interaction_txt_shared_recordings_are_right_handed(interaction_dir):
+    """Every shared person-recording: the gesture (right) shoulder on the person's right, facing the partner
+    (with a plain rotation to z-up all 32 came out mirrored)."""
+    rec = {1: 0, 2: 0, 3: 1, 4: 0}
+    sides = []
+    for kind in ("waving", "shaking", "rocket", "parachute"):
+        for p, r in rec.items():
+            a, b = (load_motion(interaction_dir / kind / f"pair_{p}_rec_{r}_user_{u}.txt") for u in (1, 2))
+            sides += [_facing_sides(a, b), _facing_sides(b, a)]
+    assert len(sides) == 32 and min(sides) > 0.15  # shoulder width 0.24-0.44 m on this data
+
+
 def test_interaction_txt_detects_fill_in_arm(tmp_path):
     rows = []
     rng = np.random.default_rng(0)

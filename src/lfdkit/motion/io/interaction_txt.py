@@ -5,7 +5,11 @@ joints' x, y, z in millimetres in the sensor frame (x horizontal, y up, z depth)
 person; partners recorded together share the time column. Joint order (torso, head, gesture-arm
 shoulder, other shoulder, gesture elbow, other elbow, gesture hand, other hand) is named
 ``torso, head, r_shoulder, l_shoulder, r_elbow, l_elbow, r_hand, l_hand`` (the gesture arm is taken
-to be the right one). Data are rotated to z-up and converted to metres.
+to be the right one). Data are converted to metres in a right-handed z-up frame: x stays, z is the sensor's
+up, y its depth. The sensor frame (x, y up, z depth) is left-handed: with a rotation to z-up instead (as
+for y-up mocap), in every shared recording (32 person-recordings) the gesture-arm shoulder lies on the
+person's left when they face their partner, i.e. the person comes out mirrored, a right-handed wave or
+hand-shake as a left-handed one (issue 20; ``tests/test_formats.py`` checks the side on the shared data).
 
 A partner's arm that is a constant fill-in (elbow and hand a rigid chain that never moves relative
 to the shoulder) is detected and listed in ``motion.source["filled_joints"]``, so models can ignore it.
@@ -20,9 +24,11 @@ import numpy as np
 from lfdkit.errors import ParseError
 from lfdkit.motion.io._text import floats, read_text
 from lfdkit.motion.motion import Motion
-from lfdkit.motion.rotations import Y_UP_TO_Z_UP
 
 __all__ = ["load_interaction_txt", "MARKERS8", "looks_like_interaction_txt"]
+
+# sensor (x horizontal, y up, z depth; left-handed) -> right-handed z-up: (x, z, y), a reflection (det -1)
+SENSOR_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
 
 MARKERS8 = ["torso", "head", "r_shoulder", "l_shoulder", "r_elbow", "l_elbow", "r_hand", "l_hand"]
 
@@ -64,7 +70,7 @@ def load_interaction_txt(path: str | Path) -> Motion:
         raise ParseError(path, f"need at least 2 frames, found {len(rows)}")
     a = np.array(rows)
     dt = a[:, 0]
-    xyz = a[:, 2:].reshape(len(a), 8, 3) * 1e-3 @ Y_UP_TO_Z_UP.T
+    xyz = a[:, 2:].reshape(len(a), 8, 3) * 1e-3 @ SENSOR_TO_Z_UP.T
     steps = dt[1:] if dt[0] == 0 else dt
     fps = 1.0 / float(np.mean(steps)) if np.mean(steps) > 0 else 30.0
     filled = []
