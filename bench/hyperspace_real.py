@@ -9,7 +9,10 @@ person is in training, so every real clip is a person the model has not seen. No
 * ``cmu_wave``: the CMU 141_16 wave (subject 141);
 * ``interaction``: the gesture arm of both partners of every shared two-person recording (4 pairs, 8 people,
   4 interactions), over its annotated segment;
-* ``walk_arm_swing``: the arm of every shared CMU walk (one per subject and 35's three; 16_11's walk too).
+* ``walk_arm_swing``: the arm of every shared CMU walk (one per subject and 35's three; 16_11's walk too);
+* ``interaction_mirrored_as_before``: the same two-person clips as the loader read them before it reflected
+  the sensor's left-handed frame (the old output is the new one with y negated): how much of the error on
+  them was the mirrored arm.
 
 Per robot, clip and person: ERROR_Traj (m), path-length ratio, ``error_traj_own_joints_m`` (the robot's own
 paired joints through its latent space: what the latent space holds, whatever the map), velocity-limit
@@ -23,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +56,8 @@ def real_clips() -> list[tuple[str, str, str, object]]:
                     m = load_motion(INTERACTION / kind / f"pair_{p}_rec_{r}_user_{u}.txt")
                     s, e = seg[(kind, p)]
                     out.append(("interaction", f"{kind}_pair{p}_user{u}", f"pair{p}_user{u}", trim(m, s, min(e, m.n_frames))))
+        out += [("interaction_mirrored_as_before", clip, person, replace(m, positions=m.positions * [1.0, -1.0, 1.0]))
+                for src, clip, person, m in list(out) if src == "interaction"]  # fmt: skip
     for amc in sorted((CMU / "asfamc").glob("*/*.amc")):
         out.append(("walk_arm_swing", amc.stem, f"cmu_{amc.parent.name}", load_motion(amc)))
     bvh = CMU / "bvh" / "16_11.bvh"
