@@ -496,6 +496,22 @@ def gplvm() -> str:
     return "\n\n".join(out) + "\n"
 
 
+def hyperspace_real() -> str:
+    """Paper 001 on real arm motions of people not in training, per robot and source: mean, worst clip, worst person."""
+    d = load("hyperspace_real")
+    rows = []
+    for robot, r in d["robots"].items():
+        for source, sm in r["summary"].items():
+            rows.append([robot, source, f"{sm['clips']} ({sm['people']})", _f(sm["error_traj_m_mean"], 3),
+                         f"{_f(sm['error_traj_m_worst'], 3)} ({sm['worst_clip']})",
+                         f"{_f(sm['worst_person_error_traj_m'], 3)} ({sm['worst_person']})",
+                         _f(sm["path_length_ratio_mean"], 2), _f(sm["error_traj_own_joints_m_mean"], 3),
+                         f"{sm['velocity_limit_violations']} (x{_f(sm['required_time_scale_max'], 2)})"])  # fmt: skip
+    return _table(["robot", "source", "clips (people)", "ERROR_Traj mean (m)", "worst clip (m)", "worst person (m)",
+                   "path-length ratio", "own joints through the latent space (m)",
+                   "velocity-limit violations (time scale)"], rows)  # fmt: skip
+
+
 def gplvm_basins() -> str:
     """Why lfdkit ends below GPy on some pairs: the frames per pair and N = 1000's repeats; the start's noise
     level at N = 400; the repeated-frames case fitted three ways."""
@@ -733,7 +749,7 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "monocular_details": monocular_details, "monocular_clips": monocular_clips,
                                         "monocular_prior": monocular_prior,
                                         "retarget_quality": retarget_quality, "retarget_speed": retarget_speed,
-                                        "gplvm_basins": gplvm_basins}
+                                        "gplvm_basins": gplvm_basins, "hyperspace_real": hyperspace_real}
 
 
 # ---------------------------------------------------------------------------- documents
