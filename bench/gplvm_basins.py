@@ -43,20 +43,6 @@ def _lfdkit(Y: np.ndarray, **kw) -> dict:
             "noise_variance": float(np.exp(m.spaces_[0].log_noise))}  # fmt: skip
 
 
-def _gpy_with_noise(Y: np.ndarray) -> dict:
-    import GPy
-    from threadpoolctl import threadpool_limits
-
-    np.random.seed(0)
-    with threadpool_limits(limits=1, user_api="blas"):
-        m = GPy.models.GPLVM(Y, 2, kernel=GPy.kern.RBF(2, ARD=True))
-        t = time.perf_counter()
-        m.optimize(max_iters=1000, messages=False)
-        s = time.perf_counter() - t
-    return {"ll": round(float(m.log_likelihood()), 1), "s": round(s, 2),
-            "noise_variance": float(np.asarray(m.Gaussian_noise.variance).ravel()[0])}  # fmt: skip
-
-
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--gpy-cache")
@@ -92,7 +78,7 @@ def main() -> None:
     pr = tuple(worst["pair"].split("+"))
     Y = pair_data(pr, 1000)
     repeated = {"pair": worst["pair"], "N": 1000, "distinct_rows": worst["distinct_rows_1000"],
-                "gpy": _gpy_with_noise(Y), "lfdkit_multiscale": _lfdkit(Y),
+                "gpy": {"ll": (g := run_gpy(Y))["gpy_ll"], "s": g["gpy_s"], "noise_variance": g["gpy_noise_variance"]}, "lfdkit_multiscale": _lfdkit(Y),
                 "lfdkit_direct": _lfdkit(Y, schedule="direct"),
                 "noise_floor_lfdkit": 1e-6}  # fmt: skip
     print(json.dumps(repeated), file=sys.stderr, flush=True)

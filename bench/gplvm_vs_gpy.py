@@ -69,7 +69,8 @@ def run_gpy(Y: np.ndarray) -> dict:
         t = time.perf_counter()
         m.optimize(max_iters=1000, messages=False)
         s = time.perf_counter() - t
-    return {"gpy_s": round(s, 2), "gpy_ll": round(float(m.log_likelihood()), 2)}
+    return {"gpy_s": round(s, 2), "gpy_ll": round(float(m.log_likelihood()), 2),
+            "gpy_noise_variance": float(np.asarray(m.Gaussian_noise.variance).ravel()[0])}  # fmt: skip
 
 
 def run_lfdkit(Y: np.ndarray, target: float | None, final_iter: int | None = None) -> dict:

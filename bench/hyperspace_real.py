@@ -43,7 +43,9 @@ def real_clips() -> list[tuple[str, str, str, object]]:
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import trim
 
-    out: list[tuple[str, str, str, object]] = [("cmu_wave", "141_16", "cmu_141", load_motion(CMU / "bvh" / "141_16.bvh"))]
+    out: list[tuple[str, str, str, object]] = [
+        ("cmu_wave", "141_16", "cmu_141", load_motion(CMU / "bvh" / "141_16.bvh"))
+    ]
     if INTERACTION.exists():
         seg = {}
         for line in (INTERACTION / "annotation.txt").read_text().splitlines():
@@ -55,7 +57,9 @@ def real_clips() -> list[tuple[str, str, str, object]]:
                 for u in (1, 2):
                     m = load_motion(INTERACTION / kind / f"pair_{p}_rec_{r}_user_{u}.txt")
                     s, e = seg[(kind, p)]
-                    out.append(("interaction", f"{kind}_pair{p}_user{u}", f"pair{p}_user{u}", trim(m, s, min(e, m.n_frames))))
+                    out.append(
+                        ("interaction", f"{kind}_pair{p}_user{u}", f"pair{p}_user{u}", trim(m, s, min(e, m.n_frames)))
+                    )
         out += [("interaction_mirrored_as_before", clip, person, replace(m, positions=m.positions * [1.0, -1.0, 1.0]))
                 for src, clip, person, m in list(out) if src == "interaction"]  # fmt: skip
     for amc in sorted((CMU / "asfamc").glob("*/*.amc")):
