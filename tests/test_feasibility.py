@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from lfdkit.motion.synth import ARM_ACTIONS, synth
@@ -141,6 +141,7 @@ def _robot(name: str):
     seed=st.integers(0, 10_000),
     speed=st.floats(0.5, 3.0),
 )
+@example(target=("nao", "arm"), kind="reach_side", seed=737, speed=2.0)  # a slow-down rounded up to whole frames
 def test_property_every_written_trajectory_is_feasible(target, kind, seed, speed):
     """Any procedural demonstration (every kind, any seed, up to 3x its natural speed) to any built-in robot:
     under ``scale`` the written trajectory has 0 violations of any kind and is never longer than the uniform
@@ -152,7 +153,10 @@ def test_property_every_written_trajectory_is_feasible(target, kind, seed, speed
     traj = retarget(synth(kind, seed, speed=speed), robot, mode=mode).trajectory
     out, rep = make_feasible(traj, robot, "scale")
     assert rep.joint_limit_violations == rep.velocity_limit_violations == rep.acceleration_limit_violations == 0
-    assert 1.0 <= rep.time_scale <= rep.required_time_scale + 1e-9
+    # the output is sampled at the input's rate and ends on the last pose, so the uniform slow-down it is
+    # compared with is rounded up to whole frames (NAO arm, reach_side, seed 737, speed 2: 58/57 vs 1.008)
+    frames = traj.n_frames - 1
+    assert 1.0 <= rep.time_scale <= np.ceil(frames * rep.required_time_scale - 1e-9) / frames + 1e-9
     stretches = rep.time_scale > 1.0 + 1e-9
     try:
         make_feasible(traj, robot, "error")
