@@ -103,6 +103,25 @@ def interaction_lopo() -> str:
     return f"{sel}\n\n{part}\n\n{rob}\n\nSettings chosen on the training pairs: {chosen}.\n"
 
 
+def interaction_demo() -> str:
+    """The demo's raised hand-over over seeds: the hand error split by where it comes from."""
+    d = load("interaction_demo")
+    sm = d["summary"]
+    cols = [("selection_accuracy", "hand-over selected (frames)"), ("hand_error_m", "hand error, interaction (m)"),
+            ("rest_hand_error_m", "outside the hold (m)"), ("partner_placement_error_m", "partner torso (m)"),
+            ("contact_hand_error_m", "closest frame (m)"), ("hold_hand_error_m", "hold: vs real partner's hand (m)"),
+            ("hold_answer_gap_m", "hold: answer to the person's hand (m)"),
+            ("hold_partner_gap_m", "hold: real partner to the person's hand (m)")]  # fmt: skip
+    rows = [[f"meeting point {o}", *(f"{_f(sm[o][k]['mean'], 3)} ({_f(sm[o][k]['worst'], 3)})" for k, _ in cols)]
+            for o in ("0", "+20cm")]  # fmt: skip
+    up = sm["+20cm"]
+    return (_table([f"run (mean of {len(d['runs'])} seeds, worst in brackets)", *(c for _, c in cols)], rows)
+            + f"\n\nAt +20 cm the answer's hand over the hold rose {_f(up['rise_answer_m'], 3)} m with the person's "
+            f"{_f(up['rise_observed_m'], 3)} m (the real partner's {_f(up['rise_partner_m'], 3)} m); on the "
+            f"{up['runs_selected']} seeds whose hand-over was taken for a hand-over on most frames, the hold error is "
+            f"{_f(up['hold_hand_error_m_where_selected'], 3)} m.\n")
+
+
 def gpcca_paper() -> str:
     """Paper 000 on the real walks: joint RMSE per model and baseline, the step's latency."""
     r = load("gpcca_paper")["robots"]
@@ -749,7 +768,8 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "monocular_details": monocular_details, "monocular_clips": monocular_clips,
                                         "monocular_prior": monocular_prior,
                                         "retarget_quality": retarget_quality, "retarget_speed": retarget_speed,
-                                        "gplvm_basins": gplvm_basins, "hyperspace_real": hyperspace_real}
+                                        "gplvm_basins": gplvm_basins, "hyperspace_real": hyperspace_real,
+                                        "interaction_demo": interaction_demo}
 
 
 # ---------------------------------------------------------------------------- documents

@@ -41,8 +41,11 @@ def test_demo_runs_end_to_end(demo_out):
     i = json.loads((out / "interaction/report.json").read_text())["metrics"]
     assert i["hand_error_m"] < 0.2 and i["joint_limit_violations"] == 0
     # at the hand-over itself the answer is closer than on average: the rest of the mean is where the
-    # (unobserved) partner stands, which the responder cannot know
+    # (unobserved) partner stands, which the responder cannot know; over the hold the answer meets the
+    # person's raised hand about as near as the real partner does
     assert i["contact_hand_error_m"] < 0.12 and i["partner_placement_error_m"] > 0.1
+    assert i["selection_accuracy"] > 0.5 and i["hold_hand_error_m"] < 0.12
+    assert i["hold_answer_gap_m"] < i["hold_partner_gap_m"] + 0.03
     assert (out / "interaction/meshes.png").exists() and (out / "interaction/hand_heights.png").exists()
     b = json.loads((out / "balance/report.json").read_text())["metrics"]
     assert b["naive_fell"] and not b["fell"] and b["tracking_rmse_deg"] < 8

@@ -79,6 +79,23 @@ def test_partner_metrics_on_a_hand_computation():
         partner_arm_mse(true[:, :2], true[:, :2], ["torso", "head"], seg)
 
 
+def test_hold_metrics_on_a_hand_computation():
+    from lfdkit.systems.interaction_scoring import _hold_metrics
+
+    # the real hands approach along x, 1.0 -> 0.1 m apart, hold at 0.1 and 0.12 (within 5 cm of the closest)
+    gap = np.array([1.0, 0.6, 0.3, 0.1, 0.12, 0.1, 0.4, 1.0])
+    O = np.zeros((8, 3))
+    P = np.column_stack([gap, np.zeros(8), np.zeros(8)])
+    C = P + np.array([0.0, 0.0, 0.03])  # the answer 3 cm above the partner's hand throughout
+    C[0] += [0.0, 0.0, 0.5]  # far off at rest: not in the hold figures
+    m = _hold_metrics(O, P, C)
+    assert m["hold_frames"] == 3
+    assert m["hold_hand_error_m"] == pytest.approx(0.03)
+    assert m["hold_partner_gap_m"] == pytest.approx((0.1 + 0.12 + 0.1) / 3)
+    want = np.mean([np.hypot(g, 0.03) for g in (0.1, 0.12, 0.1)])
+    assert m["hold_answer_gap_m"] == pytest.approx(want)
+
+
 def test_mean_partner_time_normalises():
     a = np.linspace(0, 1, 5)[:, None, None] * np.ones((1, 2, 3))
     b = np.linspace(0, 3, 9)[:, None, None] * np.ones((1, 2, 3))

@@ -189,7 +189,9 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     model.save(d / "model.npz")
     obs, par = synth("handover", seed + 5, offset=[0.0, 0.0, 0.2])
     nao = load_robot("nao")
-    res = evaluate_run(model, obs, nao, partner=par)
+    a, b = obs.source["synth"]["segment_s"]  # scored over the interaction, as the real recordings' annotations
+    segment = f"{int(round(a * 30))}:{int(round(b * 30)) + 1}"
+    res = evaluate_run(model, obs, nao, partner=par, segment=segment, truth_label="handover")
     traj, feas = make_feasible(res["trajectory"], nao)
     res["metrics"].update(feas.metrics())
     traj.save(d / "response_nao.npz")
@@ -197,15 +199,17 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     plot_meshes(model, d / "meshes.png")
     plot_hand_heights(res, d / "hand_heights.png")
     m = res["metrics"]
-    write_report(d / "report.json", "interaction", {"robot": "nao", "offset_m": [0, 0, 0.2]}, m,
+    write_report(d / "report.json", "interaction", {"robot": "nao", "offset_m": [0, 0, 0.2], "segment": segment}, m,
                  [d / f"{n}.png" for n in ("hand_heights", "posture_space", "meshes")] + [d / "response_nao.npz"])  # fmt: skip
     return {
-        "summary": f"interaction model of 3 two-person demonstrations; a hand-over 20 cm higher answered: hand "
-        f"{m['contact_hand_error_m']:.3f} m from the partner's at the hand-over ({m['hand_error_m']:.3f} m on "
-        f"average, {m['partner_placement_error_m']:.3f} m of it where the partner stands), "
-        f"p99 {m['latency_ms_p99']:.2f} ms/step",
+        "summary": f"interaction model of 3 two-person demonstrations; a hand-over 20 cm higher, taken for a "
+        f"hand-over on {100 * m['selection_accuracy']:.0f} % of its frames, answered: over the hold the hand "
+        f"{m['hold_answer_gap_m']:.3f} m from the person's (the real partner's: {m['hold_partner_gap_m']:.3f} m) and "
+        f"{m['hold_hand_error_m']:.3f} m from the real partner's ({m['hand_error_m']:.3f} m over the interaction: "
+        f"the partner is another body, its torso {m['partner_placement_error_m']:.3f} m from the demonstrated "
+        f"one's), p99 {m['latency_ms_p99']:.2f} ms/step",
         "metrics": m,
-        **_part("interaction", "contact_hand_error_m", "hand error at the hand-over (m)", "interaction/hand_heights.png"),
+        **_part("interaction", "hold_answer_gap_m", "hand to the person's hand over the hold (m)", "interaction/hand_heights.png"),
     }
 
 

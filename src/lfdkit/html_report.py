@@ -77,6 +77,10 @@ HEADLINES: dict[str, list[Headline]] = {
     ],
     "hrc": [Headline("success", "task done", goal="yes", ok=_is(True))],
     "interaction": [
+        Headline("selection_accuracy", "frames given the true interaction"),
+        Headline("hold_answer_gap_m", "answer to the observed hand over the hold (m)"),
+        Headline("hold_partner_gap_m", "real partner to the observed hand over the hold (m)"),
+        Headline("hold_hand_error_m", "answer to the real partner's hand over the hold (m)"),
         Headline("hand_error_m", "partner hand error (m)"),
         Headline("contact_hand_error_m", "hand error at contact (m)"),
         Headline("latency_ms_p99", "step latency p99 (ms)", paper="33 (mean)", goal="<= 3", ok=_le(3.0)),

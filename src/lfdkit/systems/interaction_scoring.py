@@ -53,6 +53,27 @@ def _segment(spec: str | None, T: int) -> slice:
     return slice(a, b)
 
 
+HOLD_MARGIN_M = 0.05  # a frame is in the hold while the real hands are within this of their closest approach
+
+
+def _hold_metrics(O: np.ndarray, P: np.ndarray, C: np.ndarray) -> dict[str, float]:
+    """The answer over the hold (the frames where the real hands are within ``HOLD_MARGIN_M`` of their closest
+    approach): hands (T, 3) m of the observed agent ``O``, the real partner ``P`` and the answer ``C``.
+
+    ``hold_hand_error_m``: mean |C - P| (the answer against the real partner's hand); ``hold_answer_gap_m``
+    and ``hold_partner_gap_m``: mean |C - O| and |P - O|, how near the observed hand the answer and the real
+    partner came (a single contact frame is one sample of a hold that lasts a second, and the partner at rest
+    is another body standing elsewhere: neither says whether the answer met the hand)."""
+    gap = np.linalg.norm(O - P, axis=1)
+    hold = gap <= gap.min() + HOLD_MARGIN_M
+    return {
+        "hold_frames": int(hold.sum()),
+        "hold_hand_error_m": float(np.mean(np.linalg.norm(C[hold] - P[hold], axis=1))),
+        "hold_answer_gap_m": float(np.mean(np.linalg.norm(C[hold] - O[hold], axis=1))),
+        "hold_partner_gap_m": float(np.mean(gap[hold])),
+    }
+
+
 def evaluate_run(
     model: InteractionModel,
     observed: Motion,
@@ -95,6 +116,7 @@ def evaluate_run(
         # at the real hands' closest approach (the hand-over, the shake, the bump): what the answer is for
         t = sl.start + int(np.argmin(np.linalg.norm(O[sl, hand] - P[sl, hand], axis=1)))
         metrics["contact_hand_error_m"] = float(np.linalg.norm(C[t, hand] - P[t, hand]))
+        metrics.update(_hold_metrics(O[sl, hand], P[sl, hand], C[sl, hand]))
         # where the partner stands is not in the observed person's motion: the adapted agent keeps the
         # demonstration's placement, and at rest this offset is most of hand_error_m
         ti = model.markers_.index("torso")

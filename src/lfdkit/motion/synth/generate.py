@@ -519,6 +519,8 @@ def _pair(
         "speed": speed,
         "offset_m": None if offset is None else list(map(float, offset)),
         "t_contact_s": t0 + delay + move,
+        # the interaction's annotated segment: the observed agent's first move to the end of both retractions
+        "segment_s": [t0, t0 + delay + 2 * move + hold],
     }
     a = A.motion(kind, {**params, "role": "observed", "height_m": hA})
     b = B.motion(kind, {**params, "role": "partner", "height_m": hB})
