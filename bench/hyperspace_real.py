@@ -17,7 +17,7 @@ person is in training, so every real clip is a person the model has not seen. No
 Per robot, clip and person: ERROR_Traj (m), path-length ratio, ``error_traj_own_joints_m`` (the robot's own
 paired joints through its latent space: what the latent space holds, whatever the map), velocity-limit
 violations of the reproduced joints (joint-steps over the robot's limits at 30 Hz) and the time scale that
-removes them; per source the mean and the worst clip, and the worst person.
+removes them, the share of frames flagged off the training manifold (``Hyperspace.manifold_distance``); per source the mean and the worst clip, and the worst person.
 
 Usage: ``python bench/hyperspace_real.py [--robots jaco nao] [--out F]``.
 """
@@ -96,9 +96,12 @@ def main() -> None:
             act = paired_actions([m], robot)[0]
             out = hs.reproduce(act.human)
             e = hs.errors(out, robot, act.ee_target, act.robot)
+            dist = hs.manifold_distance(act.human, out["human_latent"])
             vel = np.abs(np.diff(out["joints"], axis=0)) * 30.0
             rows.append({"source": source, "clip": clip, "person": person, "frames": len(act.human),
                          **{k: round(float(v), 4) for k, v in e.items()},
+                         "off_manifold_fraction": round(dist.fraction, 3),
+                         "latent_variance_mean": round(float(dist.latent_variance.mean()), 3),
                          "velocity_limit_violations": int(np.sum(vel > vmax * 1.001)),
                          "required_time_scale": round(float(max(1.0, (vel / vmax).max())), 2)})  # fmt: skip
             print(name, rows[-1], file=sys.stderr, flush=True)
@@ -117,6 +120,7 @@ def main() -> None:
                 "worst_person": worst_person, "worst_person_error_traj_m": round(float(np.mean(people[worst_person])), 4),
                 "path_length_ratio_mean": round(float(np.mean([r["path_length_ratio"] for r in rs])), 3),
                 "error_traj_own_joints_m_mean": round(float(np.mean([r["error_traj_own_joints_m"] for r in rs])), 4),
+                "off_manifold_fraction_mean": round(float(np.mean([r["off_manifold_fraction"] for r in rs])), 3),
                 "velocity_limit_violations": sum(r["velocity_limit_violations"] for r in rs),
                 "required_time_scale_max": max(r["required_time_scale"] for r in rs),
             }  # fmt: skip

@@ -525,9 +525,10 @@ def hyperspace_real() -> str:
                          f"{_f(sm['error_traj_m_worst'], 3)} ({sm['worst_clip']})",
                          f"{_f(sm['worst_person_error_traj_m'], 3)} ({sm['worst_person']})",
                          _f(sm["path_length_ratio_mean"], 2), _f(sm["error_traj_own_joints_m_mean"], 3),
+                         _f(sm.get("off_manifold_fraction_mean"), 2),
                          f"{sm['velocity_limit_violations']} (x{_f(sm['required_time_scale_max'], 2)})"])  # fmt: skip
     return _table(["robot", "source", "clips (people)", "ERROR_Traj mean (m)", "worst clip (m)", "worst person (m)",
-                   "path-length ratio", "own joints through the latent space (m)",
+                   "path-length ratio", "own joints through the latent space (m)", "frames flagged off the manifold",
                    "velocity-limit violations (time scale)"], rows)  # fmt: skip
 
 

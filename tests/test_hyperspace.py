@@ -196,6 +196,43 @@ def test_cli_fit_imitate(tmp_path):
         )
         == 2
     )
+    # a motion unlike the demonstrations (a walk's arm swing: part of it) is flagged, and refused on request
+    assert m["off_manifold_fraction"] < 0.05 and "off_manifold_first_frames" in m
+    save_motion(synth("walk", 4), tmp_path / "walk.npz")
+    base = ["hyperspace", "imitate", "--model", str(tmp_path / "h.npz"), "--motion", str(tmp_path / "walk.npz")]
+    assert main([*base, "--out", str(tmp_path / "b.npz"), "--report", str(tmp_path / "b.json")]) == 0
+    assert json.loads((tmp_path / "b.json").read_text())["metrics"]["off_manifold_fraction"] > 0.05
+    assert main([*base, "--out", str(tmp_path / "r.npz"), "--max-off-manifold", "0.05"]) == 2
+    assert not (tmp_path / "r.npz").exists()
+    assert main([*base, "--out", str(tmp_path / "r.npz"), "--max-off-manifold", "1.5"]) == 2
+
+
+def test_manifold_distance_on_values(trained):
+    """The GPLVM's predictive variance over its prior: 0 on its training latents, 1 far from them; the
+    hyperspace flags a new demonstrator's reach (a trained kind) on no frame and arm motions of kinds it
+    was never shown on many (a one-leg balance's arms on most, a walk's swing on a third)."""
+    robot, acts, hs = trained
+    g = hs.human_model_
+    Y = hs._human(acts[0].human)[:, hs.hcols_]
+    x = g.project(Y, 0, max_iter=50)
+    v, _ = g.manifold_distance(Y[:5], g.X_[:5])  # the variance does not depend on Y
+    assert v.max() < 1e-3
+    with pytest.raises(DataError, match="latent points"):
+        g.manifold_distance(Y, g.X_[:5])
+    v_far, _ = g.manifold_distance(Y[:5], x[:5] + 100.0)
+    np.testing.assert_allclose(v_far, 1.0, atol=1e-6)
+    # z is the decoding's miss in predictive standard deviations: by hand for one frame
+    mean, var = g.predict_normalized(x[:1], 0)
+    Yn = (Y[:1] - g._space(0)[0].mean) / g._space(0)[0].std
+    if g._space(0)[0].log_w is not None:
+        Yn = Yn * np.exp(g._space(0)[0].log_w)
+    _, z1 = g.manifold_distance(Y[:1], x[:1])
+    assert z1[0] == pytest.approx(np.sqrt(np.mean((mean - Yn) ** 2) / var[0]))
+    novel = paired_actions([synth("reach_side", 55)], robot)[0]
+    assert hs.manifold_distance(novel.human).fraction < 0.05
+    flagged = {k: hs.manifold_distance(paired_actions([synth(k, 3)], robot)[0].human) for k in ("walk", "one_leg_balance")}
+    assert flagged["one_leg_balance"].fraction > 0.5 and flagged["walk"].fraction > 0.25
+    assert flagged["one_leg_balance"].reconstruction_error.max() > 0.25  # the pose, not only the latent, is unlike
 
 
 def test_back_constraint_projects_new_demonstrators_consistently(tmp_path):

@@ -16,6 +16,7 @@ from lfdkit.cli.common import (
     stretch_frames,
     write_replay,
 )
+from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.progress import log
 
 
@@ -61,6 +62,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--out", required=True)
     q.add_argument("--video", help="human skeleton | robot, side by side (.mp4/.gif)")
     q.add_argument("--plot", help="both latent spaces with the repertoire and this action (PNG, paper Fig. 5/6)")
+    q.add_argument("--max-off-manifold", type=float, metavar="FRACTION",
+                   help="refuse (exit 2, nothing written) when more than this share of the frames lie off the "
+                   "training manifold; the report always flags them (off_manifold_*, docs/hyperspace.md)")
     add_report_args(q)
     add_rerun_arg(q)
     add_feasibility_arg(q)
@@ -78,8 +82,6 @@ def _fit(args: argparse.Namespace) -> int:
     motions = [synth(k, args.seed * 1000 + s, side=args.side) for k in ARM_ACTIONS for s in range(args.builtin_actions)]
     motions += [load_motion(f) for f in args.demos]
     if not motions:
-        from lfdkit.errors import InvalidArgument
-
         raise InvalidArgument("no demonstrations: use --builtin-actions N and/or --demos FILE ...")
     acts = paired_actions(motions, robot, side=args.side)
     hs = Hyperspace(
@@ -122,12 +124,22 @@ def _imitate(args: argparse.Namespace) -> int:
     from lfdkit.robots import JointTrajectory, load_robot
     from lfdkit.systems.hyperspace import Hyperspace, paired_actions
 
+    if args.max_off_manifold is not None and not 0.0 <= args.max_off_manifold <= 1.0:
+        raise InvalidArgument(f"--max-off-manifold is a share of the frames, 0..1, got {args.max_off_manifold}")
     hs = Hyperspace.load(args.model)
     robot = load_robot(args.robot or hs.robot_, args.mapping)
     hs.check_robot(robot)
     motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
     act = paired_actions([motion], robot, side=hs.side_)[0]
     out = hs.reproduce(act.human)
+    dist = hs.manifold_distance(act.human, out["human_latent"])
+    if args.max_off_manifold is not None and dist.fraction > args.max_off_manifold:
+        first = ", ".join(map(str, dist.metrics()["off_manifold_first_frames"]))
+        raise DataError(
+            f"{args.motion}: {100 * dist.fraction:.0f} % of the {len(dist.off_manifold)} frames lie off the model's "
+            f"training manifold (more than --max-off-manifold {args.max_off_manifold}; first frames at 30 Hz: "
+            f"{first}): this arm motion is unlike the demonstrations; add demonstrations like it (--demos)"
+        )
     err = hs.errors(out, robot, act.ee_target, act.robot)
     q = hs.full_joints(out["joints"], robot)
     traj = JointTrajectory(q, robot.joints, 30.0, robot.name, meta={"system": "hyperspace", "source": args.motion})
@@ -148,6 +160,7 @@ def _imitate(args: argparse.Namespace) -> int:
     metrics = {
         "frames": traj.n_frames,
         **err,
+        **dist.metrics(),
         "ransac_inlier_ratio": hs.map_.inlier_ratio,
         **feas,
     }
@@ -159,4 +172,6 @@ def _imitate(args: argparse.Namespace) -> int:
         f"reproduced {traj.n_frames} frames on {robot.name}: ERROR_Traj {err['error_traj_m']:.3f} m, "
         f"ERROR_Latent {err['error_latent']:.3f}; wrote {args.out}"
     )
+    if dist.fraction > 0:
+        log.warning(f"{100 * dist.fraction:.0f} % of the frames lie off the training manifold (off_manifold_* in the report)")
     return 0

@@ -511,6 +511,21 @@ class SharedGPLVM(Model):
         mean = s.full(m / w * s.std + s.mean)
         return (mean, var) if return_var else mean
 
+    def manifold_distance(self, Y: np.ndarray, X: np.ndarray, space: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """How far observations Y (M, D) (original units) with latent points X (M, Q) lie from the training
+        manifold: the predictive variance at X over the kernel's prior variance, noise removed (M,) in [0, 1]
+        (0 on the training latents, 1 far from all), and the root mean square over the dimensions of the
+        decoding's miss in predictive standard deviations (M,)."""
+        s, _ = self._space(space)
+        Yn = self._normalize(Y, space)
+        if len(Yn) != len(np.atleast_2d(X)):
+            raise DataError(f"{len(Yn)} observations but {len(np.atleast_2d(X))} latent points")
+        mean, var = self.predict_normalized(X, space)
+        prior = np.maximum(s.kernel.Kdiag(self._latent(X)), 1e-12)
+        v = np.clip((var - np.exp(s.log_noise)) / prior, 0.0, 1.0)
+        z = np.sqrt(np.mean((mean - Yn) ** 2, axis=1) / var)
+        return v, z
+
     def certainty(self, X: np.ndarray) -> np.ndarray:
         """``1 / sum_s sigma_s^2(x)`` (paper 000: ``1 / (sigma_Y^2 + sigma_Z^2)``), shape (M,)."""
         return 1.0 / sum(self.predict_normalized(X, s)[1] for s in range(self.n_spaces))

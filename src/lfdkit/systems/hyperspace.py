@@ -13,11 +13,12 @@ scenes in :mod:`lfdkit.systems.hrc`, results in docs/hyperspace.md and ``bench/h
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from lfdkit.base import Model, nest, unnest
+from lfdkit.base import Model, Result, nest, unnest
 from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.latent import GPLVM
 from lfdkit.latent.correspondence import MAP_KINDS, LatentMap, fit_latent_map, intrinsic_dimension
@@ -28,7 +29,48 @@ from lfdkit.progress import stage
 from lfdkit.robots.robot import Robot
 from lfdkit.systems.hyperspace_data import Action, normalized_arm, paired_actions  # noqa: F401  (re-exported)
 
-__all__ = ["Action", "paired_actions", "Hyperspace"]
+__all__ = ["Action", "paired_actions", "Hyperspace", "ManifoldDistance", "VARIANCE_LIMIT", "RESIDUAL_LIMIT"]
+
+# A frame is off the training manifold when its latent point is less than half explained by the training
+# latents (the GP's predictive variance above half its prior variance: beyond about a length scale from every
+# training point), or when the latent's decoding misses the observed elbow or wrist by more than a quarter of
+# the arm's length (the latent lands among the training points, but the pose is not one of theirs). Fixed
+# rules, not fitted to any test set.
+VARIANCE_LIMIT = 0.5
+RESIDUAL_LIMIT = 0.25
+
+
+@dataclass(frozen=True)
+class ManifoldDistance(Result):
+    """How far a human arm trajectory lies from the human GPLVM's training manifold, per frame (T,).
+
+    latent_variance : the predictive variance at the frame's latent point over the kernel's prior variance
+        (noise removed): 0 on the training latents, 1 far from all of them
+    reconstruction_error : the decoding's larger miss of the observed elbow and wrist, in arm lengths (metres
+        for a model fitted with ``normalize=False``)
+    reconstruction_z : root mean square over the pose's dimensions of (decoded - observed) / predictive std
+    off_manifold : bool, ``latent_variance > VARIANCE_LIMIT`` or ``reconstruction_error > RESIDUAL_LIMIT``
+    """
+
+    latent_variance: np.ndarray
+    reconstruction_error: np.ndarray
+    reconstruction_z: np.ndarray
+    off_manifold: np.ndarray
+
+    @property
+    def fraction(self) -> float:
+        """The share of flagged frames."""
+        return float(np.mean(self.off_manifold)) if len(self.off_manifold) else 0.0
+
+    def metrics(self) -> dict[str, Any]:
+        """Report entries: the share of flagged frames, the first flagged frames, the two distances' summaries."""
+        return {
+            "off_manifold_fraction": self.fraction,
+            "off_manifold_first_frames": [int(i) for i in np.flatnonzero(self.off_manifold)[:10]],
+            "latent_variance_mean": float(np.mean(self.latent_variance)),
+            "reconstruction_error_median": float(np.median(self.reconstruction_error)),
+            "reconstruction_z_median": float(np.median(self.reconstruction_z)),
+        }
 
 MODEL_KIND = "Hyperspace"
 _PARAMS = (
@@ -222,6 +264,18 @@ class Hyperspace(Model):
         xa = self.human_model_.project(self._human(human_arm)[:, self.hcols_], 0, max_iter=50)
         xr, q = self.decode(self.map_.apply(xa))
         return {"human_latent": xa, "robot_latent": xr, "joints": q}
+
+    def manifold_distance(self, human_arm: np.ndarray, human_latent: np.ndarray | None = None) -> ManifoldDistance:
+        """How far a human arm trajectory (T, 9) m lies from the training manifold, per frame; ``human_latent``
+        (T, Q): its projection when already computed (:meth:`reproduce`'s ``human_latent``)."""
+        g = self.human_model_
+        Y = self._human(np.atleast_2d(np.asarray(human_arm, float)))[:, self.hcols_]
+        x = g.project(Y, 0, max_iter=50) if human_latent is None else np.asarray(human_latent, float)
+        v, z = g.manifold_distance(Y, x, 0)
+        miss = np.zeros((len(Y), 9))
+        miss[:, self.hcols_] = g.predict(x, 0, return_var=False) - Y  # the other columns are constant
+        err = np.linalg.norm(miss.reshape(-1, 3, 3), axis=2).max(axis=1)
+        return ManifoldDistance(v, err, z, (v > VARIANCE_LIMIT) | (err > RESIDUAL_LIMIT))
 
     def decode(self, xr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A robot-latent trajectory (T, Q) -> (the trajectory after ``smooth``, its INV-Tr joints (T, k))."""
