@@ -37,21 +37,18 @@ def run(seed: int) -> dict[str, dict]:
     from lfdkit.motion.synth import synth
     from lfdkit.robots import load_robot
     from lfdkit.systems.interaction import InteractionModel, demo_from_pair, evaluate_run
-    from lfdkit.systems.interaction_scoring import HOLD_MARGIN_M
+    from lfdkit.systems.interaction_scoring import hold_mask, synth_segment
 
     model = InteractionModel(seed=seed).fit([demo_from_pair(*synth(k, seed), k) for k in KINDS])
     nao = load_robot("nao")
     out: dict[str, dict] = {}
     for name, off in OFFSETS.items():
         obs, par = synth("handover", seed + 5, offset=list(off))
-        a, b = obs.source["synth"]["segment_s"]
-        seg = f"{int(round(a * 30))}:{int(round(b * 30)) + 1}"
+        seg = synth_segment(obs)
         res = evaluate_run(model, obs, nao, partner=par, segment=seg, truth_label="handover")
-        m, h = res["metrics"], res["hand"]
-        sl = slice(*(int(x) for x in seg.split(":")))
+        m, h, sl = res["metrics"], res["hand"], res["segment"]
         O, P, C = res["observed"][sl, h], res["partner"][sl, h], res["replay"]["controlled"][sl, h]
-        gap = np.linalg.norm(O - P, axis=1)
-        hold = gap <= gap.min() + HOLD_MARGIN_M
+        hold = hold_mask(O, P)
         out[name] = {
             "segment": seg,
             "selection_accuracy": m["selection_accuracy"],

@@ -215,18 +215,18 @@ def test_manifold_distance_on_values(trained):
     g = hs.human_model_
     Y = hs._human(acts[0].human)[:, hs.hcols_]
     x = g.project(Y, 0, max_iter=50)
-    v, _ = g.manifold_distance(Y[:5], g.X_[:5])  # the variance does not depend on Y
+    v, _, _ = g.manifold_distance(Y[:5], g.X_[:5])  # the variance does not depend on Y
     assert v.max() < 1e-3
     with pytest.raises(DataError, match="latent points"):
         g.manifold_distance(Y, g.X_[:5])
-    v_far, _ = g.manifold_distance(Y[:5], x[:5] + 100.0)
+    v_far, _, _ = g.manifold_distance(Y[:5], x[:5] + 100.0)
     np.testing.assert_allclose(v_far, 1.0, atol=1e-6)
     # z is the decoding's miss in predictive standard deviations: by hand for one frame
     mean, var = g.predict_normalized(x[:1], 0)
     Yn = (Y[:1] - g._space(0)[0].mean) / g._space(0)[0].std
     if g._space(0)[0].log_w is not None:
         Yn = Yn * np.exp(g._space(0)[0].log_w)
-    _, z1 = g.manifold_distance(Y[:1], x[:1])
+    _, z1, _ = g.manifold_distance(Y[:1], x[:1])
     assert z1[0] == pytest.approx(np.sqrt(np.mean((mean - Yn) ** 2) / var[0]))
     novel = paired_actions([synth("reach_side", 55)], robot)[0]
     assert hs.manifold_distance(novel.human).fraction < 0.05

@@ -80,7 +80,7 @@ def test_partner_metrics_on_a_hand_computation():
 
 
 def test_hold_metrics_on_a_hand_computation():
-    from lfdkit.systems.interaction_scoring import _hold_metrics
+    from lfdkit.systems.interaction_scoring import hold_metrics
 
     # the real hands approach along x, 1.0 -> 0.1 m apart, hold at 0.1 and 0.12 (within 5 cm of the closest)
     gap = np.array([1.0, 0.6, 0.3, 0.1, 0.12, 0.1, 0.4, 1.0])
@@ -88,7 +88,7 @@ def test_hold_metrics_on_a_hand_computation():
     P = np.column_stack([gap, np.zeros(8), np.zeros(8)])
     C = P + np.array([0.0, 0.0, 0.03])  # the answer 3 cm above the partner's hand throughout
     C[0] += [0.0, 0.0, 0.5]  # far off at rest: not in the hold figures
-    m = _hold_metrics(O, P, C)
+    m = hold_metrics(O, P, C)
     assert m["hold_frames"] == 3
     assert m["hold_hand_error_m"] == pytest.approx(0.03)
     assert m["hold_partner_gap_m"] == pytest.approx((0.1 + 0.12 + 0.1) / 3)

@@ -179,6 +179,7 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     from lfdkit.robots import load_robot
     from lfdkit.robots.feasibility import make_feasible
     from lfdkit.systems.interaction import InteractionModel, demo_from_pair, evaluate_run
+    from lfdkit.systems.interaction_scoring import synth_segment
     from lfdkit.viz.interaction_plots import plot_hand_heights, plot_meshes, plot_posture_space
 
     d = out / "interaction"
@@ -189,8 +190,7 @@ def _interaction(out: Path, seed: int) -> dict[str, Any]:
     model.save(d / "model.npz")
     obs, par = synth("handover", seed + 5, offset=[0.0, 0.0, 0.2])
     nao = load_robot("nao")
-    a, b = obs.source["synth"]["segment_s"]  # scored over the interaction, as the real recordings' annotations
-    segment = f"{int(round(a * 30))}:{int(round(b * 30)) + 1}"
+    segment = synth_segment(obs)  # scored over the interaction, as the real recordings' annotations
     res = evaluate_run(model, obs, nao, partner=par, segment=segment, truth_label="handover")
     traj, feas = make_feasible(res["trajectory"], nao)
     res["metrics"].update(feas.metrics())

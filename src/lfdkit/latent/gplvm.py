@@ -505,17 +505,24 @@ class SharedGPLVM(Model):
         var : array, shape (M,), predictive variance in the space's normalised, scaled units
             (the quantity the certainty uses); only with ``return_var``
         """
-        s, _ = self._space(space)
         m, var = self.predict_normalized(X, space)
-        w = 1.0 if s.log_w is None else np.exp(s.log_w)
-        mean = s.full(m / w * s.std + s.mean)
+        mean = self._original_units(m, space)
         return (mean, var) if return_var else mean
 
-    def manifold_distance(self, Y: np.ndarray, X: np.ndarray, space: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    def _original_units(self, m: np.ndarray, space: int) -> np.ndarray:
+        """A mean in the space's normalised, scaled units (M, D) -> original units (the inverse of _normalize)."""
+        s, _ = self._space(space)
+        w = 1.0 if s.log_w is None else np.exp(s.log_w)
+        return s.full(m / w * s.std + s.mean)
+
+    def manifold_distance(
+        self, Y: np.ndarray, X: np.ndarray, space: int = 0
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """How far observations Y (M, D) (original units) with latent points X (M, Q) lie from the training
         manifold: the predictive variance at X over the kernel's prior variance, noise removed (M,) in [0, 1]
-        (0 on the training latents, 1 far from all), and the root mean square over the dimensions of the
-        decoding's miss in predictive standard deviations (M,)."""
+        (0 on the training latents, 1 far from all), the root mean square over the dimensions of the
+        decoding's miss in predictive standard deviations (M,), and the decoding itself (M, D) in original
+        units (as :meth:`predict`'s mean, without predicting twice)."""
         s, _ = self._space(space)
         Yn = self._normalize(Y, space)
         if len(Yn) != len(np.atleast_2d(X)):
@@ -524,7 +531,7 @@ class SharedGPLVM(Model):
         prior = np.maximum(s.kernel.Kdiag(self._latent(X)), 1e-12)
         v = np.clip((var - np.exp(s.log_noise)) / prior, 0.0, 1.0)
         z = np.sqrt(np.mean((mean - Yn) ** 2, axis=1) / var)
-        return v, z
+        return v, z, self._original_units(mean, space)
 
     def certainty(self, X: np.ndarray) -> np.ndarray:
         """``1 / sum_s sigma_s^2(x)`` (paper 000: ``1 / (sigma_Y^2 + sigma_Z^2)``), shape (M,)."""

@@ -271,9 +271,9 @@ class Hyperspace(Model):
         g = self.human_model_
         Y = self._human(np.atleast_2d(np.asarray(human_arm, float)))[:, self.hcols_]
         x = g.project(Y, 0, max_iter=50) if human_latent is None else np.asarray(human_latent, float)
-        v, z = g.manifold_distance(Y, x, 0)
+        v, z, decoded = g.manifold_distance(Y, x, 0)
         miss = np.zeros((len(Y), 9))
-        miss[:, self.hcols_] = g.predict(x, 0, return_var=False) - Y  # the other columns are constant
+        miss[:, self.hcols_] = decoded - Y  # the other columns are constant
         err = np.linalg.norm(miss.reshape(-1, 3, 3), axis=2).max(axis=1)
         return ManifoldDistance(v, err, z, (v > VARIANCE_LIMIT) | (err > RESIDUAL_LIMIT))
 

@@ -15,7 +15,7 @@ from lfdkit.systems.interaction_runtime import replay
 if TYPE_CHECKING:
     from lfdkit.systems.interaction import InteractionModel
 
-__all__ = ["prepare_observed", "evaluate_run"]
+__all__ = ["prepare_observed", "evaluate_run", "synth_segment", "hold_mask", "hold_metrics", "HOLD_MARGIN_M"]
 
 
 def prepare_observed(
@@ -53,10 +53,24 @@ def _segment(spec: str | None, T: int) -> slice:
     return slice(a, b)
 
 
+def synth_segment(motion: Motion, fps: float = 30.0) -> str:
+    """A procedural pair's annotated segment (``source["synth"]["segment_s"]``) as ``START:END`` frames at
+    ``fps``: the observed agent's first move to the end of both retractions."""
+    a, b = motion.source["synth"]["segment_s"]
+    return f"{int(round(a * fps))}:{int(round(b * fps)) + 1}"
+
+
 HOLD_MARGIN_M = 0.05  # a frame is in the hold while the real hands are within this of their closest approach
 
 
-def _hold_metrics(O: np.ndarray, P: np.ndarray, C: np.ndarray) -> dict[str, float]:
+def hold_mask(O: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """(T,) bool: the frames where the real hands O and P (T, 3) m are within ``HOLD_MARGIN_M`` of their
+    closest approach."""
+    gap = np.linalg.norm(O - P, axis=1)
+    return gap <= gap.min() + HOLD_MARGIN_M
+
+
+def hold_metrics(O: np.ndarray, P: np.ndarray, C: np.ndarray) -> dict[str, float]:
     """The answer over the hold (the frames where the real hands are within ``HOLD_MARGIN_M`` of their closest
     approach): hands (T, 3) m of the observed agent ``O``, the real partner ``P`` and the answer ``C``.
 
@@ -64,13 +78,12 @@ def _hold_metrics(O: np.ndarray, P: np.ndarray, C: np.ndarray) -> dict[str, floa
     and ``hold_partner_gap_m``: mean |C - O| and |P - O|, how near the observed hand the answer and the real
     partner came (a single contact frame is one sample of a hold that lasts a second, and the partner at rest
     is another body standing elsewhere: neither says whether the answer met the hand)."""
-    gap = np.linalg.norm(O - P, axis=1)
-    hold = gap <= gap.min() + HOLD_MARGIN_M
+    hold = hold_mask(O, P)
     return {
         "hold_frames": int(hold.sum()),
         "hold_hand_error_m": float(np.mean(np.linalg.norm(C[hold] - P[hold], axis=1))),
         "hold_answer_gap_m": float(np.mean(np.linalg.norm(C[hold] - O[hold], axis=1))),
-        "hold_partner_gap_m": float(np.mean(gap[hold])),
+        "hold_partner_gap_m": float(np.mean(np.linalg.norm(P[hold] - O[hold], axis=1))),
     }
 
 
@@ -90,7 +103,7 @@ def evaluate_run(
     """Respond to a recording with a robot and score it (the ``lfdkit interact run`` metrics).
 
     Returns ``metrics``, ``trajectory`` (robot JointTrajectory), ``replay`` (per-frame arrays),
-    ``observed`` / ``partner`` (pair-frame markers).
+    ``observed`` / ``partner`` (pair-frame markers), ``segment`` (the scored frames, a slice).
     """
     from lfdkit.robots.trajectory import JointTrajectory
 
@@ -116,7 +129,7 @@ def evaluate_run(
         # at the real hands' closest approach (the hand-over, the shake, the bump): what the answer is for
         t = sl.start + int(np.argmin(np.linalg.norm(O[sl, hand] - P[sl, hand], axis=1)))
         metrics["contact_hand_error_m"] = float(np.linalg.norm(C[t, hand] - P[t, hand]))
-        metrics.update(_hold_metrics(O[sl, hand], P[sl, hand], C[sl, hand]))
+        metrics.update(hold_metrics(O[sl, hand], P[sl, hand], C[sl, hand]))
         # where the partner stands is not in the observed person's motion: the adapted agent keeps the
         # demonstration's placement, and at rest this offset is most of hand_error_m
         ti = model.markers_.index("torso")
@@ -146,6 +159,7 @@ def evaluate_run(
         "replay": rep,
         "observed": O,
         "partner": P,
+        "segment": sl,
         "hand": hand,
         "model": model,
     }
