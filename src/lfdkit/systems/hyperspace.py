@@ -35,7 +35,7 @@ __all__ = ["Action", "paired_actions", "Hyperspace", "ManifoldDistance", "VARIAN
 # latents (the GP's predictive variance above half its prior variance: beyond about a length scale from every
 # training point), or when the latent's decoding misses the observed elbow or wrist by more than a quarter of
 # the arm's length (the latent lands among the training points, but the pose is not one of theirs). Fixed
-# rules, not fitted to any test set.
+# rules, not fitted to any clip (docs/hyperspace.md says how they were chosen).
 VARIANCE_LIMIT = 0.5
 RESIDUAL_LIMIT = 0.25
 
