@@ -313,3 +313,73 @@ def test_own_joints_error_and_map_residual_measure_the_latent_space_not_the_map(
         assert hs.map_residual() > r0 + 0.1
     finally:
         hs.map_.H = H
+
+
+@pytest.fixture(scope="module")
+def shared_nao():
+    robot = load_robot("nao")
+    acts = paired_actions([synth(k, s) for k in ARM_ACTIONS for s in (1, 2)], robot)
+    return robot, acts, Hyperspace(max_frames=240, grid_steps=4, decoder="shared").fit(acts, robot)
+
+
+def test_shared_decoder_is_the_shared_latent_mean_and_survives_save_load(shared_nao, tmp_path):
+    """``decoder="shared"``: the human arm projected into one latent space of both agents, the robot joints its
+    GP mean there (computed by hand here: project, predict, smooth, clip); the paper's pieces are still fitted
+    (the HRC tasks use them) and the paper decoder of the same model differs; the model survives save/load."""
+    from scipy.ndimage import gaussian_filter1d
+
+    from lfdkit.systems.hyperspace import normalized_arm
+
+    robot, acts, hs = shared_nao
+    m = hs.shared_model_
+    assert m.n_spaces == 2 and m.latent_dim == 3 and hs.robot_model_.latent_dim == 2
+    a = acts[3]
+    out = hs.reproduce(a.human)
+    x = m.project(normalized_arm(a.human)[:, hs.hcols_], 0, max_iter=50)
+    q = np.tile(hs.rconst_, (len(x), 1))
+    q[:, hs.rcols_] = m.predict(x, 1, return_var=False)
+    q = np.clip(gaussian_filter1d(q, hs.smooth, axis=0, mode="nearest"), hs.lower_, hs.upper_)
+    np.testing.assert_allclose(out["shared_latent"], x)
+    np.testing.assert_allclose(out["joints"], q)
+    # a training demonstration comes back near its paired joints (the GP mean interpolates its data) and its
+    # end effector near the human wrist's target; which decoder is better on new people is the bench's question
+    assert np.abs(out["joints"] - a.robot).mean() < 0.2
+    assert hs.errors(out, robot, a.ee_target, a.robot)["error_traj_m"] < 0.06
+    assert hs.get_params()["decoder"] == "shared" and hs.get_params()["shared_dim"] == 3
+    hs.save(tmp_path / "s.npz")
+    h2 = Hyperspace.load(tmp_path / "s.npz")
+    assert h2.decoder == "shared"
+    np.testing.assert_allclose(h2.reproduce(a.human)["joints"], out["joints"])
+    with pytest.raises(LfdError, match="decoder"):
+        Hyperspace(decoder="nearest")
+    with pytest.raises(LfdError, match="shared_dim"):
+        Hyperspace(shared_dim=0)
+
+
+def test_cli_fit_with_real_demos_and_the_shared_decoder(tmp_path):
+    """``hyperspace fit --demos FILE --decoder shared``: the file is paired kinesthetically and named after
+    itself in the repertoire; imitate reports the decoder."""
+    import json
+
+    from lfdkit.cli import main
+    from lfdkit.motion.io import save_motion
+
+    save_motion(synth("wave", 77), tmp_path / "my_wave.npz")
+    save_motion(synth("reach_top", 78), tmp_path / "novel.npz")
+    fit = ["hyperspace", "fit", "--robot", "nao", "--builtin-actions", "1", "--grid-steps", "4",
+           "--demos", str(tmp_path / "my_wave.npz"), "--decoder", "shared", "--out", str(tmp_path / "h.npz"),
+           "--report", str(tmp_path / "f.json")]  # fmt: skip
+    assert main(fit) == 0
+    f = json.loads((tmp_path / "f.json").read_text())["metrics"]
+    assert f["decoder"] == "shared" and f["actions"] == len(ARM_ACTIONS) + 1
+    assert "my_wave" in Hyperspace.load(tmp_path / "h.npz").repertoire_
+    im = ["hyperspace", "imitate", "--model", str(tmp_path / "h.npz"), "--motion", str(tmp_path / "novel.npz"),
+          "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "i.json")]  # fmt: skip
+    assert main(im) == 0
+    r = json.loads((tmp_path / "i.json").read_text())["metrics"]
+    assert r["decoder"] == "shared" and r["error_traj_m"] < 0.1
+    with pytest.raises(SystemExit) as e:  # argparse: an unknown decoder is a usage error
+        main([*fit[:-4], "--decoder", "nearest", "--out", str(tmp_path / "x.npz")])
+    assert e.value.code == 2
+    missing = [*fit[:-4], "--demos", str(tmp_path / "missing.bvh"), "--out", str(tmp_path / "x.npz")]
+    assert main(missing) == 2 and not (tmp_path / "x.npz").exists()  # a demonstration that does not exist

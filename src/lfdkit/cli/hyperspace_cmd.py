@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from lfdkit.cli.common import (
     add_feasibility_arg,
@@ -45,6 +46,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--smooth", type=float, default=1.0, metavar="SIGMA",
                    help="Gaussian smoothing (frames) of the mapped latent path and the joints at reproduction "
                    "(default 1; 3 with --back-constraint shortens the jittery end-effector path, docs/hyperspace.md)")
+    q.add_argument("--decoder", choices=("paper", "shared"), default="paper",
+                   help="paper: human latent -> RANSAC map -> robot latent -> INV-Tr; shared: one latent space of both "
+                   "agents (the GPCCA core), human arm -> shared latent -> robot joints (docs/hyperspace.md)")
+    q.add_argument("--shared-dim", type=int, default=3, metavar="Q", help="latent dimension of --decoder shared")
     q.add_argument("--ransac-threshold", type=float)
     q.add_argument("--ransac-trials", type=int, default=1000)
     q.add_argument("--grid-steps", type=int, default=6, help="INV-Tr values per joint")
@@ -83,7 +88,9 @@ def _fit(args: argparse.Namespace) -> int:
     motions += [load_motion(f) for f in args.demos]
     if not motions:
         raise InvalidArgument("no demonstrations: use --builtin-actions N and/or --demos FILE ...")
-    acts = paired_actions(motions, robot, side=args.side)
+    # kinesthetic pairing of every demonstration; a file's demonstration is named after it (the repertoire's key)
+    names = [m.source.get("synth", {}).get("kind", "") for m in motions[: len(motions) - len(args.demos)]]
+    acts = paired_actions(motions, robot, side=args.side, names=names + [Path(f).stem for f in args.demos])
     hs = Hyperspace(
         hyper=args.hyper,
         map_kind=args.map_kind,
@@ -93,9 +100,12 @@ def _fit(args: argparse.Namespace) -> int:
         ransac_trials=args.ransac_trials,
         grid_steps=args.grid_steps,
         seed=args.seed,
+        decoder=args.decoder,
+        shared_dim=args.shared_dim,
     ).fit(acts, robot, args.side)
     hs.save(args.out)
     metrics = {
+        "decoder": args.decoder,
         "actions": len(acts),
         "frames": int(hs.action_frames_.sum()),
         "ransac_inlier_ratio": hs.map_.inlier_ratio,
@@ -162,6 +172,7 @@ def _imitate(args: argparse.Namespace) -> int:
         **err,
         **dist.metrics(),
         "ransac_inlier_ratio": hs.map_.inlier_ratio,
+        "decoder": hs.decoder,
         **feas,
     }
     write_replay(args, robot, traj, human=motion, points={"ee_target": act.ee_target},

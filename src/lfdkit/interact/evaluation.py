@@ -18,25 +18,13 @@ import numpy as np
 
 from lfdkit.base import Result
 from lfdkit.errors import DataError
+from lfdkit.splits import leave_one_group_out  # re-exported: the folds every interaction bench uses
 
 __all__ = ["ARM", "leave_one_group_out", "Decision", "decision", "confusion", "relative_arm", "partner_arm_mse",
            "hand_error", "nearest_demo_partner", "mean_partner", "select_labels"]  # fmt: skip
 
 #: the gesture arm's markers that partner prediction is scored on
 ARM = ("r_shoulder", "r_elbow", "r_hand")
-
-
-def leave_one_group_out(groups: Sequence[object]) -> list[tuple[object, np.ndarray, np.ndarray]]:
-    """(held-out group, train indices, test indices) per distinct group, in order of first appearance
-    (scikit-learn's ``LeaveOneGroupOut`` split): no group is ever on both sides."""
-    from sklearn.model_selection import LeaveOneGroupOut
-
-    g = np.asarray([str(x) for x in groups])
-    names = list(dict.fromkeys(groups))
-    if len(names) < 2:
-        raise DataError(f"leave-one-group-out needs at least 2 groups, got {len(names)}")
-    folds = {str(g[te[0]]): (tr, te) for tr, te in LeaveOneGroupOut().split(g, groups=g)}
-    return [(n, *folds[str(n)]) for n in names]
 
 
 @dataclass(frozen=True)

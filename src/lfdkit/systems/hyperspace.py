@@ -9,6 +9,11 @@ scenes in :mod:`lfdkit.systems.hrc`, results in docs/hyperspace.md and ``bench/h
    kept where the GPLVM reproduces them, then scattered-data interpolation latent -> joints;
 5. novel actions: human trajectory -> human latent -> T -> robot latent -> INV-Tr -> joints, scored by
    ERROR_Traj (Eq. 15) and ERROR_Latent (Eq. 16) (:meth:`Hyperspace.reproduce`).
+
+Beyond the paper, ``decoder="shared"`` reproduces through one latent space shared by both agents (the GPCCA
+core, :class:`lfdkit.latent.SharedGPLVM`, 3-D by default): the human arm is projected into it and the robot's
+joints are its GP mean there, with no map between two 2-D spaces and no INV-Tr grid in between. The paper's
+pieces (both 2-D spaces, T, INV-Tr, the repertoire) are still fitted: the HRC tasks and the plots use them.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ import numpy as np
 
 from lfdkit.base import Model, Result, nest, unnest
 from lfdkit.errors import DataError, InvalidArgument
-from lfdkit.latent import GPLVM
+from lfdkit.latent import GPLVM, SharedGPLVM
 from lfdkit.latent.correspondence import MAP_KINDS, LatentMap, fit_latent_map, intrinsic_dimension
 from lfdkit.latent.gplvm import check_back_constraint
 from lfdkit.latent.inverse_grid import idw_interpolate, manifold_grid
@@ -29,7 +34,12 @@ from lfdkit.progress import stage
 from lfdkit.robots.robot import Robot
 from lfdkit.systems.hyperspace_data import Action, normalized_arm, paired_actions  # noqa: F401  (re-exported)
 
-__all__ = ["Action", "paired_actions", "Hyperspace", "ManifoldDistance", "VARIANCE_LIMIT", "RESIDUAL_LIMIT"]
+__all__ = ["Action", "paired_actions", "Hyperspace", "ManifoldDistance", "VARIANCE_LIMIT", "RESIDUAL_LIMIT",
+           "DECODERS"]
+
+#: how :meth:`Hyperspace.reproduce` turns a human arm into robot joints: "paper" (human latent -> T -> robot
+#: latent -> INV-Tr) or "shared" (one latent space of both agents: human arm -> shared latent -> joints)
+DECODERS = ("paper", "shared")
 
 # A frame is off the training manifold when its latent point is less than half explained by the training
 # latents (the GP's predictive variance above half its prior variance: beyond about a length scale from every
@@ -87,6 +97,8 @@ _PARAMS = (
     "smooth",
     "seed",
     "back_constraint",
+    "decoder",
+    "shared_dim",
 )
 
 
@@ -112,6 +124,9 @@ class Hyperspace(Model):
     back_constraint : ``None`` (the paper) or the lengthscale of back-constrained GPLVMs for both agents
         (:class:`lfdkit.latent.GPLVM`): new demonstrations project consistently into both latent spaces
         (2.0 with the warp map: ERROR_Latent about halves, docs/hyperspace.md)
+    decoder : "paper" (INV-Tr of the mapped robot latent) or "shared": a ``shared_dim``-D scaled GPLVM of both
+        agents' training frames (ML-II kernel), the human arm projected into it (inverse-GP start, refined), the
+        robot joints its GP mean (smoothed by ``smooth``, clipped to the limits); see docs/hyperspace.md
     """
 
     def __init__(
@@ -130,7 +145,13 @@ class Hyperspace(Model):
         smooth: float = 1.0,
         seed: int = 0,
         back_constraint: float | None = None,
+        decoder: str = "paper",
+        shared_dim: int = 3,
     ) -> None:
+        if decoder not in DECODERS:
+            raise InvalidArgument(f"decoder must be one of {', '.join(DECODERS)}, got {decoder!r}")
+        if not 1 <= int(shared_dim) <= 8:
+            raise InvalidArgument(f"shared_dim must be 1..8, got {shared_dim}")
         if hyper not in ("learned", "paper"):
             raise InvalidArgument(f"hyper must be 'learned' or 'paper', got {hyper!r}")
         if not 1 <= int(latent_dim) <= 8:
@@ -150,6 +171,7 @@ class Hyperspace(Model):
         self.normalize = normalize
         self.smooth = smooth
         self.back_constraint = back_constraint
+        self.decoder, self.shared_dim = decoder, shared_dim
 
     def _gplvm(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:
         if self.hyper == "paper":  # alpha = 1, gamma = 2: RBF variance 1, lengthscale 1/sqrt(2), both fixed
@@ -198,6 +220,12 @@ class Hyperspace(Model):
         # the two spaces come out alike and the RANSAC map between them is close to a similarity
         with stage(f"robot GPLVM on {len(R)} frames"):
             self.robot_model_ = self._gplvm(R[:, self.rcols_], self.human_model_.X_)
+        if self.decoder == "shared":
+            with stage(f"shared {self.shared_dim}-D GPLVM of both agents on {len(H)} frames"):
+                self.shared_model_ = SharedGPLVM(self.shared_dim, max_iter=300, seed=self.seed).fit(
+                    [H[:, self.hcols_], R[:, self.rcols_]]
+                )
+                self.shared_model_.fit_inverse(0)
         with stage("inverse GPs, RANSAC map, INV-Tr grid and repertoire"):
             self._fit_maps(actions, robot, idx)
         return self
@@ -261,9 +289,22 @@ class Hyperspace(Model):
         human_arm = np.atleast_2d(np.asarray(human_arm, float))
         if human_arm.shape[1] != 9:
             raise DataError(f"human arm observations must be (T, 9), got {human_arm.shape}")
-        xa = self.human_model_.project(self._human(human_arm)[:, self.hcols_], 0, max_iter=50)
-        xr, q = self.decode(self.map_.apply(xa))
-        return {"human_latent": xa, "robot_latent": xr, "joints": q}
+        Y = self._human(human_arm)[:, self.hcols_]
+        xa = self.human_model_.project(Y, 0, max_iter=50)
+        if self.decoder == "paper":
+            xr, q = self.decode(self.map_.apply(xa))
+            return {"human_latent": xa, "robot_latent": xr, "joints": q}
+        xs = self.shared_model_.project(Y, 0, max_iter=50)
+        q = np.tile(self.rconst_, (len(xs), 1))
+        q[:, self.rcols_] = self.shared_model_.predict(xs, 1, return_var=False)
+        if self.smooth > 0 and len(q) > 1:
+            from scipy.ndimage import gaussian_filter1d
+
+            q = gaussian_filter1d(q, self.smooth, axis=0, mode="nearest")
+        q = np.clip(q, self.lower_, self.upper_)
+        # the robot-latent point of the joints the robot runs (ERROR_Latent, the plots)
+        xr = self.robot_model_.project(q[:, self.rcols_], 0, max_iter=50)
+        return {"human_latent": xa, "robot_latent": xr, "joints": q, "shared_latent": xs}
 
     def manifold_distance(self, human_arm: np.ndarray, human_latent: np.ndarray | None = None) -> ManifoldDistance:
         """How far a human arm trajectory (T, 9) m lies from the training manifold, per frame; ``human_latent``
@@ -363,6 +404,7 @@ class Hyperspace(Model):
         meta: dict[str, Any] = {
             "human_model": nest("human", self.human_model_, arrays),
             "robot_model": nest("robot", self.robot_model_, arrays),
+            **({"shared_model": nest("shared", self.shared_model_, arrays)} if self.decoder == "shared" else {}),
             "robot": self.robot_,
             "side": self.side_,
             "joints": self.joints_,
@@ -379,6 +421,8 @@ class Hyperspace(Model):
         h = cls._from_params(meta)
         h.human_model_ = unnest(GPLVM, "human", a, meta["human_model"])
         h.robot_model_ = unnest(GPLVM, "robot", a, meta["robot_model"])
+        if h.decoder == "shared":
+            h.shared_model_ = unnest(SharedGPLVM, "shared", a, meta["shared_model"])
         warp = (a["warp_src"], a["warp_dst"], h.warp_smoothing) if h.map_kind == "warp" else ()
         h.map_ = LatentMap(a["H"], h.map_kind, a["inliers"], *warp)
         h.grid_q_, h.grid_x_, h.lower_, h.upper_ = a["grid_q"], a["grid_x"], a["lower"], a["upper"]

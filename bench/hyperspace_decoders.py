@@ -1,0 +1,157 @@
+"""Paper 001's decoders on real people's arms under leave-one-person-out (issue 20).
+
+Two decoders (``Hyperspace(decoder=...)``): ``paper`` (human latent -> RANSAC homography -> robot latent ->
+INV-Tr) and ``shared`` (one 3-D latent space of both agents, the GPCCA core). One fit per fold serves both:
+the shared decoder's model holds the paper's pieces, fitted exactly as a paper model (same data, same seed),
+and the paper decoder is that model with ``decoder = "paper"``.
+
+Protocols, per robot (right arm, 30 Hz, kinesthetic pairing by ``arm`` retargeting):
+
+* ``procedural``: trained on the paper's 30 procedural actions (5 kinds x seeds 1-6), each kind reproduced
+  from three new demonstrators (seeds 997-999): per kind the mean and the worst of the three;
+* ``procedural_only``: that model on every real arm motion in ../shared (as ``bench/hyperspace_real.py``);
+* ``leave_one_person_out``: the 30 procedural actions plus the real motions of every other person in
+  ../shared (the CMU wave's subject, both partners of the four two-person pairs, the walks' subjects),
+  judged on the held-out person's clips (``lfdkit.splits.group_folds``; ``--folds K`` for K folds of whole
+  people instead of one per person). No person is ever in training and test at once, and nothing was tuned
+  on the test folds: the decoders' settings are the defaults.
+
+Per clip: ERROR_Traj (m), path-length ratio, ``error_traj_own_joints_m``, the share of frames off the
+training manifold, velocity-limit violations of the reproduced joints at 30 Hz and the time scale that
+removes them; per protocol and source the mean, the worst clip and the worst person.
+
+Usage: ``python bench/hyperspace_decoders.py [--robots jaco nao] [--folds K] [--jobs 2] [--out F]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import CMU, emit, machine, need  # noqa: E402
+from hyperspace_real import real_clips  # noqa: E402
+
+DECODERS = ("paper", "shared")
+
+
+def _row(hs, robot, act, vmax) -> dict:
+    out = hs.reproduce(act.human)
+    e = hs.errors(out, robot, act.ee_target, act.robot)
+    dist = hs.manifold_distance(act.human, out["human_latent"])
+    vel = np.abs(np.diff(out["joints"], axis=0)) * 30.0
+    return {**{k: round(float(v), 4) for k, v in e.items()}, "off_manifold_fraction": round(dist.fraction, 3),
+            "velocity_limit_violations": int(np.sum(vel > vmax * 1.001)),
+            "required_time_scale": round(float(max(1.0, (vel / vmax).max())), 2)}  # fmt: skip
+
+
+def _views(hs) -> dict:
+    """The fitted model seen through each decoder (the paper's pieces are shared)."""
+    paper = copy.copy(hs)
+    paper.decoder = "paper"
+    return {"paper": paper, "shared": hs}
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Per source: clips, people, ERROR_Traj mean / worst clip / worst person, the other figures' means."""
+    out = {}
+    for source in dict.fromkeys(r["source"] for r in rows):
+        rs = [r for r in rows if r["source"] == source]
+        people: dict[str, list[float]] = {}
+        for r in rs:
+            people.setdefault(r["person"], []).append(r["error_traj_m"])
+        worst = max(people, key=lambda p: np.mean(people[p]))
+        out[source] = {
+            "clips": len(rs), "people": len(people),
+            "error_traj_m_mean": round(float(np.mean([r["error_traj_m"] for r in rs])), 4),
+            "error_traj_m_worst": max(r["error_traj_m"] for r in rs),
+            "worst_clip": max(rs, key=lambda r: r["error_traj_m"])["clip"],
+            "worst_person": worst, "worst_person_error_traj_m": round(float(np.mean(people[worst])), 4),
+            "path_length_ratio_mean": round(float(np.mean([r["path_length_ratio"] for r in rs])), 3),
+            "error_traj_own_joints_m_mean": round(float(np.mean([r["error_traj_own_joints_m"] for r in rs])), 4),
+            "off_manifold_fraction_mean": round(float(np.mean([r["off_manifold_fraction"] for r in rs])), 3),
+            "velocity_limit_violations": sum(r["velocity_limit_violations"] for r in rs),
+            "required_time_scale_max": max(r["required_time_scale"] for r in rs),
+        }  # fmt: skip
+    return out
+
+
+def run_robot(name: str, n_folds: int | None) -> dict:
+    os.environ.setdefault("LFDKIT_THREADS", "1")
+    from lfdkit.motion.synth import ARM_ACTIONS, synth
+    from lfdkit.robots import load_robot
+    from lfdkit.splits import group_folds
+    from lfdkit.systems.hyperspace import Hyperspace, paired_actions
+
+    robot = load_robot(name)
+    vmax = robot.velocity_limits[robot.joint_index(robot.mapping["arms"]["right"]["joints"])]
+    clips = [c for c in real_clips() if c[0] != "interaction_mirrored_as_before"]
+    real = paired_actions([m for *_, m in clips], robot, names=[c[1] for c in clips])
+    procedural = paired_actions([synth(k, s) for k in ARM_ACTIONS for s in range(1, 7)], robot)
+    new = {k: paired_actions([synth(k, s) for s in (997, 998, 999)], robot) for k in ARM_ACTIONS}
+    res: dict = {dec: {"procedural": {}, "procedural_only": [], "leave_one_person_out": []} for dec in DECODERS}
+
+    def rows(hs, idx) -> dict[str, list[dict]]:
+        out: dict[str, list[dict]] = {dec: [] for dec in DECODERS}
+        for dec, view in _views(hs).items():
+            for i in idx:
+                source, clip, person, _ = clips[i]
+                out[dec].append({"source": source, "clip": clip, "person": person, **_row(view, robot, real[i], vmax)})
+        return out
+
+    hs = Hyperspace(decoder="shared").fit(procedural, robot)
+    for dec, view in _views(hs).items():
+        for kind, acts in new.items():
+            e = [_row(view, robot, a, vmax) for a in acts]
+            res[dec]["procedural"][kind] = {
+                "error_traj_m_mean": round(float(np.mean([r["error_traj_m"] for r in e])), 4),
+                "error_traj_m_max": max(r["error_traj_m"] for r in e),
+                "path_length_ratio_mean": round(float(np.mean([r["path_length_ratio"] for r in e])), 3),
+            }
+    for dec, rs in rows(hs, range(len(clips))).items():
+        res[dec]["procedural_only"] = rs
+    folds = group_folds([c[2] for c in clips], n_folds)
+    for k, (held, tr, te) in enumerate(folds):
+        hs = Hyperspace(decoder="shared").fit(procedural + [real[i] for i in tr], robot)
+        for dec, rs in rows(hs, te).items():
+            res[dec]["leave_one_person_out"] += rs
+        print(f"{name} fold {k + 1}/{len(folds)} {held}: " + ", ".join(
+            f"{dec} {np.mean([r['error_traj_m'] for r in res[dec]['leave_one_person_out'][-len(te):]]):.3f}"
+            for dec in DECODERS), file=sys.stderr, flush=True)  # fmt: skip
+    return {dec: {"procedural": r["procedural"],
+                  "procedural_worst_kind_m": max(v["error_traj_m_max"] for v in r["procedural"].values()),
+                  "procedural_only": summarize(r["procedural_only"]),
+                  "leave_one_person_out": summarize(r["leave_one_person_out"]),
+                  "leave_one_person_out_all": {
+                      "error_traj_m_mean": round(float(np.mean([x["error_traj_m"] for x in r["leave_one_person_out"]])), 4),
+                      "error_traj_m_worst": max(x["error_traj_m"] for x in r["leave_one_person_out"])},
+                  "clips": r["leave_one_person_out"]}
+            for dec, r in res.items()} | {"folds": len(folds), "people": len({c[2] for c in clips})}  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--robots", nargs="+", default=["jaco", "nao"])
+    ap.add_argument("--folds", type=int, help="folds of whole people (default: one per person)")
+    ap.add_argument("--jobs", type=int, default=2, help="robots measured in parallel processes")
+    ap.add_argument("--out")
+    a = ap.parse_args()
+    need(CMU)
+    with ProcessPoolExecutor(max_workers=max(1, min(a.jobs, len(a.robots)))) as ex:
+        done = dict(zip(a.robots, ex.map(run_robot, a.robots, [a.folds] * len(a.robots)), strict=True))
+    emit({"benchmark": "hyperspace_decoders", "machine": machine(),
+          "protocol": "leave one person out over the real arm motions in ../shared, 30 procedural actions always in "
+                      "training; decoders at their defaults",
+          "goal": {"error_traj_m_mean": 0.05, "error_traj_m_worst": 0.08, "path_length_ratio": [0.9, 1.2],
+                   "procedural_every_kind_m": 0.03},
+          "robots": done}, a.out)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
