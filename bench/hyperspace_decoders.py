@@ -1,9 +1,9 @@
 """Paper 001's decoders on real people's arms under leave-one-person-out (issue 20).
 
-Two decoders (``Hyperspace(decoder=...)``): ``paper`` (human latent -> RANSAC homography -> robot latent ->
-INV-Tr) and ``shared`` (one 3-D latent space of both agents, the GPCCA core). One fit per fold serves both:
-the shared decoder's model holds the paper's pieces, fitted exactly as a paper model (same data, same seed),
-and the paper decoder is that model with ``decoder = "paper"``.
+Three decoders (``Hyperspace(decoder=...)``): ``paper`` (human latent -> RANSAC homography -> robot latent ->
+INV-Tr), ``shared`` (one 3-D latent space of both agents, the GPCCA core) and ``direct`` (GP regression from
+the human arm to the joints, no latent space: the reference). One paper fit per fold serves all three:
+``Hyperspace.with_decoder`` fits the other decoders on the same training frames and shares the paper's pieces.
 
 Protocols, per robot (right arm, 30 Hz, kinesthetic pairing by ``arm`` retargeting):
 
@@ -18,7 +18,10 @@ Protocols, per robot (right arm, 30 Hz, kinesthetic pairing by ``arm`` retargeti
 
 Per clip: ERROR_Traj (m), path-length ratio, ``error_traj_own_joints_m``, the share of frames off the
 training manifold, velocity-limit violations of the reproduced joints at 30 Hz and the time scale that
-removes them; per protocol and source the mean, the worst clip and the worst person.
+removes them; per protocol and source the mean, the worst clip and the worst person. And what the decoders
+learn from, the kinesthetic pairing itself: the share of the clip's frames with an arm joint within 0.05 rad
+of its limit (``pairing_at_limit``) and its steps of more than 0.5 rad in one frame (``pairing_jumps``, IK
+branch re-solves).
 
 Usage: ``python bench/hyperspace_decoders.py [--robots jaco nao] [--folds K] [--jobs 2] [--out F]``.
 """
@@ -26,7 +29,6 @@ Usage: ``python bench/hyperspace_decoders.py [--robots jaco nao] [--folds K] [--
 from __future__ import annotations
 
 import argparse
-import copy
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -38,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, emit, machine, need  # noqa: E402
 from hyperspace_real import real_clips  # noqa: E402
 
-DECODERS = ("paper", "shared")
+DECODERS = ("paper", "shared", "direct")
 
 
 def _row(hs, robot, act, vmax) -> dict:
@@ -52,10 +54,14 @@ def _row(hs, robot, act, vmax) -> dict:
 
 
 def _views(hs) -> dict:
-    """The fitted model seen through each decoder (the paper's pieces are shared)."""
-    paper = copy.copy(hs)
-    paper.decoder = "paper"
-    return {"paper": paper, "shared": hs}
+    """The fitted paper model and the same model with each other decoder (the paper's pieces shared)."""
+    return {dec: hs if dec == "paper" else hs.with_decoder(dec) for dec in DECODERS}
+
+
+def _pairing(act, lo, hi) -> dict:
+    q = act.robot
+    return {"pairing_at_limit": round(float(((q < lo + 0.05) | (q > hi - 0.05)).any(1).mean()), 3),
+            "pairing_jumps": int((np.abs(np.diff(q, axis=0)) > 0.5).any(1).sum())}  # fmt: skip
 
 
 def summarize(rows: list[dict]) -> dict:
@@ -78,6 +84,8 @@ def summarize(rows: list[dict]) -> dict:
             "off_manifold_fraction_mean": round(float(np.mean([r["off_manifold_fraction"] for r in rs])), 3),
             "velocity_limit_violations": sum(r["velocity_limit_violations"] for r in rs),
             "required_time_scale_max": max(r["required_time_scale"] for r in rs),
+            "pairing_at_limit_mean": round(float(np.mean([r["pairing_at_limit"] for r in rs])), 3),
+            "pairing_jumps": sum(r["pairing_jumps"] for r in rs),
         }  # fmt: skip
     return out
 
@@ -90,23 +98,25 @@ def run_robot(name: str, n_folds: int | None) -> dict:
     from lfdkit.systems.hyperspace import Hyperspace, paired_actions
 
     robot = load_robot(name)
-    vmax = robot.velocity_limits[robot.joint_index(robot.mapping["arms"]["right"]["joints"])]
+    idx = robot.joint_index(robot.mapping["arms"]["right"]["joints"])
+    vmax, lo, hi = robot.velocity_limits[idx], robot.lower[idx], robot.upper[idx]
     clips = [c for c in real_clips() if c[0] != "interaction_mirrored_as_before"]
     real = paired_actions([m for *_, m in clips], robot, names=[c[1] for c in clips])
     procedural = paired_actions([synth(k, s) for k in ARM_ACTIONS for s in range(1, 7)], robot)
     new = {k: paired_actions([synth(k, s) for s in (997, 998, 999)], robot) for k in ARM_ACTIONS}
     res: dict = {dec: {"procedural": {}, "procedural_only": [], "leave_one_person_out": []} for dec in DECODERS}
 
-    def rows(hs, idx) -> dict[str, list[dict]]:
+    def rows(views, idx) -> dict[str, list[dict]]:
         out: dict[str, list[dict]] = {dec: [] for dec in DECODERS}
-        for dec, view in _views(hs).items():
+        for dec, view in views.items():
             for i in idx:
                 source, clip, person, _ = clips[i]
-                out[dec].append({"source": source, "clip": clip, "person": person, **_row(view, robot, real[i], vmax)})
+                out[dec].append({"source": source, "clip": clip, "person": person, **_row(view, robot, real[i], vmax),
+                                 **_pairing(real[i], lo, hi)})  # fmt: skip
         return out
 
-    hs = Hyperspace(decoder="shared").fit(procedural, robot)
-    for dec, view in _views(hs).items():
+    views = _views(Hyperspace().fit(procedural, robot))
+    for dec, view in views.items():
         for kind, acts in new.items():
             e = [_row(view, robot, a, vmax) for a in acts]
             res[dec]["procedural"][kind] = {
@@ -114,12 +124,12 @@ def run_robot(name: str, n_folds: int | None) -> dict:
                 "error_traj_m_max": max(r["error_traj_m"] for r in e),
                 "path_length_ratio_mean": round(float(np.mean([r["path_length_ratio"] for r in e])), 3),
             }
-    for dec, rs in rows(hs, range(len(clips))).items():
+    for dec, rs in rows(views, range(len(clips))).items():
         res[dec]["procedural_only"] = rs
     folds = group_folds([c[2] for c in clips], n_folds)
     for k, (held, tr, te) in enumerate(folds):
-        hs = Hyperspace(decoder="shared").fit(procedural + [real[i] for i in tr], robot)
-        for dec, rs in rows(hs, te).items():
+        views = _views(Hyperspace().fit(procedural + [real[i] for i in tr], robot))
+        for dec, rs in rows(views, te).items():
             res[dec]["leave_one_person_out"] += rs
         print(f"{name} fold {k + 1}/{len(folds)} {held}: " + ", ".join(
             f"{dec} {np.mean([r['error_traj_m'] for r in res[dec]['leave_one_person_out'][-len(te):]]):.3f}"

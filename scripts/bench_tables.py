@@ -532,6 +532,41 @@ def hyperspace_real() -> str:
                    "velocity-limit violations (time scale)"], rows)  # fmt: skip
 
 
+def hyperspace_decoders() -> str:
+    """Both decoders per robot: trained on the procedural actions only, and with the real motions of every other
+    person in training (leave one person out); per source mean, worst clip and worst person; the procedural table."""
+    d = load("hyperspace_decoders")
+    rows = []
+    for robot, r in d["robots"].items():
+        for dec in ("paper", "shared"):
+            for proto, label in (("procedural_only", "procedural only"), ("leave_one_person_out", "+ other people")):
+                for source, sm in r[dec][proto].items():
+                    rows.append([robot, dec, label, source, f"{sm['clips']} ({sm['people']})",
+                                 _f(sm["error_traj_m_mean"], 3), f"{_f(sm['error_traj_m_worst'], 3)} ({sm['worst_clip']})",
+                                 f"{_f(sm['worst_person_error_traj_m'], 3)} ({sm['worst_person']})",
+                                 _f(sm["path_length_ratio_mean"], 2), _f(sm["off_manifold_fraction_mean"], 2),
+                                 f"{sm['velocity_limit_violations']} (x{_f(sm['required_time_scale_max'], 2)})"])  # fmt: skip
+    out = [_table(["robot", "decoder", "training", "source", "clips (people)", "ERROR_Traj mean (m)", "worst clip (m)",
+                   "worst person (m)", "path-length ratio", "flagged off the manifold",
+                   "velocity-limit violations (time scale)"], rows)]  # fmt: skip
+    rows = []
+    for robot, r in d["robots"].items():
+        for dec in ("paper", "shared"):
+            a = r[dec]["leave_one_person_out_all"]
+            rows.append([robot, dec, _f(a["error_traj_m_mean"], 3), _f(a["error_traj_m_worst"], 3),
+                         _f(r[dec]["procedural_worst_kind_m"], 3)]
+                        + [f"{_f(v['error_traj_m_mean'], 3)} / {_f(v['error_traj_m_max'], 3)}"
+                           for v in r[dec]["procedural"].values()])  # fmt: skip
+    kinds = list(next(iter(d["robots"].values()))["paper"]["procedural"])
+    out.append(_table(["robot", "decoder", "every real clip, leave one person out: mean (m)", "worst clip (m)",
+                       "procedural: worst kind (m)"] + [f"{k} mean / worst (m)" for k in kinds], rows))  # fmt: skip
+    folds = {r["folds"] for r in d["robots"].values()}
+    out.append(f"{'/'.join(map(str, sorted(folds)))} folds over {next(iter(d['robots'].values()))['people']} people; "
+               f"goals: mean <= {d['goal']['error_traj_m_mean']} m, worst <= {d['goal']['error_traj_m_worst']} m, "
+               f"every procedural kind <= {d['goal']['procedural_every_kind_m']} m.")  # fmt: skip
+    return "\n\n".join(out) + "\n"
+
+
 def gplvm_basins() -> str:
     """Why lfdkit ends below GPy on some pairs: the frames per pair and N = 1000's repeats; the start's noise
     level at N = 400; the repeated-frames case fitted three ways."""
@@ -770,6 +805,7 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "monocular_prior": monocular_prior,
                                         "retarget_quality": retarget_quality, "retarget_speed": retarget_speed,
                                         "gplvm_basins": gplvm_basins, "hyperspace_real": hyperspace_real,
+                                        "hyperspace_decoders": hyperspace_decoders,
                                         "interaction_demo": interaction_demo}
 
 

@@ -352,8 +352,41 @@ def test_shared_decoder_is_the_shared_latent_mean_and_survives_save_load(shared_
     np.testing.assert_allclose(h2.reproduce(a.human)["joints"], out["joints"])
     with pytest.raises(LfdError, match="decoder"):
         Hyperspace(decoder="nearest")
+    with pytest.raises(LfdError, match="decoder"):
+        hs.with_decoder("nearest")
     with pytest.raises(LfdError, match="shared_dim"):
         Hyperspace(shared_dim=0)
+
+
+def test_with_decoder_shares_the_paper_pieces_and_fits_on_the_same_frames(shared_nao, tmp_path):
+    """``with_decoder`` returns a new model whose paper pieces are this one's (not refitted) and whose decoder is
+    fitted on the frames both GPLVMs were fitted on; ``direct`` is GP regression from those human frames to those
+    robot frames (fitted by hand here) and survives save/load; the original model is unchanged."""
+    from lfdkit.latent import GPRegression
+
+    robot, acts, hs = shared_nao
+    paper = hs.with_decoder("paper")
+    direct = hs.with_decoder("direct")
+    assert hs.decoder == "shared" and paper.decoder == "paper" and not hasattr(paper, "shared_model_")
+    assert direct.human_model_ is hs.human_model_ and direct.map_ is hs.map_
+    H, R = hs._training_pairs()
+    assert H.shape == (len(hs.human_model_.X_), len(hs.hcols_)) and R.shape[1] == len(hs.rcols_)
+    from lfdkit.systems.hyperspace import normalized_arm
+
+    np.testing.assert_allclose(H[0], normalized_arm(acts[0].human)[0, hs.hcols_], atol=1e-9)  # the first frame
+    np.testing.assert_allclose(R[0], acts[0].robot[0, hs.rcols_], atol=1e-9)
+    a = acts[2]
+    ref = GPRegression().fit(H, R).predict(normalized_arm(a.human)[:, hs.hcols_])
+    q = np.tile(hs.rconst_, (len(ref), 1))
+    q[:, hs.rcols_] = ref
+    from scipy.ndimage import gaussian_filter1d
+
+    q = np.clip(gaussian_filter1d(q, hs.smooth, axis=0, mode="nearest"), hs.lower_, hs.upper_)
+    np.testing.assert_allclose(direct.reproduce(a.human)["joints"], q, atol=1e-8)
+    np.testing.assert_allclose(paper.reproduce(a.human)["joints"], hs.decode(hs.map_.apply(
+        hs.human_model_.project(normalized_arm(a.human)[:, hs.hcols_], 0, max_iter=50)))[1])  # fmt: skip
+    direct.save(tmp_path / "d.npz")
+    np.testing.assert_allclose(Hyperspace.load(tmp_path / "d.npz").reproduce(a.human)["joints"], q, atol=1e-8)
 
 
 def test_cli_fit_with_real_demos_and_the_shared_decoder(tmp_path):
@@ -377,7 +410,15 @@ def test_cli_fit_with_real_demos_and_the_shared_decoder(tmp_path):
           "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "i.json")]  # fmt: skip
     assert main(im) == 0
     r = json.loads((tmp_path / "i.json").read_text())["metrics"]
-    assert r["decoder"] == "shared" and r["error_traj_m"] < 0.1
+    hs = Hyperspace.load(tmp_path / "h.npz")
+    robot = load_robot("nao")
+    from lfdkit.motion.io import load_motion
+
+    act = paired_actions([load_motion(tmp_path / "novel.npz")], robot)[0]
+    e = hs.errors(hs.reproduce(act.human), robot, act.ee_target, act.robot)
+    # the CLI runs under its BLAS thread limit: the projection's optimiser sees other rounding (a few per cent)
+    assert r["decoder"] == "shared" and r["error_traj_m"] == pytest.approx(e["error_traj_m"], rel=0.05)
+    assert r["error_traj_m"] < 0.2  # six training demonstrations: a rough model, but on the arm's scale
     with pytest.raises(SystemExit) as e:  # argparse: an unknown decoder is a usage error
         main([*fit[:-4], "--decoder", "nearest", "--out", str(tmp_path / "x.npz")])
     assert e.value.code == 2

@@ -46,9 +46,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--smooth", type=float, default=1.0, metavar="SIGMA",
                    help="Gaussian smoothing (frames) of the mapped latent path and the joints at reproduction "
                    "(default 1; 3 with --back-constraint shortens the jittery end-effector path, docs/hyperspace.md)")
-    q.add_argument("--decoder", choices=("paper", "shared"), default="paper",
+    q.add_argument("--decoder", choices=("paper", "shared", "direct"), default="paper",
                    help="paper: human latent -> RANSAC map -> robot latent -> INV-Tr; shared: one latent space of both "
-                   "agents (the GPCCA core), human arm -> shared latent -> robot joints (docs/hyperspace.md)")
+                   "agents (the GPCCA core), human arm -> shared latent -> robot joints; direct: GP regression human arm -> "
+                   "robot joints, no latent space (docs/hyperspace.md)")
     q.add_argument("--shared-dim", type=int, default=3, metavar="Q", help="latent dimension of --decoder shared")
     q.add_argument("--ransac-threshold", type=float)
     q.add_argument("--ransac-trials", type=int, default=1000)

@@ -14,6 +14,7 @@ Beyond the paper, ``decoder="shared"`` reproduces through one latent space share
 core, :class:`lfdkit.latent.SharedGPLVM`, 3-D by default): the human arm is projected into it and the robot's
 joints are its GP mean there, with no map between two 2-D spaces and no INV-Tr grid in between. The paper's
 pieces (both 2-D spaces, T, INV-Tr, the repertoire) are still fitted: the HRC tasks and the plots use them.
+``decoder="direct"`` is the reference without any latent space: GP regression from the human arm to the joints.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import numpy as np
 
 from lfdkit.base import Model, Result, nest, unnest
 from lfdkit.errors import DataError, InvalidArgument
-from lfdkit.latent import GPLVM, SharedGPLVM
+from lfdkit.latent import GPLVM, GPRegression, SharedGPLVM
 from lfdkit.latent.correspondence import MAP_KINDS, LatentMap, fit_latent_map, intrinsic_dimension
 from lfdkit.latent.gplvm import check_back_constraint
 from lfdkit.latent.inverse_grid import idw_interpolate, manifold_grid
@@ -38,8 +39,9 @@ __all__ = ["Action", "paired_actions", "Hyperspace", "ManifoldDistance", "VARIAN
            "DECODERS"]
 
 #: how :meth:`Hyperspace.reproduce` turns a human arm into robot joints: "paper" (human latent -> T -> robot
-#: latent -> INV-Tr) or "shared" (one latent space of both agents: human arm -> shared latent -> joints)
-DECODERS = ("paper", "shared")
+#: latent -> INV-Tr), "shared" (one latent space of both agents: human arm -> shared latent -> joints) or
+#: "direct" (no latent space: GP regression from the human arm to the joints, the reference for the others)
+DECODERS = ("paper", "shared", "direct")
 
 # A frame is off the training manifold when its latent point is less than half explained by the training
 # latents (the GP's predictive variance above half its prior variance: beyond about a length scale from every
@@ -126,7 +128,9 @@ class Hyperspace(Model):
         (2.0 with the warp map: ERROR_Latent about halves, docs/hyperspace.md)
     decoder : "paper" (INV-Tr of the mapped robot latent) or "shared": a ``shared_dim``-D scaled GPLVM of both
         agents' training frames (ML-II kernel), the human arm projected into it (inverse-GP start, refined), the
-        robot joints its GP mean (smoothed by ``smooth``, clipped to the limits); see docs/hyperspace.md
+        robot joints its GP mean (smoothed by ``smooth``, clipped to the limits); or "direct": GP regression
+        (ARD RBF) from the normalised human arm to the robot joints on the same frames, no latent space between
+        (smoothed and clipped alike). See docs/hyperspace.md
     """
 
     def __init__(
@@ -220,15 +224,45 @@ class Hyperspace(Model):
         # the two spaces come out alike and the RANSAC map between them is close to a similarity
         with stage(f"robot GPLVM on {len(R)} frames"):
             self.robot_model_ = self._gplvm(R[:, self.rcols_], self.human_model_.X_)
-        if self.decoder == "shared":
-            with stage(f"shared {self.shared_dim}-D GPLVM of both agents on {len(H)} frames"):
-                self.shared_model_ = SharedGPLVM(self.shared_dim, max_iter=300, seed=self.seed).fit(
-                    [H[:, self.hcols_], R[:, self.rcols_]]
-                )
-                self.shared_model_.fit_inverse(0)
         with stage("inverse GPs, RANSAC map, INV-Tr grid and repertoire"):
             self._fit_maps(actions, robot, idx)
+        self._fit_decoder()
         return self
+
+    def with_decoder(self, decoder: str, shared_dim: int | None = None) -> Hyperspace:
+        """This fitted model with another decoder, fitted on the same training frames; the paper's pieces (both
+        2-D spaces, T, INV-Tr, the repertoire) are shared, not refitted. A new model; this one is unchanged."""
+        import copy
+
+        self._check_is_fitted()
+        new = copy.copy(self)
+        new.decoder = decoder
+        new.shared_dim = self.shared_dim if shared_dim is None else shared_dim
+        Hyperspace(decoder=new.decoder, shared_dim=new.shared_dim)  # the same argument checks as the constructor
+        for k in ("shared_model_", "direct_model_"):
+            new.__dict__.pop(k, None)
+        new._fit_decoder()
+        return new
+
+    def _training_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """The training frames both GPLVMs were fitted on, human (N, len(hcols_)) and robot (N, len(rcols_))."""
+        out = []
+        for g in (self.human_model_, self.robot_model_):
+            s, _ = g._space(0)
+            out.append(s.full(s.Yn * s.std + s.mean))
+        return out[0], out[1]
+
+    def _fit_decoder(self) -> None:
+        if self.decoder == "paper":
+            return
+        H, R = self._training_pairs()
+        if self.decoder == "shared":
+            with stage(f"shared {self.shared_dim}-D GPLVM of both agents on {len(H)} frames"):
+                self.shared_model_ = SharedGPLVM(self.shared_dim, max_iter=300, seed=self.seed).fit([H, R])
+                self.shared_model_.fit_inverse(0)
+        else:
+            with stage(f"GP regression human arm -> robot joints on {len(H)} frames"):
+                self.direct_model_ = GPRegression().fit(H, R)
 
     def _fit_maps(self, actions: list[Action], robot: Robot, idx: list[int]) -> None:
         self.human_model_.fit_inverse(0)
@@ -294,9 +328,12 @@ class Hyperspace(Model):
         if self.decoder == "paper":
             xr, q = self.decode(self.map_.apply(xa))
             return {"human_latent": xa, "robot_latent": xr, "joints": q}
-        xs = self.shared_model_.project(Y, 0, max_iter=50)
-        q = np.tile(self.rconst_, (len(xs), 1))
-        q[:, self.rcols_] = self.shared_model_.predict(xs, 1, return_var=False)
+        q = np.tile(self.rconst_, (len(Y), 1))
+        if self.decoder == "shared":
+            xs = self.shared_model_.project(Y, 0, max_iter=50)
+            q[:, self.rcols_] = self.shared_model_.predict(xs, 1, return_var=False)
+        else:
+            q[:, self.rcols_] = self.direct_model_.predict(Y)
         if self.smooth > 0 and len(q) > 1:
             from scipy.ndimage import gaussian_filter1d
 
@@ -304,7 +341,8 @@ class Hyperspace(Model):
         q = np.clip(q, self.lower_, self.upper_)
         # the robot-latent point of the joints the robot runs (ERROR_Latent, the plots)
         xr = self.robot_model_.project(q[:, self.rcols_], 0, max_iter=50)
-        return {"human_latent": xa, "robot_latent": xr, "joints": q, "shared_latent": xs}
+        out = {"human_latent": xa, "robot_latent": xr, "joints": q}
+        return out | ({"shared_latent": xs} if self.decoder == "shared" else {})
 
     def manifold_distance(self, human_arm: np.ndarray, human_latent: np.ndarray | None = None) -> ManifoldDistance:
         """How far a human arm trajectory (T, 9) m lies from the training manifold, per frame; ``human_latent``
@@ -405,6 +443,7 @@ class Hyperspace(Model):
             "human_model": nest("human", self.human_model_, arrays),
             "robot_model": nest("robot", self.robot_model_, arrays),
             **({"shared_model": nest("shared", self.shared_model_, arrays)} if self.decoder == "shared" else {}),
+            **({"direct_model": nest("direct", self.direct_model_, arrays)} if self.decoder == "direct" else {}),
             "robot": self.robot_,
             "side": self.side_,
             "joints": self.joints_,
@@ -423,6 +462,8 @@ class Hyperspace(Model):
         h.robot_model_ = unnest(GPLVM, "robot", a, meta["robot_model"])
         if h.decoder == "shared":
             h.shared_model_ = unnest(SharedGPLVM, "shared", a, meta["shared_model"])
+        if h.decoder == "direct":
+            h.direct_model_ = unnest(GPRegression, "direct", a, meta["direct_model"])
         warp = (a["warp_src"], a["warp_dst"], h.warp_smoothing) if h.map_kind == "warp" else ()
         h.map_ = LatentMap(a["H"], h.map_kind, a["inliers"], *warp)
         h.grid_q_, h.grid_x_, h.lower_, h.upper_ = a["grid_q"], a["grid_x"], a["lower"], a["upper"]
