@@ -19,8 +19,8 @@ Protocols, per robot (right arm, 30 Hz, kinesthetic pairing by ``arm`` retargeti
 Per clip: ERROR_Traj (m), path-length ratio, ``error_traj_own_joints_m``, the share of frames off the
 training manifold, velocity-limit violations of the reproduced joints at 30 Hz and the time scale that
 removes them; per protocol and source the mean, the worst clip and the worst person. And what the decoders
-learn from, the kinesthetic pairing itself: the share of the clip's frames with an arm joint within 0.05 rad
-of its limit (``pairing_at_limit``) and its steps of more than 0.5 rad in one frame (``pairing_jumps``, IK
+learn from, the kinesthetic pairing itself: the share of the clip's frames with a moving arm joint within
+0.05 rad of its limit (measured at fdba814 with idle joints counted too: NAO's hand rests at its stop) (``pairing_at_limit``) and its steps of more than 0.5 rad in one frame (``pairing_jumps``, IK
 branch re-solves).
 
 Usage: ``python bench/hyperspace_decoders.py [--robots jaco nao] [--folds K] [--jobs 2] [--out F]``.
@@ -60,7 +60,9 @@ def _views(hs) -> dict:
 
 def _pairing(act, lo, hi) -> dict:
     q = act.robot
-    return {"pairing_at_limit": round(float(((q < lo + 0.05) | (q > hi - 0.05)).any(1).mean()), 3),
+    moving = q.std(0) > 1e-9  # an idle joint resting at a stop (NAO's hand) is not the pairing at a limit
+    at = ((q < lo + 0.05) | (q > hi - 0.05))[:, moving]
+    return {"pairing_at_limit": round(float(at.any(1).mean()), 3),
             "pairing_jumps": int((np.abs(np.diff(q, axis=0)) > 0.5).any(1).sum())}  # fmt: skip
 
 

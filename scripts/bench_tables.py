@@ -532,13 +532,19 @@ def hyperspace_real() -> str:
                    "velocity-limit violations (time scale)"], rows)  # fmt: skip
 
 
+def _clip_mean(summary: dict) -> float:
+    """The mean over every clip of a per-source summary (each source's mean weighted by its clips)."""
+    n = sum(v["clips"] for v in summary.values())
+    return sum(v["error_traj_m_mean"] * v["clips"] for v in summary.values()) / n
+
+
 def hyperspace_decoders() -> str:
     """Both decoders per robot: trained on the procedural actions only, and with the real motions of every other
     person in training (leave one person out); per source mean, worst clip and worst person; the procedural table."""
     d = load("hyperspace_decoders")
     rows = []
     for robot, r in d["robots"].items():
-        for dec in ("paper", "shared"):
+        for dec in ("paper", "shared", "direct"):
             for proto, label in (("procedural_only", "procedural only"), ("leave_one_person_out", "+ other people")):
                 for source, sm in r[dec][proto].items():
                     rows.append([robot, dec, label, source, f"{sm['clips']} ({sm['people']})",
@@ -549,9 +555,13 @@ def hyperspace_decoders() -> str:
     out = [_table(["robot", "decoder", "training", "source", "clips (people)", "ERROR_Traj mean (m)", "worst clip (m)",
                    "worst person (m)", "path-length ratio", "flagged off the manifold",
                    "velocity-limit violations (time scale)"], rows)]  # fmt: skip
+    rows = [[robot, source, _f(sm["pairing_at_limit_mean"], 2), str(sm["pairing_jumps"])]
+            for robot, r in d["robots"].items() for source, sm in r["paper"]["procedural_only"].items()]  # fmt: skip
+    out.append(_table(["robot", "source", "kinesthetic pairing: frames with a joint at its limit",
+                       "one-frame steps > 0.5 rad"], rows))  # fmt: skip
     rows = []
     for robot, r in d["robots"].items():
-        for dec in ("paper", "shared"):
+        for dec in ("paper", "shared", "direct"):
             a = r[dec]["leave_one_person_out_all"]
             rows.append([robot, dec, _f(a["error_traj_m_mean"], 3), _f(a["error_traj_m_worst"], 3),
                          _f(r[dec]["procedural_worst_kind_m"], 3)]
@@ -560,6 +570,15 @@ def hyperspace_decoders() -> str:
     kinds = list(next(iter(d["robots"].values()))["paper"]["procedural"])
     out.append(_table(["robot", "decoder", "every real clip, leave one person out: mean (m)", "worst clip (m)",
                        "procedural: worst kind (m)"] + [f"{k} mean / worst (m)" for k in kinds], rows))  # fmt: skip
+    g = d["goal"]
+    for robot, r in d["robots"].items():
+        best = min(("paper", "shared", "direct"), key=lambda k: r[k]["leave_one_person_out_all"]["error_traj_m_mean"])
+        a = r[best]["leave_one_person_out_all"]
+        met = a["error_traj_m_mean"] <= g["error_traj_m_mean"] and a["error_traj_m_worst"] <= g["error_traj_m_worst"]
+        out.append(f"{robot.upper()}, leave one person out: the best decoder is `{best}`, ERROR_Traj mean "
+                   f"{a['error_traj_m_mean']:.3f} m, worst clip {a['error_traj_m_worst']:.3f} m: the goal is "
+                   f"{'met' if met else '**missed**'}; the paper decoder {r['paper']['leave_one_person_out_all']['error_traj_m_mean']:.3f} m "
+                   f"(trained on the procedural actions only: {_clip_mean(r['paper']['procedural_only']):.3f} m).")  # fmt: skip
     folds = {r["folds"] for r in d["robots"].values()}
     out.append(f"{'/'.join(map(str, sorted(folds)))} folds over {next(iter(d['robots'].values()))['people']} people; "
                f"goals: mean <= {d['goal']['error_traj_m_mean']} m, worst <= {d['goal']['error_traj_m_worst']} m, "
@@ -731,6 +750,14 @@ def readme() -> str:
                      "ERROR_Traj mean / max " + "; ".join(f"{k.upper()} {v['mean_error_traj_m']:.3f} / {v['max_error_traj_m']:.3f} m"
                                                          for k, v in three.items()) + f"; HRC (drawer, closet, cabinet, 20 seeds) {hrc}",
                      "<= 0.03 m; every HRC trial", "[hyperspace](docs/hyperspace.md)"])  # fmt: skip
+    if d := _maybe("hyperspace_decoders"):
+        r = d["robots"]
+        cell = "; ".join(f"{k.upper()} " + ", ".join(f"{dec} {r[k][dec]['leave_one_person_out_all']['error_traj_m_mean']:.3f}"
+                         f" / {r[k][dec]['leave_one_person_out_all']['error_traj_m_worst']:.3f}"
+                         for dec in ("paper", "shared", "direct")) for k in r)  # fmt: skip
+        rows.append(["hyperspace on real people's arms, leave one person out (decoders paper / shared / direct)",
+                     "`python bench/hyperspace_decoders.py`", f"ERROR_Traj mean / worst clip (m): {cell}",
+                     "<= 0.05 / 0.08 m", "[hyperspace](docs/hyperspace.md)"])  # fmt: skip
     if d := _maybe("balance"):
         sm = d["summary"]
         rows.append(["balance, one-leg balances on HOAP-2 and NAO that fall open loop", "`python bench/balance.py`",
