@@ -38,7 +38,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, emit, machine, need  # noqa: E402
-from hyperspace_real import real_clips  # noqa: E402
+from hyperspace_real import real_clips, summarize  # noqa: E402
 
 DECODERS = ("paper", "shared", "direct")
 
@@ -64,32 +64,6 @@ def _pairing(act, lo, hi) -> dict:
     at = ((q < lo + 0.05) | (q > hi - 0.05))[:, moving]
     return {"pairing_at_limit": round(float(at.any(1).mean()), 3),
             "pairing_jumps": int((np.abs(np.diff(q, axis=0)) > 0.5).any(1).sum())}  # fmt: skip
-
-
-def summarize(rows: list[dict]) -> dict:
-    """Per source: clips, people, ERROR_Traj mean / worst clip / worst person, the other figures' means."""
-    out = {}
-    for source in dict.fromkeys(r["source"] for r in rows):
-        rs = [r for r in rows if r["source"] == source]
-        people: dict[str, list[float]] = {}
-        for r in rs:
-            people.setdefault(r["person"], []).append(r["error_traj_m"])
-        worst = max(people, key=lambda p: np.mean(people[p]))
-        out[source] = {
-            "clips": len(rs), "people": len(people),
-            "error_traj_m_mean": round(float(np.mean([r["error_traj_m"] for r in rs])), 4),
-            "error_traj_m_worst": max(r["error_traj_m"] for r in rs),
-            "worst_clip": max(rs, key=lambda r: r["error_traj_m"])["clip"],
-            "worst_person": worst, "worst_person_error_traj_m": round(float(np.mean(people[worst])), 4),
-            "path_length_ratio_mean": round(float(np.mean([r["path_length_ratio"] for r in rs])), 3),
-            "error_traj_own_joints_m_mean": round(float(np.mean([r["error_traj_own_joints_m"] for r in rs])), 4),
-            "off_manifold_fraction_mean": round(float(np.mean([r["off_manifold_fraction"] for r in rs])), 3),
-            "velocity_limit_violations": sum(r["velocity_limit_violations"] for r in rs),
-            "required_time_scale_max": max(r["required_time_scale"] for r in rs),
-            "pairing_at_limit_mean": round(float(np.mean([r["pairing_at_limit"] for r in rs])), 3),
-            "pairing_jumps": sum(r["pairing_jumps"] for r in rs),
-        }  # fmt: skip
-    return out
 
 
 def run_robot(name: str, n_folds: int | None) -> dict:

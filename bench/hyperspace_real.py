@@ -70,6 +70,33 @@ def real_clips() -> list[tuple[str, str, str, object]]:
     return out
 
 
+def summarize(rows: list[dict]) -> dict:
+    """Per source (rows of one clip each): clips, people, ERROR_Traj mean / worst clip / worst person, the other figures' means."""
+    out = {}
+    for source in dict.fromkeys(r["source"] for r in rows):
+        rs = [r for r in rows if r["source"] == source]
+        people: dict[str, list[float]] = {}
+        for r in rs:
+            people.setdefault(r["person"], []).append(r["error_traj_m"])
+        worst = max(people, key=lambda p: np.mean(people[p]))
+        out[source] = {
+            "clips": len(rs), "people": len(people),
+            "error_traj_m_mean": round(float(np.mean([r["error_traj_m"] for r in rs])), 4),
+            "error_traj_m_worst": max(r["error_traj_m"] for r in rs),
+            "worst_clip": max(rs, key=lambda r: r["error_traj_m"])["clip"],
+            "worst_person": worst, "worst_person_error_traj_m": round(float(np.mean(people[worst])), 4),
+            "path_length_ratio_mean": round(float(np.mean([r["path_length_ratio"] for r in rs])), 3),
+            "error_traj_own_joints_m_mean": round(float(np.mean([r["error_traj_own_joints_m"] for r in rs])), 4),
+            "off_manifold_fraction_mean": round(float(np.mean([r["off_manifold_fraction"] for r in rs])), 3),
+            "velocity_limit_violations": sum(r["velocity_limit_violations"] for r in rs),
+            "required_time_scale_max": max(r["required_time_scale"] for r in rs),
+        }  # fmt: skip
+        if "pairing_jumps" in rs[0]:  # bench/hyperspace_decoders.py's rows: what the kinesthetic pairing learns from
+            out[source]["pairing_at_limit_mean"] = round(float(np.mean([r["pairing_at_limit"] for r in rs])), 3)
+            out[source]["pairing_jumps"] = sum(r["pairing_jumps"] for r in rs)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--robots", nargs="+", default=["jaco", "nao"])
@@ -105,25 +132,7 @@ def main() -> None:
                          "velocity_limit_violations": int(np.sum(vel > vmax * 1.001)),
                          "required_time_scale": round(float(max(1.0, (vel / vmax).max())), 2)})  # fmt: skip
             print(name, rows[-1], file=sys.stderr, flush=True)
-        summary = {}
-        for source in dict.fromkeys(r["source"] for r in rows):
-            rs = [r for r in rows if r["source"] == source]
-            people = {}
-            for r in rs:
-                people.setdefault(r["person"], []).append(r["error_traj_m"])
-            worst_person = max(people, key=lambda p: np.mean(people[p]))
-            summary[source] = {
-                "clips": len(rs), "people": len(people),
-                "error_traj_m_mean": round(float(np.mean([r["error_traj_m"] for r in rs])), 4),
-                "error_traj_m_worst": max(r["error_traj_m"] for r in rs),
-                "worst_clip": max(rs, key=lambda r: r["error_traj_m"])["clip"],
-                "worst_person": worst_person, "worst_person_error_traj_m": round(float(np.mean(people[worst_person])), 4),
-                "path_length_ratio_mean": round(float(np.mean([r["path_length_ratio"] for r in rs])), 3),
-                "error_traj_own_joints_m_mean": round(float(np.mean([r["error_traj_own_joints_m"] for r in rs])), 4),
-                "off_manifold_fraction_mean": round(float(np.mean([r["off_manifold_fraction"] for r in rs])), 3),
-                "velocity_limit_violations": sum(r["velocity_limit_violations"] for r in rs),
-                "required_time_scale_max": max(r["required_time_scale"] for r in rs),
-            }  # fmt: skip
+        summary = summarize(rows)
         result["robots"][name] = {"summary": summary, "clips": rows}
     emit(result, a.out)
 
