@@ -38,19 +38,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, emit, machine, need  # noqa: E402
-from hyperspace_real import real_clips, summarize  # noqa: E402
+from hyperspace_real import clip_row, real_clips, summarize  # noqa: E402
 
 DECODERS = ("paper", "shared", "direct")
-
-
-def _row(hs, robot, act, vmax) -> dict:
-    out = hs.reproduce(act.human)
-    e = hs.errors(out, robot, act.ee_target, act.robot)
-    dist = hs.manifold_distance(act.human, out["human_latent"])
-    vel = np.abs(np.diff(out["joints"], axis=0)) * 30.0
-    return {**{k: round(float(v), 4) for k, v in e.items()}, "off_manifold_fraction": round(dist.fraction, 3),
-            "velocity_limit_violations": int(np.sum(vel > vmax * 1.001)),
-            "required_time_scale": round(float(max(1.0, (vel / vmax).max())), 2)}  # fmt: skip
 
 
 def _views(hs) -> dict:
@@ -59,11 +49,13 @@ def _views(hs) -> dict:
 
 
 def _pairing(act, lo, hi) -> dict:
+    from lfdkit.robots.retarget import BRANCH_JUMP_RAD  # the step the IK takes for a branch flip
+
     q = act.robot
     moving = q.std(0) > 1e-9  # an idle joint resting at a stop (NAO's hand) is not the pairing at a limit
     at = ((q < lo + 0.05) | (q > hi - 0.05))[:, moving]
     return {"pairing_at_limit": round(float(at.any(1).mean()), 3),
-            "pairing_jumps": int((np.abs(np.diff(q, axis=0)) > 0.5).any(1).sum())}  # fmt: skip
+            "pairing_jumps": int((np.abs(np.diff(q, axis=0)) > BRANCH_JUMP_RAD).any(1).sum())}  # fmt: skip
 
 
 def run_robot(name: str, n_folds: int | None) -> dict:
@@ -82,19 +74,19 @@ def run_robot(name: str, n_folds: int | None) -> dict:
     new = {k: paired_actions([synth(k, s) for s in (997, 998, 999)], robot) for k in ARM_ACTIONS}
     res: dict = {dec: {"procedural": {}, "procedural_only": [], "leave_one_person_out": []} for dec in DECODERS}
 
-    def rows(views, idx) -> dict[str, list[dict]]:
+    def rows(views, clip_ids) -> dict[str, list[dict]]:
         out: dict[str, list[dict]] = {dec: [] for dec in DECODERS}
         for dec, view in views.items():
-            for i in idx:
+            for i in clip_ids:
                 source, clip, person, _ = clips[i]
-                out[dec].append({"source": source, "clip": clip, "person": person, **_row(view, robot, real[i], vmax),
+                out[dec].append({"source": source, "clip": clip, "person": person, **clip_row(view, robot, real[i], vmax),
                                  **_pairing(real[i], lo, hi)})  # fmt: skip
         return out
 
     views = _views(Hyperspace().fit(procedural, robot))
     for dec, view in views.items():
         for kind, acts in new.items():
-            e = [_row(view, robot, a, vmax) for a in acts]
+            e = [clip_row(view, robot, a, vmax) for a in acts]
             res[dec]["procedural"][kind] = {
                 "error_traj_m_mean": round(float(np.mean([r["error_traj_m"] for r in e])), 4),
                 "error_traj_m_max": max(r["error_traj_m"] for r in e),

@@ -70,6 +70,21 @@ def real_clips() -> list[tuple[str, str, str, object]]:
     return out
 
 
+def clip_row(hs, robot, act, vmax: np.ndarray) -> dict:
+    """One reproduced clip: ERROR_Traj and the other ``errors``, the share flagged off the manifold, the
+    velocity-limit violations of the joints at 30 Hz (``vmax`` rad/s of the arm's joints) and the time scale
+    that removes them."""
+    out = hs.reproduce(act.human)
+    e = hs.errors(out, robot, act.ee_target, act.robot)
+    dist = hs.manifold_distance(act.human, out["human_latent"])
+    vel = np.abs(np.diff(out["joints"], axis=0)) * 30.0
+    return {**{k: round(float(v), 4) for k, v in e.items()},
+            "off_manifold_fraction": round(dist.fraction, 3),
+            "latent_variance_mean": round(float(dist.latent_variance.mean()), 3),
+            "velocity_limit_violations": int(np.sum(vel > vmax * 1.001)),
+            "required_time_scale": round(float(max(1.0, (vel / vmax).max())), 2)}  # fmt: skip
+
+
 def summarize(rows: list[dict]) -> dict:
     """Per source (rows of one clip each): clips, people, ERROR_Traj mean / worst clip / worst person, the other figures' means."""
     out = {}
@@ -121,16 +136,8 @@ def main() -> None:
         rows = []
         for source, clip, person, m in clips:
             act = paired_actions([m], robot)[0]
-            out = hs.reproduce(act.human)
-            e = hs.errors(out, robot, act.ee_target, act.robot)
-            dist = hs.manifold_distance(act.human, out["human_latent"])
-            vel = np.abs(np.diff(out["joints"], axis=0)) * 30.0
             rows.append({"source": source, "clip": clip, "person": person, "frames": len(act.human),
-                         **{k: round(float(v), 4) for k, v in e.items()},
-                         "off_manifold_fraction": round(dist.fraction, 3),
-                         "latent_variance_mean": round(float(dist.latent_variance.mean()), 3),
-                         "velocity_limit_violations": int(np.sum(vel > vmax * 1.001)),
-                         "required_time_scale": round(float(max(1.0, (vel / vmax).max())), 2)})  # fmt: skip
+                         **clip_row(hs, robot, act, vmax)})  # fmt: skip
             print(name, rows[-1], file=sys.stderr, flush=True)
         summary = summarize(rows)
         result["robots"][name] = {"summary": summary, "clips": rows}

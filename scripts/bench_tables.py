@@ -532,6 +532,9 @@ def hyperspace_real() -> str:
                    "velocity-limit violations (time scale)"], rows)  # fmt: skip
 
 
+HYPERSPACE_DECODERS = ("paper", "shared", "direct")  # bench/hyperspace_decoders.py's order
+
+
 def _clip_mean(summary: dict) -> float:
     """The mean over every clip of a per-source summary (each source's mean weighted by its clips)."""
     n = sum(v["clips"] for v in summary.values())
@@ -544,7 +547,7 @@ def hyperspace_decoders() -> str:
     d = load("hyperspace_decoders")
     rows = []
     for robot, r in d["robots"].items():
-        for dec in ("paper", "shared", "direct"):
+        for dec in HYPERSPACE_DECODERS:
             for proto, label in (("procedural_only", "procedural only"), ("leave_one_person_out", "+ other people")):
                 for source, sm in r[dec][proto].items():
                     rows.append([robot, dec, label, source, f"{sm['clips']} ({sm['people']})",
@@ -561,7 +564,7 @@ def hyperspace_decoders() -> str:
                        "one-frame steps > 0.5 rad"], rows))  # fmt: skip
     rows = []
     for robot, r in d["robots"].items():
-        for dec in ("paper", "shared", "direct"):
+        for dec in HYPERSPACE_DECODERS:
             a = r[dec]["leave_one_person_out_all"]
             rows.append([robot, dec, _f(a["error_traj_m_mean"], 3), _f(a["error_traj_m_worst"], 3),
                          _f(r[dec]["procedural_worst_kind_m"], 3)]
@@ -572,7 +575,7 @@ def hyperspace_decoders() -> str:
                        "procedural: worst kind (m)"] + [f"{k} mean / worst (m)" for k in kinds], rows))  # fmt: skip
     g = d["goal"]
     for robot, r in d["robots"].items():
-        best = min(("paper", "shared", "direct"), key=lambda k: r[k]["leave_one_person_out_all"]["error_traj_m_mean"])
+        best = min(HYPERSPACE_DECODERS, key=lambda k: r[k]["leave_one_person_out_all"]["error_traj_m_mean"])
         a = r[best]["leave_one_person_out_all"]
         met = a["error_traj_m_mean"] <= g["error_traj_m_mean"] and a["error_traj_m_worst"] <= g["error_traj_m_worst"]
         out.append(f"{robot.upper()}, leave one person out: the best decoder is `{best}`, ERROR_Traj mean "
@@ -754,7 +757,7 @@ def readme() -> str:
         r = d["robots"]
         cell = "; ".join(f"{k.upper()} " + ", ".join(f"{dec} {r[k][dec]['leave_one_person_out_all']['error_traj_m_mean']:.3f}"
                          f" / {r[k][dec]['leave_one_person_out_all']['error_traj_m_worst']:.3f}"
-                         for dec in ("paper", "shared", "direct")) for k in r)  # fmt: skip
+                         for dec in HYPERSPACE_DECODERS) for k in r)  # fmt: skip
         rows.append(["hyperspace on real people's arms, leave one person out (decoders paper / shared / direct)",
                      "`python bench/hyperspace_decoders.py`", f"ERROR_Traj mean / worst clip (m): {cell}",
                      "<= 0.05 / 0.08 m", "[hyperspace](docs/hyperspace.md)"])  # fmt: skip

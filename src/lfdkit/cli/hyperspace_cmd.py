@@ -85,13 +85,14 @@ def _fit(args: argparse.Namespace) -> int:
     from lfdkit.systems.hyperspace import Hyperspace, paired_actions
 
     robot = load_robot(args.robot, args.mapping)
-    motions = [synth(k, args.seed * 1000 + s, side=args.side) for k in ARM_ACTIONS for s in range(args.builtin_actions)]
+    builtin = [(k, s) for k in ARM_ACTIONS for s in range(args.builtin_actions)]
+    motions = [synth(k, args.seed * 1000 + s, side=args.side) for k, s in builtin]
     motions += [load_motion(f) for f in args.demos]
     if not motions:
         raise InvalidArgument("no demonstrations: use --builtin-actions N and/or --demos FILE ...")
     # kinesthetic pairing of every demonstration; a file's demonstration is named after it (the repertoire's key)
-    names = [m.source.get("synth", {}).get("kind", "") for m in motions[: len(motions) - len(args.demos)]]
-    acts = paired_actions(motions, robot, side=args.side, names=names + [Path(f).stem for f in args.demos])
+    names = [k for k, _ in builtin] + [Path(f).stem for f in args.demos]
+    acts = paired_actions(motions, robot, side=args.side, names=names)
     hs = Hyperspace(
         hyper=args.hyper,
         map_kind=args.map_kind,

@@ -619,6 +619,11 @@ class SharedGPLVM(Model):
         res = minimize(f, X0.ravel(), jac=True, method="L-BFGS-B", options={"maxiter": max_iter})
         return res.x.reshape(M, Q)
 
+    def observations(self, space: int = 0) -> np.ndarray:
+        """The training observations of ``space`` (N, D) in original units, constant columns included."""
+        s, _ = self._space(space)
+        return s.full(s.Yn * s.std + s.mean)
+
     # ------------------------------------------------------------------ inverse GP
     def fit_inverse(self, space: int = 0, **gp_kwargs) -> SharedGPLVM:
         """Fit a GP regression from observations of ``space`` to the latent points (the "inverse" map)."""

@@ -84,6 +84,13 @@ class ManifoldDistance(Result):
             "reconstruction_z_median": float(np.median(self.reconstruction_z)),
         }
 
+def _check_decoder(decoder: str, shared_dim: int) -> None:
+    if decoder not in DECODERS:
+        raise InvalidArgument(f"decoder must be one of {', '.join(DECODERS)}, got {decoder!r}")
+    if not 1 <= int(shared_dim) <= 8:
+        raise InvalidArgument(f"shared_dim must be 1..8, got {shared_dim}")
+
+
 MODEL_KIND = "Hyperspace"
 _PARAMS = (
     "latent_dim",
@@ -152,10 +159,7 @@ class Hyperspace(Model):
         decoder: str = "paper",
         shared_dim: int = 3,
     ) -> None:
-        if decoder not in DECODERS:
-            raise InvalidArgument(f"decoder must be one of {', '.join(DECODERS)}, got {decoder!r}")
-        if not 1 <= int(shared_dim) <= 8:
-            raise InvalidArgument(f"shared_dim must be 1..8, got {shared_dim}")
+        _check_decoder(decoder, shared_dim)
         if hyper not in ("learned", "paper"):
             raise InvalidArgument(f"hyper must be 'learned' or 'paper', got {hyper!r}")
         if not 1 <= int(latent_dim) <= 8:
@@ -238,7 +242,7 @@ class Hyperspace(Model):
         new = copy.copy(self)
         new.decoder = decoder
         new.shared_dim = self.shared_dim if shared_dim is None else shared_dim
-        Hyperspace(decoder=new.decoder, shared_dim=new.shared_dim)  # the same argument checks as the constructor
+        _check_decoder(new.decoder, new.shared_dim)
         for k in ("shared_model_", "direct_model_"):
             new.__dict__.pop(k, None)
         new._fit_decoder()
@@ -246,11 +250,7 @@ class Hyperspace(Model):
 
     def _training_pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """The training frames both GPLVMs were fitted on, human (N, len(hcols_)) and robot (N, len(rcols_))."""
-        out = []
-        for g in (self.human_model_, self.robot_model_):
-            s, _ = g._space(0)
-            out.append(s.full(s.Yn * s.std + s.mean))
-        return out[0], out[1]
+        return self.human_model_.observations(0), self.robot_model_.observations(0)
 
     def _fit_decoder(self) -> None:
         if self.decoder == "paper":
@@ -334,11 +334,7 @@ class Hyperspace(Model):
             q[:, self.rcols_] = self.shared_model_.predict(xs, 1, return_var=False)
         else:
             q[:, self.rcols_] = self.direct_model_.predict(Y)
-        if self.smooth > 0 and len(q) > 1:
-            from scipy.ndimage import gaussian_filter1d
-
-            q = gaussian_filter1d(q, self.smooth, axis=0, mode="nearest")
-        q = np.clip(q, self.lower_, self.upper_)
+        q = np.clip(self._smoothed(q), self.lower_, self.upper_)
         # the robot-latent point of the joints the robot runs (ERROR_Latent, the plots)
         xr = self.robot_model_.project(q[:, self.rcols_], 0, max_iter=50)
         out = {"human_latent": xa, "robot_latent": xr, "joints": q}
@@ -358,13 +354,16 @@ class Hyperspace(Model):
 
     def decode(self, xr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A robot-latent trajectory (T, Q) -> (the trajectory after ``smooth``, its INV-Tr joints (T, k))."""
-        if self.smooth > 0 and len(xr) > 1:
+        xr = self._smoothed(xr)
+        return xr, np.clip(self._smoothed(self.inv_tr(xr)), self.lower_, self.upper_)
+
+    def _smoothed(self, a: np.ndarray) -> np.ndarray:
+        """A trajectory (T, k) after ``smooth`` (Gaussian, sigma in frames; unchanged for 0 or one frame)."""
+        if self.smooth > 0 and len(a) > 1:
             from scipy.ndimage import gaussian_filter1d
 
-            xr = gaussian_filter1d(xr, self.smooth, axis=0, mode="nearest")
-            q = gaussian_filter1d(self.inv_tr(xr), self.smooth, axis=0, mode="nearest")
-            return xr, np.clip(q, self.lower_, self.upper_)
-        return xr, self.inv_tr(xr)
+            return gaussian_filter1d(a, self.smooth, axis=0, mode="nearest")
+        return a
 
     def map_inverse(self, X_robot: np.ndarray) -> np.ndarray:
         """Robot latent points (M, Q) -> actor latent points through the inverse of T."""
