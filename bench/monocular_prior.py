@@ -8,7 +8,9 @@ detected once, then lifted (HOAP-2 arm commands, the path over them) with
   3-D smoothing (what the smoothing alone gives),
 - **held out**: a prior fitted on every subject but the clip's, with the settings (prior on / off and its
   arm weight, the 3-D smoothing) chosen by an inner leave-one-subject-out over the training subjects only
-  (each inner prior fitted without the inner subject either): the held-out subject tunes nothing.
+  (each inner prior fitted without the inner subject either): the held-out subject tunes nothing. The
+  settings also choose whether the torso turns from the image plane (``TrackerConfig.turn_torso``: off or
+  the cosine below which it turns), and the held-out figure is also given with the torso kept in the plane.
 MPJPE (m) with the body from the truth (as ``--truth``) and with the body a user calibrates (ratios from
 the clicked joints, scale from the height: span / 0.9, as ``bench/monocular_clips.py``), end-to-end fps
 (detection + lift, one process), joint-limit violations of the commands, the settings chosen per fold.
@@ -33,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, HEAD_ANKLE_PER_STATURE, emit, head_ankle_span, machine, need, shared_clips  # noqa: E402
 
 WEIGHTS = (None, 0.0, 0.1, 0.3, 1.0, 3.0)  # None: no prior; else the prior with that arm weight
+TURNS = (None, 0.7, 0.8, 0.9)  # None: the torso in the image plane; else TrackerConfig.turn_torso
 SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
 NAMES: list[str] = []
 
@@ -55,19 +58,20 @@ def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
     idx, f0, lab = r.calibration_frames(1, 40)
     suit = calibrate(f0, lab, joints2d=truth["joints2d"][idx], joint_names=TRACKED)
     t0 = time.perf_counter()
-    samples, lost = detect_sequence(frames, suit)
+    samples, lost, side = detect_sequence(frames, suit)
     detect_s = time.perf_counter() - t0
     cam = truth_in_camera(truth)
     height = head_ankle_span(truth["joints3d"], TRACKED) / HEAD_ANKLE_PER_STATURE
     user = BodyProportions(torso_from_stature(height), suit.body_ratios)
     true2d = [truth["joints2d"][t][None].astype(float) for t in range(len(frames))]
-    return {"label": label, "samples": samples, "true2d": true2d, "lost": lost, "detect_s": detect_s, "frames": len(frames),
+    return {"label": label, "samples": samples, "true2d": true2d, "lost": lost, "near_side": side, "detect_s": detect_s, "frames": len(frames),
             "cam": cam, "fovy": float(truth["fovy"]), "truth_body": BodyProportions.from_points(cam, names),
             "user_body": user, "joints": motion_joints(m, names), "distance": dist}  # fmt: skip
 
 
 def _lift(
-    clip: dict, prior, weight: float | None, body_key: str = "truth_body", samples: str = "samples"
+    clip: dict, prior, weight: float | None, body_key: str = "truth_body", samples: str = "samples",
+    turn: float | None = None,
 ) -> tuple[dict, float]:
     from lfdkit.robots import load_robot
     from lfdkit.systems.monocular import lift_sequence
@@ -76,7 +80,9 @@ def _lift(
     t0 = time.perf_counter()
     res = lift_sequence([None if c is None else c.copy() for c in clip[samples]], clip[body_key],
                         focal_px(clip["fovy"], 240), (160.0, 120.0), robot=load_robot("hoap2"),
-                        prior=prior if weight is not None else None, prior_weight=weight or 0.0, smooth3d=0.0)  # fmt: skip
+                        prior=prior if weight is not None else None, prior_weight=weight or 0.0, smooth3d=0.0,
+                        near_side=clip["near_side"],  # the image's cue, also beside the true 2-D joints
+                        turn_torso=turn)  # fmt: skip
     return res, time.perf_counter() - t0
 
 
@@ -92,14 +98,15 @@ def _smoothed(res: dict, sigma: float) -> tuple[np.ndarray, np.ndarray | None]:
 
 
 def _grid(clip: dict, prior) -> np.ndarray:
-    """MPJPE (len(WEIGHTS), len(SIGMAS)) of one clip, body from the truth."""
+    """MPJPE (len(WEIGHTS), len(TURNS), len(SIGMAS)) of one clip, body from the truth."""
     from lfdkit.metrics import mpjpe
 
-    out = np.zeros((len(WEIGHTS), len(SIGMAS)))
+    out = np.zeros((len(WEIGHTS), len(TURNS), len(SIGMAS)))
     for a, w in enumerate(WEIGHTS):
-        res, _ = _lift(clip, prior, w)
-        for b, s in enumerate(SIGMAS):
-            out[a, b] = mpjpe(_smoothed(res, s)[0], clip["cam"])
+        for c, turn in enumerate(TURNS):
+            res, _ = _lift(clip, prior, w, turn=turn)
+            for b, s in enumerate(SIGMAS):
+                out[a, c, b] = mpjpe(_smoothed(res, s)[0], clip["cam"])
     return out
 
 
@@ -159,28 +166,31 @@ def main() -> None:
     rows, folds = {}, {}
     for s in subjects:
         g = np.mean(inner[s], axis=0)  # the mean over the training subjects (each subject one vote)
-        wa, sb = np.unravel_index(int(np.argmin(g)), g.shape)
-        w, sigma = WEIGHTS[wa], SIGMAS[sb]
-        folds[s] = {"prior": w is not None, "prior_weight": w, "smooth3d": sigma,
-                    "inner_mpjpe_m": round(float(g[wa, sb]), 4), "inner_current_m": round(float(g[0, 0]), 4)}  # fmt: skip
+        wa, tc, sb = np.unravel_index(int(np.argmin(g)), g.shape)
+        w, turn, sigma = WEIGHTS[wa], TURNS[tc], SIGMAS[sb]
+        folds[s] = {"prior": w is not None, "prior_weight": w, "turn_torso": turn, "smooth3d": sigma,
+                    "inner_mpjpe_m": round(float(g[wa, tc, sb]), 4), "inner_current_m": round(float(g[0, 0, 0]), 4),
+                    "inner_no_turn_m": round(float(g[wa, 0, sb]), 4)}  # fmt: skip
         prior = _fit(clips, {s})
         for label, c in clips.items():
             if c["subject"] != s:
                 continue
             cur, _ = _lift(c, None, None)
-            res, lift_s = _lift(c, prior, w)
+            res, lift_s = _lift(c, prior, w, turn=turn)
             P, q = _smoothed(res, sigma)
-            ures, _ = _lift(c, prior, w, "user_body")
+            nres, _ = _lift(c, prior, w)  # the fold's settings with the torso in the image plane
+            ures, _ = _lift(c, prior, w, "user_body", turn=turn)
             uP, _ = _smoothed(ures, sigma)
             cres, _ = _lift(c, None, None, "user_body")
-            bres, _ = _lift(c, builtin, w if w is not None else 3.0)
+            bres, _ = _lift(c, builtin, w if w is not None else 3.0, turn=turn)
             t0res, _ = _lift(c, None, None, samples="true2d")
-            tres, _ = _lift(c, prior, w, samples="true2d")
+            tres, _ = _lift(c, prior, w, samples="true2d", turn=turn)
             rows[label] = {
                 "subject": s, "frames": c["frames"], "camera_distance_m": c["distance"],
                 "mpjpe_m_current": round(mpjpe(cur["poses3d"], c["cam"]), 4),
                 "mpjpe_m_held_out_prior": round(mpjpe(P, c["cam"]), 4),
                 "mpjpe_m_no_prior_fold_smoothing": round(mpjpe(_smoothed(cur, sigma)[0], c["cam"]), 4),
+                "mpjpe_m_held_out_prior_no_turn": round(mpjpe(_smoothed(nres, sigma)[0], c["cam"]), 4),
                 "mpjpe_m_current_user_body": round(mpjpe(cres["poses3d"], c["cam"]), 4),
                 "mpjpe_m_held_out_prior_user_body": round(mpjpe(uP, c["cam"]), 4),
                 "mpjpe_m_procedural_prior": round(mpjpe(_smoothed(bres, sigma)[0], c["cam"]), 4),
@@ -208,6 +218,7 @@ def main() -> None:
     summary = {
         "clips": len(rows), "subjects": len(subjects),
         **{k: stat(k) for k in ("mpjpe_m_current", "mpjpe_m_held_out_prior", "mpjpe_m_no_prior_fold_smoothing",
+                                "mpjpe_m_held_out_prior_no_turn",
                                 "mpjpe_m_current_user_body",
                                 "mpjpe_m_held_out_prior_user_body", "mpjpe_m_procedural_prior",
                                 "mpjpe_m_true_2d_current", "mpjpe_m_true_2d_held_out_prior")},
@@ -215,13 +226,14 @@ def main() -> None:
         "wave_141_16": rows.get("141_16", {}).get("mpjpe_m_held_out_prior"),
         "fps_min": min(r["fps"] for r in rows.values()),
         "joint_limit_violations": sum(r["joint_limit_violations"] for r in rows.values()),
-        "chosen_settings": {f"{k}": sum(1 for f in folds.values() if (f["prior_weight"], f["smooth3d"]) == k)
-                            for k in sorted({(f["prior_weight"], f["smooth3d"]) for f in folds.values()}, key=str)},
+        "chosen_settings": {f"{k}": sum(1 for f in folds.values() if (f["prior_weight"], f["turn_torso"], f["smooth3d"]) == k)
+                            for k in sorted({(f["prior_weight"], f["turn_torso"], f["smooth3d"]) for f in folds.values()},
+                                            key=str)},  # (prior_weight, turn_torso, smooth3d)
     }  # fmt: skip
     emit({"benchmark": "monocular_prior", "machine": machine(),
           "protocol": "leave one subject out over the shared CMU clips; settings by an inner leave-one-subject-out "
                       "over the training subjects; HOAP-2 arm commands; 320 x 240",
-          "grid": {"prior_weight": list(WEIGHTS), "smooth3d": list(SIGMAS)},
+          "grid": {"prior_weight": list(WEIGHTS), "turn_torso": list(TURNS), "smooth3d": list(SIGMAS)},
           "summary": summary, "per_subject_mpjpe_m": per_subject, "folds": folds,
           "goal": {"mpjpe_m_mean": 0.05, "mpjpe_m_worst_subject": 0.07, "wave_m": 0.05, "fps": 60},
           "clips": rows}, a.out)  # fmt: skip

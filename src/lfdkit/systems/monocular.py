@@ -119,25 +119,28 @@ def track(
     """
     cfg = _config(config, settings)
     t0 = time.perf_counter()
-    samples, lost = detect_sequence(frames, suit, config=cfg)
+    samples, lost, side = detect_sequence(frames, suit, config=cfg)
     w, h = suit.size
     out = lift_sequence(samples, body or BodyProportions(), focal_px(fovy, h), (w / 2, h / 2), config=cfg,
-                        robot=robot, floor=floor, prior=prior)  # fmt: skip
+                        robot=robot, floor=floor, prior=prior, near_side=side)  # fmt: skip
     return TrackResult(**out, lost=lost, wall_s=time.perf_counter() - t0)
 
 
 def detect_sequence(
     frames, suit: SuitModel, *, config: TrackerConfig | None = None, **settings: Any
-) -> tuple[list[np.ndarray | None], list[int]]:
+) -> tuple[list[np.ndarray | None], list[int], np.ndarray]:
     """The first half of :func:`track`: per frame (an iterable of (H, W, 3) images) the part and joint maps
     -> ``candidates`` 2-D poses (N, J, 2) px of :data:`TRACKED` (the peaks first), moved by the suit's
     calibrated joint offsets (bent elbows at their limbs' crossing); None where the body is lost. Returns
-    (the candidates per frame, the lost frames' indices); :func:`lift_sequence` takes the candidates."""
+    (the candidates per frame, the lost frames' indices, the near side per frame (T,):
+    :meth:`lfdkit.vision.detect.Detector.near_side`, NaN where lost); :func:`lift_sequence` takes the
+    candidates and the near side."""
     cfg = _config(config, settings)
     det = Detector(suit, elbow_axes=cfg.elbow_axes, downsample=int(cfg.downsample))
     rng = np.random.default_rng(cfg.seed)
     samples: list[np.ndarray | None] = []
     lost: list[int] = []
+    side: list[float] = []
     idx = [TRACKED.index(n) for n in _NEED]
     n = len(frames) if hasattr(frames, "__len__") else None
     for t, frame in enumerate(bar(frames, total=n, desc="tracking", unit="frame")):
@@ -147,13 +150,15 @@ def detect_sequence(
         if np.isnan(c2[0, idx]).any():
             lost.append(t)
             samples.append(None)
+            side.append(float("nan"))
             continue
+        side.append(det.near_side(parts))
         c2 = apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED)
         for name, x in det.bent_elbows(parts, maps).items():  # the crossing is the joint: no offset
             e = TRACKED.index(name)
             c2[:, e] += x - c2[0, e]  # sampled candidates keep their spread around it
         samples.append(c2)
-    return samples, lost
+    return samples, lost, np.array(side, float)
 
 
 def lift_sequence(
@@ -166,6 +171,7 @@ def lift_sequence(
     robot: Robot | None = None,
     floor: Floor | None = None,
     prior: PosePrior | None = None,
+    near_side: np.ndarray | None = None,
     **settings: Any,
 ) -> dict[str, Any]:
     """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
@@ -188,8 +194,9 @@ def lift_sequence(
     one the prior finds most likely (:func:`lfdkit.vision.lift.lift`) and each arm candidate's cost under
     the prior's marginal over that arm, times ``prior_weight``, joins its path cost. ``smooth3d``: the path's
     poses (relative to the pelvis) and arm commands smoothed over time (``best3d`` and ``best_arm_commands``
-    stay each frame's own choice). The settings are ``config``'s (:class:`TrackerConfig`)
-    with ``settings`` changed."""
+    stay each frame's own choice). ``near_side`` ((T,), from :func:`detect_sequence`; None: unknown, the
+    torso parallel to the image plane) names the side nearer the camera, the hip line's foreshortening the
+    size of the torso's turn (:func:`_turns`; with ``turn_torso`` set). The settings are ``config``'s (:class:`TrackerConfig`) with ``settings`` changed."""
     cfg = _config(config, settings)
     if prior is not None and list(prior.names) != _NAMES:
         raise InvalidArgument(f"the pose prior's joints {prior.names} are not the tracked ones {_NAMES}")
@@ -200,10 +207,11 @@ def lift_sequence(
     samples = [None if c is None else np.array(c, float) for c in samples]
     ok = [t for t, c in enumerate(samples) if c is not None]
     peaks = smooth_peaks(samples, len(TRACKED), smooth)
+    turn = _turns(samples, near_side, ok, cfg.turn_torso)
     cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth,
                                                          perspective=perspective, floor=floor, level_ankles=level_ankles,
-                                                         prior=prior)
-                                                   for p in c]) for c in samples]  # fmt: skip
+                                                         prior=prior, turn=turn[t])
+                                                   for p in c]) for t, c in enumerate(samples)]  # fmt: skip
     poses = np.full((len(cands), len(TRACKED) + 1, 3), np.nan)
     best = np.full_like(poses, np.nan)
     names = TRACKED + ["pelvis"]
@@ -247,6 +255,49 @@ def lift_sequence(
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
         **extra,
     }
+
+
+#: frames (Gaussian sigma) over which the torso's turn and the near-side cue are smoothed: a walk's legs
+#: cross for a few frames, when single frames can say the opposite side
+TURN_FRAMES = 5.0
+
+
+#: the percentile of a sequence's hip-line-to-torso image ratio taken as its width seen square on
+SQUARE_ON_PERCENTILE = 95.0
+
+
+def _turns(samples: list[np.ndarray | None], near_side: np.ndarray | None, ok: list[int],
+           turn_cos: float | None) -> np.ndarray:  # fmt: skip
+    """Per frame (T,) the torso's turn for :func:`lfdkit.vision.lift.lift` (sin(phi), > 0 the left side
+    nearer; 0: in the image plane). cos(phi) = the hip line's image length over the torso's, relative to
+    the same ratio seen square on (its :data:`SQUARE_ON_PERCENTILE` percentile over the sequence: a hip line
+    is never longer in the image than square on; relative, so the detector's bias on the hips' width, a
+    tenth narrower, cancels); the turn's size and ``near_side`` each smoothed over :data:`TURN_FRAMES` within
+    every unbroken run of the tracked frames ``ok``, the size with the near side's sign, and 0 where cos(phi)
+    >= ``turn_cos`` (near square on a pixel of the hips' width is tens of degrees; None: never turned). A
+    sequence that is never square on to the camera is read as square on where it is widest."""
+    out = np.zeros(len(samples))
+    if near_side is None or turn_cos is None or len(ok) < 2:
+        return out
+    side = np.asarray(near_side, float)
+    if side.shape != (len(samples),):
+        raise InvalidArgument(f"near_side must have one value per frame ({len(samples)}), got shape {side.shape}")
+    P = np.array([samples[t][0] for t in ok])
+    i = {n: k for k, n in enumerate(TRACKED)}
+    lh, rh = P[:, i["l_hip"]], P[:, i["r_hip"]]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.linalg.norm(lh - rh, axis=1) / np.linalg.norm(P[:, i["neck"]] - 0.5 * (lh + rh), axis=1)
+    good = np.isfinite(ratio)
+    if not good.any():
+        return out
+    cos = np.minimum(ratio / np.percentile(ratio[good], SQUARE_ON_PERCENTILE), 1.0)
+    for r in np.split(np.arange(len(ok)), np.flatnonzero(np.diff(ok) > 1) + 1):
+        frames = np.array(ok)[r]
+        c = _nan_gaussian(cos[r][:, None], TURN_FRAMES)[:, 0]
+        sign = np.sign(np.nan_to_num(_nan_gaussian(side[frames][:, None], TURN_FRAMES)[:, 0]))
+        size = np.sqrt(1.0 - np.clip(np.nan_to_num(c, nan=1.0), 0.0, 1.0) ** 2)
+        out[frames] = np.where(np.nan_to_num(c, nan=1.0) < turn_cos, size * sign, 0.0)
+    return out
 
 
 def _arm_prior(cands: list[np.ndarray], body: BodyProportions, prior: PosePrior | None, cfg: TrackerConfig,

@@ -27,6 +27,9 @@ class TrackerConfig:
     separate_arms : with a robot, one smoothest path per arm (False: one over both, the paper's)
     level_ankles : without a floor, a leg goes behind the hip when that levels the ankles by more than this
         many metres (None: every thigh forward, the prior alone: the paper's)
+    turn_torso : with the near side seen (:meth:`lfdkit.vision.detect.Detector.near_side`), the torso is
+        turned about its axis when its hip line looks shorter than the hips' width by more than this cosine
+        (:func:`lfdkit.vision.lift.turn_torso`; None: always parallel to the image plane, the paper's)
     prior_weight : with a pose prior (:class:`lfdkit.vision.pose_prior.PosePrior`), the weight of each arm
         candidate's prior cost in its path's cost (the legs are chosen by the prior alone)
     smooth3d : Gaussian smoothing of the chosen 3-D poses (relative to the pelvis) and the arm commands over
@@ -48,6 +51,7 @@ class TrackerConfig:
     elbow_axes: float | None = 60.0
     separate_arms: bool = True
     level_ankles: float | None = 0.02
+    turn_torso: float | None = 0.9
     prior_weight: float = 3.0
     smooth3d: float = 3.0
     downsample: int = 2
@@ -68,6 +72,8 @@ class TrackerConfig:
             raise InvalidArgument(f"elbow_axes is a bend in degrees (0-180) or None, got {c.elbow_axes}")
         if c.level_ankles is not None and not c.level_ankles >= 0:
             raise InvalidArgument(f"level_ankles is a height tolerance in metres (>= 0) or None, got {c.level_ankles}")
+        if c.turn_torso is not None and not 0 < c.turn_torso <= 1:
+            raise InvalidArgument(f"turn_torso is a cosine in (0, 1] or None, got {c.turn_torso}")
         d = c.downsample
         if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 1 <= d <= 8:
             raise InvalidArgument(f"downsample is a whole factor 1-8 (1 = full-resolution maps), got {d!r}")
@@ -75,8 +81,9 @@ class TrackerConfig:
     @classmethod
     def paper(cls, **changes: Any) -> TrackerConfig:
         """The paper's choices: elbows at their map peaks, one path over both arms, no ankle levelling, no 3-D
-        smoothing."""
-        return cls(elbow_axes=None, separate_arms=False, level_ankles=None, smooth3d=0.0).with_(**changes)
+        smoothing, the torso parallel to the image plane."""
+        return cls(elbow_axes=None, separate_arms=False, level_ankles=None, smooth3d=0.0,
+                   turn_torso=None).with_(**changes)  # fmt: skip
 
     def with_(self, **changes: Any) -> TrackerConfig:
         """A copy with some settings changed (unknown names raise, listing the valid ones)."""

@@ -37,6 +37,9 @@ PATCH_NEIGHBOURS = {
     "r_ankle": ("r_shin", "r_foot"),
 }
 
+#: the limbs whose visible area tells which side of the body is nearer the camera (:meth:`Detector.near_side`)
+SIDE_LIMBS = ("upper_arm", "forearm", "thigh", "shin")
+
 __all__ = ["Detector", "JointMaps", "ELBOW_LIMBS", "map_peak", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets"]
 
 
@@ -184,6 +187,18 @@ class Detector:
             self._within_reach(out, torso[1])
         gone = self._out_of_view(B, out, torso[1]) if torso is not None else []
         return JointMaps(out, self.k, tuple(gone))
+
+    def near_side(self, parts: np.ndarray) -> float:
+        """Which side of the body is nearer the camera, from one frame's part maps (:meth:`part_maps`): the
+        left limbs' visible area minus the right limbs' (:data:`SIDE_LIMBS`), over their sum, in [-1, 1];
+        > 0 the left side nearer, NaN with no limb in view. A body turned from the camera hides its far
+        side's limbs behind the torso and the near side's limbs (and shows the near side larger); a single
+        frame of a walk can say the opposite while the legs cross, so :func:`lfdkit.systems.monocular.
+        lift_sequence` smooths it over time. Read by :func:`lfdkit.vision.lift.turn_torso`, which needs the
+        sign that one camera's joints cannot give."""
+        area = {s: sum(float(parts[self.index[f"{s}_{limb}"]].sum()) for limb in SIDE_LIMBS) for s in "lr"}
+        total = area["l"] + area["r"]
+        return (area["l"] - area["r"]) / total if total > 0 else float("nan")
 
     def bent_elbows(self, parts: np.ndarray, maps: JointMaps) -> dict[str, np.ndarray]:
         """Elbow -> its position (2,) in full-resolution pixels, for each arm bent in the image: where the

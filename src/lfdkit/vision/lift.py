@@ -41,6 +41,7 @@ __all__ = [
     "lift",
     "forearm_cost",
     "smoothest_path",
+    "turn_torso",
 ]
 
 #: (parent, child) bones of the tracked skeleton, in lifting order (the torso first)
@@ -223,6 +224,7 @@ def lift(
     floor: Floor | None = None,
     level_ankles: float | None = 0.02,
     prior: PosePrior | None = None,
+    turn: float = 0.0,
 ) -> np.ndarray:
     """One 2-D pose (J, 2) -> its front/back ambiguity set (S, J', 3) in camera coordinates (x right, y up,
     z toward the camera, metres), J' = the names plus ``pelvis`` (mid-hips) last; S = 2^4 arm-sign choices.
@@ -236,11 +238,15 @@ def lift(
     more than this per leg moved back (both feet of a standing person are on the floor). ``prior``
     (perspective only; :class:`lfdkit.vision.pose_prior.PosePrior`, over ``names`` + pelvis): each leg's
     four solutions (knee nearer / further, ankle nearer / further) are all tried and the pair the prior
-    finds most likely is taken, in place of the knee-flexion prior and the floor or level-ankle cue."""
+    finds most likely is taken, in place of the knee-flexion prior and the floor or level-ankle cue.
+    ``turn`` (perspective only): the sine of the torso's turn from the image plane, > 0 with the left side
+    nearer the camera (:func:`turn_torso`; 0: parallel to it, the paper's)."""
     plane = _torso_plane(pose2d, names, body, focal, centre)
     if plane is None:
         return np.full((1, len(names) + 1, 3), np.nan)
     if perspective:
+        if turn != 0.0:
+            turn_torso(*plane, body, turn)
         return _lift_perspective(*plane, body, leg_depth, floor, level_ankles, prior)
     _, P, j = plane
     dz = {}
@@ -301,6 +307,20 @@ def _torso_plane(
     Z = body.torso_m / torso_img
     P = np.concatenate([rays, pel[None]]) * Z
     return rays, P, {n: k for k, n in enumerate(names + ["pelvis"])}
+
+
+def turn_torso(rays: np.ndarray, P: np.ndarray, j: dict[str, int], body: BodyProportions, turn: float) -> None:
+    """Turn the torso of an image-plane lift (``P`` (J', 3) from the torso plane, in place) about its axis by
+    phi, ``turn`` = sin(phi), > 0 with the left side nearer the camera: the hips on their rays at the
+    pelvis's depth -+ half the hip width x sin(phi), the shoulders at the neck's depth -+ half theirs. Why:
+    a walker turning round keeps the torso parallel to the image plane in the paper's lift, so a shoulder
+    seen side on is half a shoulder width out in depth, and its arm with it (docs/vision.md, "Turning
+    bodies")."""
+    for pair, centre in ((("l_hip", "r_hip"), "pelvis"), (("l_shoulder", "r_shoulder"), "neck")):
+        width = body.length(centre, pair[0]) + body.length(centre, pair[1])
+        z = -float(P[j[centre], 2])
+        for name, sg in zip(pair, (-1.0, 1.0), strict=True):  # the left nearer (smaller depth) for turn > 0
+            P[j[name]] = rays[j[name]] * (z + sg * 0.5 * width * turn)
 
 
 def _lift_perspective(
