@@ -104,6 +104,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the paper's tracker: --elbow-peaks --joint-arm-path --no-level-ankles (TrackerConfig.paper())")  # fmt: skip
     q.add_argument("--prior", metavar="FILE", help="a 3-D pose prior (`video prior`) that chooses each leg's and "
                    "weighs each arm's front/back solutions; fit it on people other than the performer")  # fmt: skip
+    q.add_argument("--turn-torso", type=float, default=None, metavar="COS",
+                   help="turn the torso from the image plane when its hip line's foreshortening says cos < COS "
+                        "(default: TrackerConfig's)")  # fmt: skip
+    q.add_argument("--no-turn-torso", action="store_true", help="keep the torso parallel to the image plane (the paper's)")
     q.add_argument("--prior-weight", type=float, default=3.0, help="weight of an arm's prior cost in its path (default 3)")
     q.add_argument("--smooth3d", type=float, default=None, metavar="FRAMES",
                    help="temporal smoothing of the chosen 3-D poses and arm commands (frames; default: TrackerConfig's)")  # fmt: skip
@@ -326,6 +330,10 @@ def _tracker_config(args: argparse.Namespace):
         changes["level_ankles"] = None
     elif not args.paper:
         changes["level_ankles"] = args.level_ankles
+    if args.no_turn_torso:
+        changes["turn_torso"] = None
+    elif args.turn_torso is not None:
+        changes["turn_torso"] = args.turn_torso
     if args.elbow_peaks:
         changes["elbow_axes"] = None
     if args.joint_arm_path:
@@ -391,6 +399,7 @@ def _imitate(args: argparse.Namespace) -> int:
         "frames_beyond_limits": res["frames_beyond_limits"],  # no set within them: the nearest, clipped
         "joints_out_of_view": int(res["missing"].sum()),  # joint-frames past the frame's edge (stand-ins)
         "frames_with_joints_out_of_view": int(res["missing"].any(axis=1).sum()),
+        "frames_torso_turned": int((res["turn"] != 0).sum()),  # the torso out of the image plane (turn_torso)
         **feas,
         "smoothness": _smoothness(q),
         "smoothness_best_candidate": _smoothness(robot_trajectory(res, robot, 30.0, which="best").positions),

@@ -74,6 +74,7 @@ class TrackResult(Result):
     best3d : (T, J+1, 3) m, each frame's best candidate alone (with a robot: the lowest prior cost within its limits)
     poses2d : (T, J, 2) px, the smoothed map peaks (NaN out of view); missing : (T, J) joints out of view
         (a stand-in in ``poses3d``); lost : frame indices without a body; candidates_per_frame; wall_s : s
+    turn : (T,) sin of the torso's turn from the image plane, > 0 the left side nearer (0: in the plane)
     arm_joints, arm_commands (T, A) rad along the path, best_arm_commands (T, A), commands_per_frame,
         pruned_fraction, frames_beyond_limits : with a robot (see :func:`lift_sequence`), else None
     """
@@ -83,6 +84,7 @@ class TrackResult(Result):
     poses2d: np.ndarray
     missing: np.ndarray
     candidates_per_frame: float
+    turn: np.ndarray
     lost: list[int]
     wall_s: float
     arm_joints: list[str] | None = None
@@ -180,7 +182,7 @@ def lift_sequence(
 
     Returns ``poses3d``, ``best3d`` (T, J+1, 3), ``poses2d`` (T, J, 2) the smoothed peaks (NaN where out of
     view), ``missing`` (T, J) joints out of view (their 3-D position is a stand-in: see
-    :func:`_fill_missing`), ``candidates_per_frame``.
+    :func:`_fill_missing`), ``candidates_per_frame``, ``turn`` (T,) the torso's turn (sin; 0 in the plane).
 
     With a ``robot``: each candidate's arm angle sets (:func:`candidate_commands`) within the joint limits
     (widened by ``limit_tolerance`` rad, then clipped) are the path's nodes, distances between motor
@@ -253,6 +255,7 @@ def lift_sequence(
         "poses2d": peaks,
         "missing": missing,
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
+        "turn": turn,
         **extra,
     }
 
