@@ -194,7 +194,7 @@ def main() -> None:
         q3 = retarget(to_motion(r3["poses3d"], 30.0), robot, mode="full", fps=30.0).trajectory.positions
         row["pose_space_path_ik"] = {"mpjpe_m": round(mpjpe(r3["poses3d"], cam), 4), "hoap2_smoothness_rad": _step(q3)}
         ablation = {"no_joint_offsets": dict(suit=no_offsets), "no_smoothing": dict(smooth=0.0),
-                    "no_3d_smoothing": dict(smooth3d=0.0),
+                    "no_3d_smoothing": dict(smooth3d=0.0), "no_turn_torso": dict(turn_torso=None),
                     "no_leg_depth": dict(leg_depth=False), "no_forearm_prior": dict(forearm_prior=0.0),
                     "sampled_candidates_8": dict(candidates=8), "scaled_orthographic": dict(perspective=False),
                     "no_level_ankles": dict(level_ankles=None),

@@ -255,22 +255,25 @@ def monocular_prior() -> str:
     rows = [[f"**all {s['clips']} clips, {s['subjects']} subjects**", both("mpjpe_m_current"),
              both("mpjpe_m_held_out_prior") + f"; worst subject {_f(s['worst_subject']['mpjpe_m'], 3)} "
              f"({s['worst_subject']['subject']}) (goal {g['mpjpe_m_mean']} / {g['mpjpe_m_worst_subject']})",
-             both("mpjpe_m_no_prior_fold_smoothing"),
+             both("mpjpe_m_held_out_prior_no_turn"), both("mpjpe_m_no_prior_fold_smoothing"),
              both("mpjpe_m_current_user_body"), both("mpjpe_m_held_out_prior_user_body"),
              both("mpjpe_m_procedural_prior"), f"{_f(s['mpjpe_m_true_2d_current']['mean'], 3)} / "
              f"**{_f(s['mpjpe_m_true_2d_held_out_prior']['mean'], 3)}**", f"min {_f(s['fps_min'], 0)}",
              str(s["joint_limit_violations"])]]
     for k, v in d["clips"].items():
         f = d["folds"][v["subject"]]
+        turn = "torso in the plane" if f.get("turn_torso") is None else f"torso turned below cos {f['turn_torso']:g}"
         rows.append([f"{k} (fold: {'prior, arm weight ' + str(f['prior_weight']) if f['prior'] else 'no prior'}, "
-                     f"3-D smoothing {f['smooth3d']:g})", _f(v["mpjpe_m_current"], 3), _f(v["mpjpe_m_held_out_prior"], 3),
+                     f"{turn}, 3-D smoothing {f['smooth3d']:g})", _f(v["mpjpe_m_current"], 3),
+                     _f(v["mpjpe_m_held_out_prior"], 3), _f(v["mpjpe_m_held_out_prior_no_turn"], 3),
                      _f(v["mpjpe_m_no_prior_fold_smoothing"], 3),
                      _f(v["mpjpe_m_current_user_body"], 3), _f(v["mpjpe_m_held_out_prior_user_body"], 3),
                      _f(v["mpjpe_m_procedural_prior"], 3),
                      f"{_f(v['mpjpe_m_true_2d_current'], 3)} / {_f(v['mpjpe_m_true_2d_held_out_prior'], 3)}",
                      _f(v["fps"], 0), str(v["joint_limit_violations"])])
     return _table(["clip (the settings its fold chose on the other subjects)", "MPJPE (m), current",
-                   "MPJPE (m), prior of the other subjects", "no prior, the fold's 3-D smoothing",
+                   "MPJPE (m), the fold's settings (prior of the other subjects)",
+                   "the same, torso in the image plane", "no prior, the fold's 3-D smoothing",
                    "current, body from clicked joints + height",
                    "prior, body from clicked joints + height", "procedural prior",
                    "true 2-D joints: current / prior", "fps", "limit violations"], rows)  # fmt: skip
@@ -280,6 +283,7 @@ _ABLATION = {
     "no_joint_offsets": "no joint offsets",
     "no_smoothing": "no temporal smoothing of the 2-D peaks",
     "no_3d_smoothing": "no 3-D smoothing of the chosen poses and commands",
+    "no_turn_torso": "the torso always in the image plane (no turn)",
     "no_leg_depth": "legs in the torso plane",
     "no_forearm_prior": "no forearm prior (with robot angles the joint limits do its work)",
     "scaled_orthographic": "scaled-orthographic lifting instead of the camera rays (no ankle levelling there)",
