@@ -10,7 +10,8 @@ detected once, then lifted (HOAP-2 arm commands, the path over them) with
   arm weight, the 3-D smoothing) chosen by an inner leave-one-subject-out over the training subjects only
   (each inner prior fitted without the inner subject either): the held-out subject tunes nothing. The
   settings also choose whether the torso turns from the image plane (``TrackerConfig.turn_torso``: off or
-  the cosine below which it turns), and the held-out figure is also given with the torso kept in the plane.
+  the cosine below which it turns, with ``turn_side``, the near side's strength it needs), and the held-out
+  figure is also given with the torso kept in the plane.
 MPJPE (m) with the body from the truth (as ``--truth``) and with the body a user calibrates (ratios from
 the clicked joints, scale from the height: span / 0.9, as ``bench/monocular_clips.py``), end-to-end fps
 (detection + lift, one process), joint-limit violations of the commands, the settings chosen per fold.
@@ -35,7 +36,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, HEAD_ANKLE_PER_STATURE, emit, head_ankle_span, machine, need, shared_clips  # noqa: E402
 
 WEIGHTS = (None, 0.0, 0.1, 0.3, 1.0, 3.0)  # None: no prior; else the prior with that arm weight
-TURNS = (None, 0.7, 0.8, 0.9)  # None: the torso in the image plane; else TrackerConfig.turn_torso
+# None: the torso in the image plane; else (TrackerConfig.turn_torso, turn_side)
+TURNS = (None, *((c, s) for c in (0.7, 0.8, 0.9) for s in (0.0, 0.1, 0.15)))
 SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
 NAMES: list[str] = []
 
@@ -71,7 +73,7 @@ def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
 
 def _lift(
     clip: dict, prior, weight: float | None, body_key: str = "truth_body", samples: str = "samples",
-    turn: float | None = None,
+    turn: tuple[float, float] | None = None,
 ) -> tuple[dict, float]:
     from lfdkit.robots import load_robot
     from lfdkit.systems.monocular import lift_sequence
@@ -82,7 +84,7 @@ def _lift(
                         focal_px(clip["fovy"], 240), (160.0, 120.0), robot=load_robot("hoap2"),
                         prior=prior if weight is not None else None, prior_weight=weight or 0.0, smooth3d=0.0,
                         near_side=clip["near_side"],  # the image's cue, also beside the true 2-D joints
-                        turn_torso=turn)  # fmt: skip
+                        turn_torso=None if turn is None else turn[0], turn_side=0.0 if turn is None else turn[1])  # fmt: skip
     return res, time.perf_counter() - t0
 
 
@@ -123,6 +125,11 @@ def _inner_job(args: tuple) -> tuple[str, str, np.ndarray]:
     g = sum(_grid(c, prior) for c in clips.values() if c["subject"] == inner)
     n = sum(c["subject"] == inner for c in clips.values())
     return outer, inner, g / n
+
+
+def _chosen(fold: dict) -> tuple:
+    """A fold's settings as (prior_weight, turn_torso, turn_side, smooth3d)."""
+    return fold["prior_weight"], fold["turn_torso"], fold["turn_side"], fold["smooth3d"]
 
 
 def _violations(q: np.ndarray | None, robot) -> int:
@@ -168,7 +175,8 @@ def main() -> None:
         g = np.mean(inner[s], axis=0)  # the mean over the training subjects (each subject one vote)
         wa, tc, sb = np.unravel_index(int(np.argmin(g)), g.shape)
         w, turn, sigma = WEIGHTS[wa], TURNS[tc], SIGMAS[sb]
-        folds[s] = {"prior": w is not None, "prior_weight": w, "turn_torso": turn, "smooth3d": sigma,
+        folds[s] = {"prior": w is not None, "prior_weight": w, "turn_torso": None if turn is None else turn[0],
+                    "turn_side": None if turn is None else turn[1], "smooth3d": sigma,
                     "inner_mpjpe_m": round(float(g[wa, tc, sb]), 4), "inner_current_m": round(float(g[0, 0, 0]), 4),
                     "inner_no_turn_m": round(float(g[wa, 0, sb]), 4)}  # fmt: skip
         prior = _fit(clips, {s})
@@ -226,14 +234,14 @@ def main() -> None:
         "wave_141_16": rows.get("141_16", {}).get("mpjpe_m_held_out_prior"),
         "fps_min": min(r["fps"] for r in rows.values()),
         "joint_limit_violations": sum(r["joint_limit_violations"] for r in rows.values()),
-        "chosen_settings": {f"{k}": sum(1 for f in folds.values() if (f["prior_weight"], f["turn_torso"], f["smooth3d"]) == k)
-                            for k in sorted({(f["prior_weight"], f["turn_torso"], f["smooth3d"]) for f in folds.values()},
-                                            key=str)},  # (prior_weight, turn_torso, smooth3d)
+        "chosen_settings": {f"{k}": sum(1 for f in folds.values() if _chosen(f) == k)
+                            for k in sorted({_chosen(f) for f in folds.values()}, key=str)},
     }  # fmt: skip
     emit({"benchmark": "monocular_prior", "machine": machine(),
           "protocol": "leave one subject out over the shared CMU clips; settings by an inner leave-one-subject-out "
                       "over the training subjects; HOAP-2 arm commands; 320 x 240",
-          "grid": {"prior_weight": list(WEIGHTS), "turn_torso": list(TURNS), "smooth3d": list(SIGMAS)},
+          "grid": {"prior_weight": list(WEIGHTS), "turn_torso_and_side": list(TURNS), "smooth3d": list(SIGMAS)},
+          "chosen_settings_key": "(prior_weight, turn_torso, turn_side, smooth3d)",
           "summary": summary, "per_subject_mpjpe_m": per_subject, "folds": folds,
           "goal": {"mpjpe_m_mean": 0.05, "mpjpe_m_worst_subject": 0.07, "wave_m": 0.05, "fps": 60},
           "clips": rows}, a.out)  # fmt: skip

@@ -262,7 +262,8 @@ def monocular_prior() -> str:
              str(s["joint_limit_violations"])]]
     for k, v in d["clips"].items():
         f = d["folds"][v["subject"]]
-        turn = "torso in the plane" if f.get("turn_torso") is None else f"torso turned below cos {f['turn_torso']:g}"
+        turn = ("torso in the plane" if f.get("turn_torso") is None else
+                f"torso turned below cos {f['turn_torso']:g}, near side >= {f.get('turn_side', 0):g}")  # fmt: skip
         rows.append([f"{k} (fold: {'prior, arm weight ' + str(f['prior_weight']) if f['prior'] else 'no prior'}, "
                      f"{turn}, 3-D smoothing {f['smooth3d']:g})", _f(v["mpjpe_m_current"], 3),
                      _f(v["mpjpe_m_held_out_prior"], 3), _f(v["mpjpe_m_held_out_prior_no_turn"], 3),

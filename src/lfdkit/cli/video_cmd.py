@@ -107,6 +107,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--turn-torso", type=float, default=None, metavar="COS",
                    help="turn the torso from the image plane when its hip line's foreshortening says cos < COS "
                         "(default: TrackerConfig's)")  # fmt: skip
+    q.add_argument("--turn-side", type=float, default=None, metavar="S",
+                   help="... and the near side's cue at least S strong (0-1; default: TrackerConfig's)")  # fmt: skip
     q.add_argument("--no-turn-torso", action="store_true", help="keep the torso parallel to the image plane (the paper's)")
     q.add_argument("--prior-weight", type=float, default=3.0, help="weight of an arm's prior cost in its path (default 3)")
     q.add_argument("--smooth3d", type=float, default=None, metavar="FRAMES",
@@ -334,6 +336,8 @@ def _tracker_config(args: argparse.Namespace):
         changes["turn_torso"] = None
     elif args.turn_torso is not None:
         changes["turn_torso"] = args.turn_torso
+    if args.turn_side is not None:
+        changes["turn_side"] = args.turn_side
     if args.elbow_peaks:
         changes["elbow_axes"] = None
     if args.joint_arm_path:

@@ -209,7 +209,7 @@ def lift_sequence(
     samples = [None if c is None else np.array(c, float) for c in samples]
     ok = [t for t, c in enumerate(samples) if c is not None]
     peaks = smooth_peaks(samples, len(TRACKED), smooth)
-    turn = _turns(samples, near_side, ok, cfg.turn_torso)
+    turn = _turns(samples, near_side, ok, cfg.turn_torso, cfg.turn_side)
     cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth,
                                                          perspective=perspective, floor=floor, level_ankles=level_ankles,
                                                          prior=prior, turn=turn[t])
@@ -267,39 +267,51 @@ TURN_FRAMES = 5.0
 
 #: the percentile of a sequence's hip-line-to-torso image ratio taken as its width seen square on
 SQUARE_ON_PERCENTILE = 95.0
+#: frames of the median filters that keep short detection spikes out of the turn and its reference
+SPIKE_FRAMES = 9
 
 
 def _turns(samples: list[np.ndarray | None], near_side: np.ndarray | None, ok: list[int],
-           turn_cos: float | None) -> np.ndarray:  # fmt: skip
+           turn_cos: float | None, turn_side: float = 0.0) -> np.ndarray:  # fmt: skip
     """Per frame (T,) the torso's turn for :func:`lfdkit.vision.lift.lift` (sin(phi), > 0 the left side
     nearer; 0: in the image plane). cos(phi) = the hip line's image length over the torso's, relative to
-    the same ratio seen square on (its :data:`SQUARE_ON_PERCENTILE` percentile over the sequence: a hip line
+    the same ratio seen square on (its :data:`SQUARE_ON_PERCENTILE` percentile over the sequence; both
+    lengths median-filtered over :data:`SPIKE_FRAMES` first: a hip line
     is never longer in the image than square on; relative, so the detector's bias on the hips' width, a
     tenth narrower, cancels); the turn's size and ``near_side`` each smoothed over :data:`TURN_FRAMES` within
     every unbroken run of the tracked frames ``ok``, the size with the near side's sign, and 0 where cos(phi)
-    >= ``turn_cos`` (near square on a pixel of the hips' width is tens of degrees; None: never turned). A
-    sequence that is never square on to the camera is read as square on where it is widest."""
+    >= ``turn_cos`` (near square on a pixel of the hips' width is tens of degrees; None: never turned) or
+    where the smoothed near side is weaker than ``turn_side`` (the second, independent sign of a turn: the
+    far side's limbs hidden). A sequence that is never square on to the camera is read as square on where
+    it is widest."""
     out = np.zeros(len(samples))
     if near_side is None or turn_cos is None or len(ok) < 2:
         return out
     side = np.asarray(near_side, float)
     if side.shape != (len(samples),):
         raise InvalidArgument(f"near_side must have one value per frame ({len(samples)}), got shape {side.shape}")
+    from scipy.ndimage import median_filter
+
     P = np.array([samples[t][0] for t in ok])
     i = {n: k for k, n in enumerate(TRACKED)}
     lh, rh = P[:, i["l_hip"]], P[:, i["r_hip"]]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.linalg.norm(lh - rh, axis=1) / np.linalg.norm(P[:, i["neck"]] - 0.5 * (lh + rh), axis=1)
-    good = np.isfinite(ratio)
+    torso = np.linalg.norm(P[:, i["neck"]] - 0.5 * (lh + rh), axis=1)
+    good = np.isfinite(torso) & (torso > 0)
     if not good.any():
         return out
-    cos = np.minimum(ratio / np.percentile(ratio[good], SQUARE_ON_PERCENTILE), 1.0)
+    # median-filtered over SPIKE_FRAMES: a few frames where the neck or a hip is misplaced (the neck's map
+    # pulled up by a hand raised beside the head, seen through a video codec) would otherwise read as a turn
+    # or set the square-on reference
+    torso = median_filter(np.where(good, torso, np.median(torso[good])), size=SPIKE_FRAMES, mode="nearest")
+    ratio = median_filter(np.linalg.norm(lh - rh, axis=1) / torso, size=SPIKE_FRAMES, mode="nearest")
+    cos = np.minimum(ratio / np.percentile(ratio, SQUARE_ON_PERCENTILE), 1.0)
     for r in np.split(np.arange(len(ok)), np.flatnonzero(np.diff(ok) > 1) + 1):
         frames = np.array(ok)[r]
         c = _nan_gaussian(cos[r][:, None], TURN_FRAMES)[:, 0]
-        sign = np.sign(np.nan_to_num(_nan_gaussian(side[frames][:, None], TURN_FRAMES)[:, 0]))
+        near = np.nan_to_num(_nan_gaussian(side[frames][:, None], TURN_FRAMES)[:, 0])
         size = np.sqrt(1.0 - np.clip(np.nan_to_num(c, nan=1.0), 0.0, 1.0) ** 2)
-        out[frames] = np.where(np.nan_to_num(c, nan=1.0) < turn_cos, size * sign, 0.0)
+        turned = (np.nan_to_num(c, nan=1.0) < turn_cos) & (np.abs(near) >= max(turn_side, 1e-12))
+        out[frames] = np.where(turned, size * np.sign(near), 0.0)
     return out
 
 

@@ -30,6 +30,8 @@ class TrackerConfig:
     turn_torso : with the near side seen (:meth:`lfdkit.vision.detect.Detector.near_side`), the torso is
         turned about its axis when its hip line looks shorter than the hips' width by more than this cosine
         (:func:`lfdkit.vision.lift.turn_torso`; None: always parallel to the image plane, the paper's)
+    turn_side : and only where the near side's cue (smoothed) is at least this strong (0..1: the left limbs'
+        visible area minus the right's over their sum)
     prior_weight : with a pose prior (:class:`lfdkit.vision.pose_prior.PosePrior`), the weight of each arm
         candidate's prior cost in its path's cost (the legs are chosen by the prior alone)
     smooth3d : Gaussian smoothing of the chosen 3-D poses (relative to the pelvis) and the arm commands over
@@ -53,6 +55,7 @@ class TrackerConfig:
     separate_arms: bool = True
     level_ankles: float | None = 0.02
     turn_torso: float | None = 0.8
+    turn_side: float = 0.1
     prior_weight: float = 3.0
     smooth3d: float = 3.0
     downsample: int = 2
@@ -75,6 +78,8 @@ class TrackerConfig:
             raise InvalidArgument(f"level_ankles is a height tolerance in metres (>= 0) or None, got {c.level_ankles}")
         if c.turn_torso is not None and not 0 < c.turn_torso <= 1:
             raise InvalidArgument(f"turn_torso is a cosine in (0, 1] or None, got {c.turn_torso}")
+        if not 0 <= c.turn_side < 1:
+            raise InvalidArgument(f"turn_side is a near-side strength in [0, 1), got {c.turn_side}")
         d = c.downsample
         if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 1 <= d <= 8:
             raise InvalidArgument(f"downsample is a whole factor 1-8 (1 = full-resolution maps), got {d!r}")
