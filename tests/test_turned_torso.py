@@ -114,6 +114,26 @@ def test_lift_sequence_turns_the_torso_where_the_body_turns():
     unknown = lift_sequence([c.copy() for c in s], body, f, (160, 120), near_side=np.zeros(len(T)), **kw)
     assert np.all(unknown["turn"] == 0)  # no side known: no turn
     assert np.allclose(unknown["poses3d"], flat["poses3d"], equal_nan=True)
+    weak = lift_sequence([c.copy() for c in s], body, f, (160, 120), near_side=0.05 * side, turn_side=0.1, **kw)
+    assert np.all(weak["turn"] == 0)  # the far side's limbs barely hidden: not taken for a turn
+    right = lift_sequence([c.copy() for c in s], body, f, (160, 120), near_side=-side, **kw)
+    assert np.all(right["turn"] <= 0) and np.mean(right["turn"][n0 + 5 :] < -0.5) > 0.9  # the other side nearer
+
+
+def test_a_few_misplaced_necks_are_not_a_turn():
+    """Square on throughout, with the neck put a third of the torso lower in 4 frames (as a raised hand can
+    pull its map): the hip line looks wide for those frames, and neither they nor the rest are turned."""
+    r = _filmed(0.0, 2.0)
+    tr = r.truth()
+    T = truth_in_camera(tr)
+    s = [j[None].astype(float) for j in tr["joints2d"]]
+    n, lh, rh = (TRACKED.index(k) for k in ("neck", "l_hip", "r_hip"))
+    for t in (20, 21, 22, 23):
+        mid = 0.5 * (s[t][0, lh] + s[t][0, rh])
+        s[t][0, n] = mid + 0.67 * (s[t][0, n] - mid)
+    res = lift_sequence(s, BodyProportions.from_points(T, NAMES), focal_px(r.camera.fovy, 240), (160, 120),
+                        near_side=np.full(len(T), 0.3), smooth3d=0.0)  # fmt: skip
+    assert np.all(res["turn"] == 0)
 
 
 def test_bad_near_side_and_turn_settings_are_refused():
@@ -123,4 +143,7 @@ def test_bad_near_side_and_turn_settings_are_refused():
     for bad in (0.0, 1.5, -0.2):
         with pytest.raises(InvalidArgument, match="turn_torso"):
             TrackerConfig(turn_torso=bad)
+    for bad in (-0.1, 1.0):
+        with pytest.raises(InvalidArgument, match="turn_side"):
+            TrackerConfig(turn_side=bad)
     assert TrackerConfig.paper().turn_torso is None
