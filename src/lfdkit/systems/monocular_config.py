@@ -36,9 +36,9 @@ class TrackerConfig:
         candidate's prior cost in its path's cost (the legs are chosen by the prior alone)
     smooth3d : Gaussian smoothing of the chosen 3-D poses (relative to the pelvis) and the arm commands over
         time, frames (0 = off)
-    (``prior_weight``, ``turn_torso`` and ``smooth3d``: what the inner leave-one-subject-out of
-    ``bench/monocular_prior.py`` chose in most folds: 3 for the weight (flat from 0.3 up), 0.8 for the turn
-    (every fold), 3 frames (4, the largest tried, in the rest))
+    (``prior_weight``, ``turn_torso``, ``turn_side`` and ``smooth3d``: what the inner leave-one-subject-out
+    of ``bench/monocular_prior.py`` chose in most folds: 3 for the weight (flat from 0.3 up), 0.9 and 0.1
+    for the turn, 3 frames)
     downsample : the part and joint maps at 1/downsample of the frame's resolution (1: full resolution,
         lower error on lossless frames at a fifth of the frame rate, docs/vision.md)
     seed : the candidates' sampling
@@ -54,7 +54,7 @@ class TrackerConfig:
     elbow_axes: float | None = 60.0
     separate_arms: bool = True
     level_ankles: float | None = 0.02
-    turn_torso: float | None = 0.8
+    turn_torso: float | None = 0.9
     turn_side: float = 0.1
     prior_weight: float = 3.0
     smooth3d: float = 3.0
