@@ -97,7 +97,7 @@ def main() -> None:
                 row["first_frame_alone_refused"] = _first_frame_refuses(d / "cal", motion, asf)
             if row["ok"]:
                 m = json.loads((d / "r.json").read_text())["metrics"]
-                row.update({k: m[k] for k in ("frames", "mpjpe_m", "pck_2d", "fps", "joint_limit_violations",
+                row.update({k: m[k] for k in ("frames", "mpjpe_m", "pck_2d", "fps", "joint_limit_violations", "frames_torso_turned",
                                               "lost_frames", "joints_out_of_view")})  # fmt: skip
                 # the body as a user calibrates it: ratios from the clicked joints, scale from the height
                 span, ratio = _span_and_torso_ratio(d / "t.npz")

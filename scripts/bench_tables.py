@@ -232,16 +232,18 @@ def monocular_clips() -> str:
              f"mean **{_f(h['mpjpe_m_mean'], 3)}**, worst **{_f(h['mpjpe_m_worst'], 3)}** (goal {g['mpjpe_m_mean']} / "
              f"{g['mpjpe_m_worst']})", f"median {_f(h['torso_per_head_ankle_span']['median'], 3)} "
              f"({_f(h['torso_per_head_ankle_span']['min'], 3)}-{_f(h['torso_per_head_ankle_span']['max'], 3)})",
-             f"min {_f(s['fps_min'], 0)}", str(s["joint_limit_violations"])]]
+             f"min {_f(s['fps_min'], 0)}", str(s["joint_limit_violations"]),
+             str(sum(v.get("frames_torso_turned", 0) for v in d["clips"].values()))]]
     for k, v in d["clips"].items():
         ok = "yes" if v["ok"] else f"no ({v.get('failed_step')})"
         rows.append([k, ok, "refused" if v.get("first_frame_alone_refused") else "-",
                      ", ".join(map(str, v.get("calibration_frames", []))), _f(v.get("mpjpe_m"), 3),
                      _f(v.get("mpjpe_m_height_and_clicked_joints"), 3), _f(v.get("torso_per_head_ankle_span"), 3),
-                     _f(v.get("fps"), 0), str(v.get("joint_limit_violations", "-"))])
+                     _f(v.get("fps"), 0), str(v.get("joint_limit_violations", "-")),
+                     f"{v['frames_torso_turned']} of {v['frames']}" if "frames_torso_turned" in v else "-"])
     return _table(["clip", "render -> calibrate -> imitate", "first frame alone", "calibration frames (clip frame)",
                    "MPJPE (m), body from the truth", "MPJPE (m), body from clicked joints + height",
-                   "torso / head-ankle span", "fps", "limit violations"], rows)  # fmt: skip
+                   "torso / head-ankle span", "fps", "limit violations", "frames with the torso turned"], rows)  # fmt: skip
 
 
 def monocular_prior() -> str:
