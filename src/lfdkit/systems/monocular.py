@@ -263,8 +263,6 @@ def lift_sequence(
 #: frames (Gaussian sigma) over which the torso's turn and the near-side cue are smoothed: a walk's legs
 #: cross for a few frames, when single frames can say the opposite side
 TURN_FRAMES = 5.0
-
-
 #: the percentile of a sequence's hip-line-to-torso image ratio taken as its width seen square on
 SQUARE_ON_PERCENTILE = 95.0
 #: frames of the median filters that keep short detection spikes out of the turn and its reference

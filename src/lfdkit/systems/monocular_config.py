@@ -28,7 +28,7 @@ class TrackerConfig:
     level_ankles : without a floor, a leg goes behind the hip when that levels the ankles by more than this
         many metres (None: every thigh forward, the prior alone: the paper's)
     turn_torso : with the near side seen (:meth:`lfdkit.vision.detect.Detector.near_side`), the torso is
-        turned about its axis when its hip line looks shorter than the hips' width by more than this cosine
+        turned about its axis where its hip line's foreshortening puts the turn's cosine below this
         (:func:`lfdkit.vision.lift.turn_torso`; None: always parallel to the image plane, the paper's)
     turn_side : and only where the near side's cue (smoothed) is at least this strong (0..1: the left limbs'
         visible area minus the right's over their sum)

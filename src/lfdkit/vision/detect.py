@@ -190,13 +190,12 @@ class Detector:
 
     def near_side(self, parts: np.ndarray) -> float:
         """Which side of the body is nearer the camera, from one frame's part maps (:meth:`part_maps`): the
-        left limbs' visible area (pixels more likely theirs than not) minus the right limbs' (:data:`SIDE_LIMBS`),
-        over their sum, in [-1, 1];
-        > 0 the left side nearer, NaN with no limb in view. A body turned from the camera hides its far
-        side's limbs behind the torso and the near side's limbs (and shows the near side larger); a single
-        frame of a walk can say the opposite while the legs cross, so :func:`lfdkit.systems.monocular.
-        lift_sequence` smooths it over time. Read by :func:`lfdkit.vision.lift.turn_torso`, which needs the
-        sign that one camera's joints cannot give."""
+        left limbs' visible area (pixels more likely theirs than not) minus the right limbs'
+        (:data:`SIDE_LIMBS`), over their sum, in [-1, 1]; > 0 the left side nearer, NaN with no limb in view.
+        A body turned from the camera hides its far side's limbs behind the torso and the near side's limbs
+        (and shows the near side larger); a single frame of a walk can say the opposite while the legs
+        cross, so :func:`lfdkit.systems.monocular.lift_sequence` smooths it over time. It gives the turn's
+        sign, which one camera's joints cannot (:func:`lfdkit.vision.lift.turn_torso`)."""
         area = {s: sum(int((parts[self.index[f"{s}_{limb}"]] > 0.5).sum()) for limb in SIDE_LIMBS) for s in "lr"}
         total = area["l"] + area["r"]
         return (area["l"] - area["r"]) / total if total > 0 else float("nan")
