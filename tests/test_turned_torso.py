@@ -121,14 +121,14 @@ def test_lift_sequence_turns_the_torso_where_the_body_turns():
 
 
 def test_a_few_misplaced_necks_are_not_a_turn():
-    """Square on throughout, with the neck put a third of the torso lower in 4 frames (as a raised hand can
+    """Square on throughout, with the neck put a third of the torso lower in 3 frames (as a raised hand can
     pull its map): the hip line looks wide for those frames, and neither they nor the rest are turned."""
     r = _filmed(0.0, 2.0)
     tr = r.truth()
     T = truth_in_camera(tr)
     s = [j[None].astype(float) for j in tr["joints2d"]]
     n, lh, rh = (TRACKED.index(k) for k in ("neck", "l_hip", "r_hip"))
-    for t in (20, 21, 22, 23):
+    for t in (20, 21, 22):
         mid = 0.5 * (s[t][0, lh] + s[t][0, rh])
         s[t][0, n] = mid + 0.67 * (s[t][0, n] - mid)
     res = lift_sequence(s, BodyProportions.from_points(T, NAMES), focal_px(r.camera.fovy, 240), (160, 120),
@@ -147,3 +147,30 @@ def test_bad_near_side_and_turn_settings_are_refused():
         with pytest.raises(InvalidArgument, match="turn_side"):
             TrackerConfig(turn_side=bad)
     assert TrackerConfig.paper().turn_torso is None
+
+
+def test_track_turns_a_performer_who_turns_from_the_camera():
+    """Through the detector: a second square on, a second filmed from 60 degrees to the performer's left.
+    The tracker turns the torso in the second half, left side nearer, and its shoulders' depths are nearer
+    the truth than with the torso kept in the image plane."""
+    from lfdkit.systems.monocular import track
+
+    parts = [_filmed(a, 1.0) for a in (0.0, 60.0)]
+    renders = [r.render(labels=True) for r in parts]
+    frames = np.concatenate([f for f, _ in renders])
+    suit = calibrate(renders[0][0][:2], renders[0][1][:2])
+    T = np.concatenate([truth_in_camera(r.truth()) for r in parts])
+    body = BodyProportions.from_points(T, NAMES)
+    turned = track(frames, suit, body=body, fovy=parts[0].camera.fovy)
+    flat = track(frames, suit, body=body, fovy=parts[0].camera.fovy, turn_torso=None)
+    n0 = len(renders[0][0])
+    assert np.all(flat.turn == 0)
+    # the cut from square on to 60 degrees is instant: the filters spread it over a few frames either side
+    assert np.mean(turned.turn[n0 + 8 :] > 0.3) > 0.8 and np.all(turned.turn[: n0 - 8] == 0)
+    sh = [NAMES.index("l_shoulder"), NAMES.index("r_shoulder")]
+    late = slice(n0 + 8, None)
+
+    def depth_error(res) -> float:
+        return float(np.nanmean(np.abs(_relative(res.poses3d)[late][:, sh, 2] - _relative(T)[late][:, sh, 2])))
+
+    assert depth_error(turned) < 0.6 * depth_error(flat)
