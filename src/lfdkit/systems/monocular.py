@@ -32,7 +32,7 @@ from lfdkit.robots.arm_commands import (
 )
 from lfdkit.robots.robot import Robot
 from lfdkit.systems.monocular_config import TrackerConfig, _config  # noqa: F401  (re-exported)
-from lfdkit.vision.detect import Detector, apply_offsets
+from lfdkit.vision.detect import Detector, apply_offsets, body_axes
 from lfdkit.vision.lift import (
     ARM_JOINTS,
     BodyProportions,
@@ -291,9 +291,8 @@ def _turns(samples: list[np.ndarray | None], near_side: np.ndarray | None, ok: l
     from scipy.ndimage import median_filter
 
     P = np.array([samples[t][0] for t in ok])
-    i = {n: k for k, n in enumerate(TRACKED)}
-    lh, rh = P[:, i["l_hip"]], P[:, i["r_hip"]]
-    torso = np.linalg.norm(P[:, i["neck"]] - 0.5 * (lh + rh), axis=1)
+    lh, rh = P[:, TRACKED.index("l_hip")], P[:, TRACKED.index("r_hip")]
+    torso = body_axes(P, TRACKED)[2]  # the torso's image length
     good = np.isfinite(torso) & (torso > 0)
     if not good.any():
         return out
@@ -305,11 +304,10 @@ def _turns(samples: list[np.ndarray | None], near_side: np.ndarray | None, ok: l
     cos = np.minimum(ratio / np.percentile(ratio, SQUARE_ON_PERCENTILE), 1.0)
     for r in np.split(np.arange(len(ok)), np.flatnonzero(np.diff(ok) > 1) + 1):
         frames = np.array(ok)[r]
-        c = _nan_gaussian(cos[r][:, None], TURN_FRAMES)[:, 0]
+        c = np.clip(np.nan_to_num(_nan_gaussian(cos[r][:, None], TURN_FRAMES)[:, 0], nan=1.0), 0.0, 1.0)
         near = np.nan_to_num(_nan_gaussian(side[frames][:, None], TURN_FRAMES)[:, 0])
-        size = np.sqrt(1.0 - np.clip(np.nan_to_num(c, nan=1.0), 0.0, 1.0) ** 2)
-        turned = (np.nan_to_num(c, nan=1.0) < turn_cos) & (np.abs(near) >= max(turn_side, 1e-12))
-        out[frames] = np.where(turned, size * np.sign(near), 0.0)
+        turned = (c < turn_cos) & (np.abs(near) >= turn_side)  # no side (0) gives no sign, so no turn
+        out[frames] = np.where(turned, np.sqrt(1.0 - c**2) * np.sign(near), 0.0)
     return out
 
 
