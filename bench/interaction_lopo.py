@@ -1,13 +1,13 @@
 """Paper 003 on people the model has not seen: leave-one-pair-out over the four shared pairs.
 
-For each held-out pair: the settings (features, phase length, phase variance floor, both partners as
-demonstrations, the paper HMM's K) are chosen by an inner leave-one-pair-out over the three training pairs
-(the held-out pair never tunes anything); the model is fitted on the training pairs' recordings; each of the
+For each held-out pair: the settings (which selector runs the robot, the nearest moments' neighbours, lags and
+filter, features, phase length, phase variance floor, both partners as demonstrations, the paper HMM's K) are
+chosen by an inner leave-one-pair-out over the three training pairs (the held-out pair never tunes anything); the model is fitted on the training pairs' recordings; each of the
 held-out pair's four recordings is run online, frame by frame, through ``Responder.step`` with each partner
 as the observed person (8 runs per fold), with JACO and NAO in the loop. Scored over the annotated segments:
 
-* selection: confusion matrix, mean diagonal, per interaction, for our phase HMM, the paper's HMM and the
-  Euclidean baseline; time-to-decision (the fraction of the segment after which the choice is right and stays
+* selection: confusion matrix, mean diagonal, per interaction, for the chosen selector ("ours"), the nearest
+  moments and the phase HMM each with its own chosen settings, the paper's HMM and the Euclidean baseline; time-to-decision (the fraction of the segment after which the choice is right and stays
   right; 1 = never) and flips;
 * partner prediction: the partner's gesture arm relative to its own shoulder at the segment's start (MSE,
   m^2) and the hand's absolute error (m), for the responder, the nearest training demonstration's partner
@@ -15,7 +15,7 @@ as the observed person (8 runs per fold), with JACO and NAO in the loop. Scored 
 * the robot: its hand against the IK target, against the real partner's hand (contact interactions),
   joint-position and velocity-limit violations, and the step's latency including IK.
 
-Usage: ``python bench/interaction_lopo.py [--out FILE] [--quick]`` (about 10 minutes; ``--quick``: a
+Usage: ``python bench/interaction_lopo.py [--out FILE] [--quick]`` (about 15 minutes; ``--quick``: a
 one-point grid).
 """
 
@@ -43,6 +43,14 @@ GRID = {
     "both": [False, True],
 }
 K_GRID = [6, 10, 16]
+MOMENTS_GRID = {
+    "features": GRID["features"],
+    "both": GRID["both"],
+    "moments_k": [1, 2, 4],
+    "moments_lags": [(5, 15, 30), (3, 10, 20, 40)],
+    "moments_stay": [0.95, 0.99],
+}
+SELECTORS = {"ours": "labels", "moments": "moments", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
 
 
 def _annotation() -> dict[tuple[str, int], slice]:
@@ -78,8 +86,8 @@ class Data:
 
 
 def _settings_score(data: Data, train: list[int], cfg: dict, k: int) -> tuple[float, float, float]:
-    """Inner leave-one-pair-out over ``train``: (mean diagonal of our selector, of the paper's HMM, the
-    worst interaction of ours)."""
+    """Inner leave-one-pair-out over ``train``: (mean diagonal of the phase HMM, of the paper's HMM, the
+    worst interaction of the phase HMM)."""
     from lfdkit.interact.evaluation import select_labels
     from lfdkit.systems.interaction import InteractionModel
 
@@ -90,10 +98,30 @@ def _settings_score(data: Data, train: list[int], cfg: dict, k: int) -> tuple[fl
                              phase_floor=cfg["phase_floor"]).fit(data.demos(rest, cfg["both"]))  # fmt: skip
         for _, kind, _, d, seg, _ in data.tests([held]):
             truth = m.interactions_.index(kind)
-            ours[kind].append(float(np.mean(select_labels(m, d.observed)[seg] == truth)))
+            ours[kind].append(float(np.mean(select_labels(m, d.observed, "phase")[seg] == truth)))
             paper[kind].append(float(np.mean(_paper_labels(m, d.observed)[seg] == truth)))
     per = [np.mean(v) for v in ours.values()]
     return float(np.mean(per)), float(np.mean([np.mean(v) for v in paper.values()])), float(min(per))
+
+
+def _moments_score(data: Data, train: list[int], cfg: dict) -> tuple[float, float]:
+    """Inner leave-one-pair-out of the nearest moments alone (what the model fits from the same features):
+    (mean diagonal, worst interaction)."""
+    from lfdkit.interact.demos import MARKERS, posture_features
+    from lfdkit.interact.selection import MomentsSelector
+
+    def feats(d):
+        return posture_features(d.observed, MARKERS, list(cfg["features"]))
+
+    acc: dict[str, list[float]] = {k_: [] for k_ in REAL}
+    for held in train:
+        demos = data.demos([p for p in train if p != held], cfg["both"])
+        sel = MomentsSelector(cfg["moments_k"], cfg["moments_lags"], cfg["moments_stay"])
+        sel.fit([feats(d) for d in demos], [REAL.index(d.label) for d in demos])
+        for _, kind, _, d, seg, _ in data.tests([held]):
+            acc[kind].append(float(np.mean(sel.filter(feats(d)).argmax(1)[seg] == REAL.index(kind))))
+    per = [np.mean(v) for v in acc.values()]
+    return float(np.mean(per)), float(min(per))
 
 
 def _paper_labels(model, O: np.ndarray) -> np.ndarray:
@@ -106,17 +134,40 @@ def _paper_labels(model, O: np.ndarray) -> np.ndarray:
     return np.array([model.choose(model.hmm_.posterior(keys[max(t - H + 1, 0) : t + 1]))[0] for t in range(len(O))])
 
 
+def rank(scored: tuple) -> tuple[float, float]:
+    """A (score, settings) pair's rank: the inner mean diagonal to 3 places, then the worst interaction."""
+    return round(scored[0][0], 3), scored[0][-1]
+
+
 def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
+    """Every setting by the inner leave-one-pair-out: the best phase-HMM settings and the best nearest-moments
+    settings; the selector with the higher inner mean diagonal runs the robot, and the other one's settings
+    are the best ones with the same features and partners (the model shares them)."""
     grid = [dict(zip(GRID, v, strict=True)) for v in itertools.product(*GRID.values())]
+    mgrid = [dict(zip(MOMENTS_GRID, v, strict=True)) for v in itertools.product(*MOMENTS_GRID.values())]
     if quick:
         grid = [{"features": ("r_elbow", "r_hand"), "phase_len": 15, "phase_floor": 0.05, "both": True}]
-    scored = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]
-    (mean, _, worst), best = max(scored, key=lambda s: (round(s[0][0], 3), s[0][2]))
+        mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 2, "moments_lags": (5, 15, 30),
+                  "moments_stay": 0.95}]  # fmt: skip
+    phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]
+    moments = [(_moments_score(data, train, cfg), cfg) for cfg in mgrid]
+    (p_mean, _, p_worst), p_best = max(phase, key=rank)
+    (m_mean, m_worst), m_best = max(moments, key=rank)
+    shared = ("features", "both")
+    if round(m_mean, 3) > round(p_mean, 3):
+        selector = "moments"
+        (p_mean, _, p_worst), p_best = max((s for s in phase if all(s[1][k] == m_best[k] for k in shared)), key=rank)
+    else:
+        selector = "phase"
+        (m_mean, m_worst), m_best = max((s for s in moments if all(s[1][k] == p_best[k] for k in shared)), key=rank)
     ks = [10] if quick else K_GRID
-    k_scores = {k: _settings_score(data, train, best, k)[1] for k in ks}
+    k_scores = {k: _settings_score(data, train, p_best, k)[1] for k in ks}
     k_best = max(k_scores, key=lambda k: (round(k_scores[k], 3), -k))
-    return {**best, "k": k_best, "inner_mean_diagonal": round(mean, 3), "inner_worst": round(worst, 3),
-            "inner_paper_by_k": {str(k): round(v, 3) for k, v in k_scores.items()}, "grid_size": len(grid)}  # fmt: skip
+    return {**p_best, **{k: m_best[k] for k in MOMENTS_GRID if k not in shared}, "selector": selector, "k": k_best,
+            "inner_mean_diagonal_phase": round(p_mean, 3), "inner_worst_phase": round(p_worst, 3),
+            "inner_mean_diagonal_moments": round(m_mean, 3), "inner_worst_moments": round(m_worst, 3),
+            "inner_paper_by_k": {str(k): round(v, 3) for k, v in k_scores.items()},
+            "grid_size": len(grid) + len(mgrid)}  # fmt: skip
 
 
 def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
@@ -130,7 +181,9 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
     cfg = _choose_settings(data, train, quick)
     tune_s = time.perf_counter() - t0
     model = InteractionModel(k=cfg["k"], features=cfg["features"], phase_len=cfg["phase_len"],
-                             phase_floor=cfg["phase_floor"]).fit(data.demos(train, cfg["both"]))  # fmt: skip
+                             phase_floor=cfg["phase_floor"], selector=cfg["selector"], moments_k=cfg["moments_k"],
+                             moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
+                             ).fit(data.demos(train, cfg["both"]))  # fmt: skip
     mk = model.markers_
     train_segs = [(r[3].observed[r[4]], r[3].controlled[r[4]], r[1]) for r in data.tests(train)]
 
@@ -151,7 +204,7 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
         for rname, robot in robots.items():
             rep = replay(model, O, robot=robot)
             if rname == "jaco":  # selection and the markers do not depend on the robot
-                for sel, lab in (("ours", rep["labels"]), ("paper_hmm", rep["paper"]), ("euclidean", rep["baseline"])):
+                for sel, lab in ((sel, rep[field]) for sel, field in SELECTORS.items()):
                     row[sel] = decision(lab, truth, seg).to_dict()
                     row[sel]["labels"] = np.bincount(lab[seg], minlength=model.n_interactions).tolist()
                 preds["responder"] = rep["controlled"]
@@ -174,7 +227,8 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
         print(f"held {held} {kind} user {who}: ours {row['ours']['accuracy']:.2f} "
               f"ttd {row['ours']['time_to_decision']:.2f} arm {row['arm_mse_m2_responder']:.3f} "
               f"near {row['arm_mse_m2_nearest_demo_dtw']:.3f}", file=sys.stderr, flush=True)  # fmt: skip
-    return {"held_out_pair": held, "settings": {**cfg, "features": list(cfg["features"])},
+    return {"held_out_pair": held, "settings": {**cfg, "features": list(cfg["features"]),
+                                                "moments_lags": list(cfg["moments_lags"])},
             "tuning_s": round(tune_s, 1), "runs": runs}  # fmt: skip
 
 
@@ -185,7 +239,7 @@ def summarise(folds: list[dict]) -> dict:
     runs = [r for f in folds for r in f["runs"]]
     n = len(REAL)
     out: dict = {}
-    for sel in ("ours", "paper_hmm", "euclidean"):
+    for sel in SELECTORS:
         C = confusion([REAL.index(r["interaction"]) for r in runs],
                       [np.repeat(np.arange(n), r[sel]["labels"]) for r in runs], n)  # fmt: skip
         per_fold = []
@@ -242,7 +296,8 @@ def main() -> None:
     t0 = time.perf_counter()
     folds = [_fold(data, h, a.quick, robots) for h in a.folds]
     out = {"machine": machine(), "protocol": "leave one pair out; settings by inner leave-one-pair-out on the training pairs",
-           "grid": {k: [list(x) if isinstance(x, tuple) else x for x in v] for k, v in GRID.items()} | {"k": K_GRID},
+           "grid": {k: [list(x) if isinstance(x, tuple) else x for x in v] for k, v in (GRID | MOMENTS_GRID).items()}
+           | {"k": K_GRID},
            "quick": a.quick, "summary": summarise(folds), "folds": folds,
            "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
     emit(out, a.out)

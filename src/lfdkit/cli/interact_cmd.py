@@ -44,12 +44,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--k", type=int, help="key poses (default: chosen by BIC)")
     q.add_argument(
         "--selector",
-        choices=("phase", "paper"),
+        choices=("moments", "phase", "paper"),
         default="phase",
-        help="HMM that picks the interaction: ordered phases (ours) or one state per interaction (paper)",
+        help="what picks the interaction: our phase HMM (ordered phases; default, best with one demonstration "
+        "per interaction), the nearest demonstrated moments (best taught by several people) or the paper's HMM",
     )
     q.add_argument("--phase-len", type=int, default=15, help="phase HMM: frames per phase")
     q.add_argument("--phase-floor", type=float, default=0.05, help="phase HMM: variance floor (x global variance)")
+    q.add_argument("--moments-k", type=int, default=2, help="nearest moments: neighbours per demonstration")
+    q.add_argument("--moments-lags", default="5,15,30",
+                   help="nearest moments: frames over which the features' change is taken, comma-separated")  # fmt: skip
+    q.add_argument("--moments-stay", type=float, default=0.95,
+                   help="nearest moments: the filter's probability of keeping its belief per frame, in [0, 1)")  # fmt: skip
     q.add_argument("--features", help="observed markers the posture spaces use, comma-separated "
                    "(default r_elbow,r_hand; 'all': the eight markers)")  # fmt: skip
     q.add_argument("--fps", type=float, default=30.0)
@@ -104,10 +110,15 @@ def _fit(args: argparse.Namespace) -> int:
 
         demos += [demo_from_pair(*synth(k, args.builtin), k, fps=args.fps) for k in PROCEDURAL]
     g = int(args.g_dim) if args.g_dim >= 1 else args.g_dim
+    try:
+        lags = tuple(int(x) for x in args.moments_lags.split(","))
+    except ValueError:
+        raise InvalidArgument(f"--moments-lags must be comma-separated frame counts, got {args.moments_lags!r}") from None
     features = None if args.features == "all" else tuple(args.features.split(",")) if args.features else None
     extra = {} if features is None and args.features != "all" else {"features": features}
     model = InteractionModel(g_dim=g, l_dim=args.l_dim, k=args.k, window=args.window, topology=args.topology,
                              selector=args.selector, phase_len=args.phase_len, phase_floor=args.phase_floor,
+                             moments_k=args.moments_k, moments_lags=lags, moments_stay=args.moments_stay,
                              **extra)  # fmt: skip
     model.fit(demos)
     model.save(args.out)

@@ -121,12 +121,18 @@ def mean_partner(partners: Sequence[np.ndarray], length: int) -> np.ndarray:
                     for P in partners], axis=0)  # fmt: skip
 
 
-def select_labels(model, observed: np.ndarray) -> np.ndarray:
-    """Per-frame interaction choices (T,) of the phase-HMM selector on pair-frame markers (T, No, 3): what
-    :class:`~lfdkit.systems.interaction.Responder` chooses with ``selector="phase"`` (tested), without the
-    mesh and IK, for cross-validation."""
+def select_labels(model, observed: np.ndarray, selector: str | None = None) -> np.ndarray:
+    """Per-frame interaction choices (T,) on pair-frame markers (T, No, 3) of ``selector`` (``moments`` or
+    ``phase``; default the model's own, which must then be one of those two): what
+    :class:`~lfdkit.systems.interaction.Responder` chooses (tested), without the mesh and IK, for
+    cross-validation."""
     from lfdkit.interact.demos import phase_features, posture_features
 
-    Z = model.G_.transform(posture_features(observed, model.markers_, model._use))
-    post = model.phase_hmm_.filter(phase_features(Z))
+    selector = selector or model.selector
+    F = posture_features(observed, model.markers_, model._use)
+    if selector == "moments":
+        return np.argmax(model.moments_selector_.filter(F), axis=1)
+    if selector != "phase":
+        raise DataError(f"select_labels scores the moments or phase selector, got {selector!r}")
+    post = model.phase_hmm_.filter(phase_features(model.G_.transform(F)))
     return np.array([model.choose(p)[0] for p in post], dtype=int)

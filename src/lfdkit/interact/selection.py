@@ -1,6 +1,7 @@
 """Interaction selection (paper 003, IV-B and V): an HMM over key-pose sequences, and the Euclidean
-nearest-pose baseline (the paper's DSTC), and our phase HMM (ordered phases per interaction, Gaussian
-emissions on posture and velocity, filtered over the whole history)."""
+nearest-pose baseline (the paper's DSTC), our phase HMM (ordered phases per interaction, Gaussian
+emissions on posture and velocity, filtered over the whole history) and the nearest demonstrated moments
+(k nearest neighbours of the pose and its recent change, filtered over time: the default)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import numpy as np
 from lfdkit.base import Model
 from lfdkit.errors import DataError, InvalidArgument
 
-__all__ = ["collapse", "causal_velocity", "HMMSelector", "PhaseHMMSelector", "EuclideanSelector"]
+__all__ = ["collapse", "causal_velocity", "delay_embed", "HMMSelector", "PhaseHMMSelector", "MomentsSelector",
+           "EuclideanSelector"]  # fmt: skip
 
 
 def collapse(seq: np.ndarray) -> np.ndarray:
@@ -251,5 +253,134 @@ class PhaseHMMSelector(Model):
         h = cls(int(p[0]), float(p[1]), float(p[2]))
         h.means_, h.var_, h.owner_ = s["means"], s["var"], s["owner"].astype(int)
         h.transmat_, h.startprob_, h.bounds_ = s["transmat"], s["startprob"], s["bounds"].astype(int)
+        h._prep()
+        return h
+
+
+def delay_embed(F: np.ndarray, lags: tuple[int, ...]) -> np.ndarray:
+    """Features (T, d) -> moments (T, d (1 + len(lags))): each frame's features and their change over each
+    lag, ``F[t] - F[max(t - lag, 0)]`` (from the past only; the first frames difference against frame 0)."""
+    F = np.asarray(F, float)
+    t = np.arange(len(F))
+    return np.hstack([F] + [F - F[np.maximum(t - lag, 0)] for lag in lags])
+
+
+class MomentsSelector(Model):
+    """Interaction selection by the nearest demonstrated moments, filtered over time.
+
+    A *moment* is one frame's posture features and their change over the last ``lags`` frames
+    (:func:`delay_embed`: where the hand is and where it came from, at 1/6, 1/2 and 1 s at 30 Hz), each
+    dimension standardised over the demonstrations. Of the ``k`` x (number of demonstrations) nearest
+    demonstrated moments (scipy's cKDTree; one query per step, where scikit-learn's
+    ``KNeighborsClassifier`` validates its input on every call, a large part of the step's budget), each
+    interaction's count divided by its number of moments is P(interaction | moment) up to normalisation
+    (the k-nearest-neighbour density ratio with equal priors: a longer or more often demonstrated
+    interaction does not win by its frame count; scikit-learn's ``predict_proba`` reweighted so, tested).
+    A sticky forward filter then keeps the choice from flipping frame by frame: the belief stays with
+    probability ``stay`` (else restarts uniformly) and is multiplied by each frame's probabilities (plus
+    half of one neighbour's share, so no interaction is ever ruled out for good).
+
+    Why not only the phase HMM: it scores a new person by how close they pass each demonstration's phase
+    means in that demonstration's order, so a person who pumps a hand-shake three times where the
+    demonstrator pumped twice, or holds the rocket fist-bump longer, runs out of phases; the nearest
+    moments need no alignment, and the recent change tells the rising rocket from the sinking parachute
+    (leave-one-pair-out on the real recordings: docs/interaction.md).
+    """
+
+    def __init__(self, k: int = 2, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.95) -> None:
+        lags = tuple(int(x) for x in lags)
+        if k < 1:
+            raise InvalidArgument(f"k must be >= 1 neighbours per demonstration, got {k}")
+        if not lags or min(lags) < 1:
+            raise InvalidArgument(f"lags must be one or more positive frame counts, got {lags}")
+        if not 0 <= stay < 1:
+            raise InvalidArgument(f"stay must be in [0, 1), got {stay}")
+        self.k, self.lags, self.stay = int(k), lags, float(stay)
+
+    def fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> MomentsSelector:
+        """``sequences``: per demonstration its posture features (T_i, d); ``labels`` (n_demos,): each
+        one's interaction index (0..S-1; several demonstrations may share one)."""
+        seqs = [np.asarray(x, float) for x in sequences]
+        labels = np.asarray(labels, int)
+        if not seqs or len(labels) != len(seqs):
+            raise DataError(f"need one label per feature trajectory, got {len(labels)} for {len(seqs)}")
+        if any(x.ndim != 2 or len(x) < 1 for x in seqs) or len({x.shape[1] for x in seqs}) != 1:
+            raise DataError(f"feature trajectories must be (T, d) with one d, got {[x.shape for x in seqs]}")
+        self._forget()
+        E = np.concatenate([delay_embed(x, self.lags) for x in seqs])
+        self.mean_ = E.mean(0)
+        self.scale_ = np.where(E.std(0) > 1e-12, E.std(0), 1.0)
+        self.moments_ = (E - self.mean_) / self.scale_
+        self.moment_labels_ = np.concatenate([np.full(len(x), c) for x, c in zip(seqs, labels, strict=True)])
+        self.n_interactions_ = int(labels.max()) + 1
+        self.n_demos_ = len(seqs)
+        self._prep()
+        return self
+
+    def _prep(self) -> None:
+        from scipy.spatial import cKDTree
+
+        self._tree = cKDTree(self.moments_)
+        self._kk = min(self.k * self.n_demos_, len(self.moments_))
+        count = np.bincount(self.moment_labels_, minlength=self.n_interactions_).astype(float)
+        self._per_moment = 1.0 / np.maximum(count, 1.0)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the history (a new interaction session)."""
+        self._belief: np.ndarray | None = None
+        self._recent: list[np.ndarray] = []
+
+    def proba(self, moments: np.ndarray) -> np.ndarray:
+        """Moments (T, D) (unstandardised, from :func:`delay_embed`) -> P(interaction | moment) (T, S), unfiltered."""
+        Q = (np.atleast_2d(moments) - self.mean_) / self.scale_
+        _, idx = self._tree.query(Q, k=self._kk)
+        lab = self.moment_labels_[np.asarray(idx).reshape(len(Q), -1)]
+        S = self.n_interactions_
+        P = np.stack([np.count_nonzero(lab == c, axis=1) for c in range(S)], 1) * self._per_moment
+        return P / P.sum(1, keepdims=True)
+
+    def _update(self, p: np.ndarray) -> np.ndarray:
+        S = self.n_interactions_
+        prior = np.full(S, 1.0 / S) if self._belief is None else self.stay * self._belief + (1 - self.stay) / S
+        b = prior * (p + 0.5 / self._kk)
+        self._belief = b / b.sum()
+        return self._belief
+
+    def step(self, f: np.ndarray) -> np.ndarray:
+        """One frame's posture features (d,) -> filtered P(interaction | all frames since :meth:`reset`), (S,)."""
+        self._recent.append(np.asarray(f, float))
+        if len(self._recent) > max(self.lags) + 1:
+            self._recent.pop(0)
+        cur, n = self._recent[-1], len(self._recent)
+        m = np.concatenate([cur] + [cur - self._recent[max(n - 1 - lag, 0)] for lag in self.lags])
+        return self._update(self.proba(m)[0]).copy()
+
+    def filter(self, F: np.ndarray) -> np.ndarray:
+        """Posture features (T, d) -> filtered P(interaction) per frame (T, S), from a fresh history (the
+        same as :meth:`step` frame by frame, tested; one batched tree query)."""
+        self.reset()
+        P = self.proba(delay_embed(F, self.lags))
+        out = np.array([self._update(p) for p in P])
+        self.reset()
+        return out
+
+    def to_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        self._check_is_fitted()
+        return {
+            "moments": self.moments_,
+            "labels": self.moment_labels_,
+            "mean": self.mean_,
+            "scale": self.scale_,
+            "params": np.array([self.k, self.stay, self.n_interactions_, self.n_demos_], float),
+            "lags": np.array(self.lags, int),
+        }, {}
+
+    @classmethod
+    def from_state(cls, s: dict[str, np.ndarray], meta: dict | None = None) -> MomentsSelector:
+        p = s["params"]
+        h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]))
+        h.moments_, h.moment_labels_ = s["moments"], s["labels"].astype(int)
+        h.mean_, h.scale_, h.n_interactions_, h.n_demos_ = s["mean"], s["scale"], int(p[2]), int(p[3])
         h._prep()
         return h

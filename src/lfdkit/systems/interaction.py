@@ -3,12 +3,15 @@
 Model learning (:class:`InteractionModel`): the observed agent's markers in the pair frame
 (:mod:`lfdkit.interact.frames`) -> global posture space G (PCA over all demonstrations) -> GMM key
 poses (K by BIC) -> an HMM with one state per interaction (the paper's) and our phase HMM (ordered
-phases of each demonstration, Gaussian emissions on G and its velocity); per interaction a local posture space L_i
+phases of each demonstration, Gaussian emissions on G and its velocity) and the nearest demonstrated moments
+(k nearest neighbours of the posture features and their recent change); per interaction a local posture space L_i
 (PCA, 4-D) segmented by Hotelling's T^2, per-segment weights (Eq. 5) and marker correlations for the
 interaction-mesh topology (Eq. 4).
 
 Runtime (:class:`Responder`, one ``step`` per observed pose): the pose in G -> the phase HMM's filtered
-posterior (or, with ``selector="paper"``, the window of H key poses -> the paper's HMM) -> interaction i;
+posterior, which tells the interaction and where in each demonstration the person is (with
+``selector="moments"`` the nearest demonstrated moments' filtered posterior tells the interaction; with
+``selector="paper"``, the window of H key poses -> the paper's HMM) -> interaction i;
 the window in L_i aligned by subsequence DTW (dtaidistance) within the phase HMM's current phase (the
 paper's selector: segment matching first) -> the demonstration frame t; the interaction mesh of frame t deformed to the live
 observed pose (Eq. 6, observed markers hard constraints) -> the controlled agent's markers -> robot IK
@@ -34,7 +37,7 @@ from lfdkit.interact.demos import (
 from lfdkit.interact.frames import PairFrame, facing, recording_frame
 from lfdkit.interact.mesh import TOPOLOGIES, marker_correlation, mesh_edges, segment_weights
 from lfdkit.interact.posture import KeyPoses, PostureSpace, fit_key_poses, segment_trajectory
-from lfdkit.interact.selection import EuclideanSelector, HMMSelector, PhaseHMMSelector
+from lfdkit.interact.selection import EuclideanSelector, HMMSelector, MomentsSelector, PhaseHMMSelector
 from lfdkit.motion.motion import Motion
 from lfdkit.systems.interaction_runtime import Replay, Responder, ResponseStep, replay  # noqa: F401  (re-exported)
 from lfdkit.systems.interaction_scoring import evaluate_run, prepare_observed  # noqa: F401  (one import for users)
@@ -53,7 +56,7 @@ __all__ = [
 ]
 
 MODEL_KIND = "InteractionModel"
-SELECTORS = ("phase", "paper")
+SELECTORS = ("moments", "phase", "paper")
 
 class InteractionModel(Model):
     """The interaction model of paper 003 (section IV).
@@ -69,10 +72,16 @@ class InteractionModel(Model):
     features : the observed markers the posture spaces use (torso-relative, arm-length units); the default,
         the gesture arm's elbow and hand, selected interactions across people twice as well as all eight
         markers on the real recordings (``None``: all markers)
-    selector : which HMM picks the interaction at run time: ``phase`` (ours, default: ordered phases per
-        interaction, see :class:`~lfdkit.interact.selection.PhaseHMMSelector`) or ``paper`` (one state per
-        interaction over the window's key poses); both are fitted and reported
+    selector : what picks the interaction at run time: ``phase`` (default: our phase HMM, ordered phases per
+        interaction, :class:`~lfdkit.interact.selection.PhaseHMMSelector`; the better one with one
+        demonstration per interaction), ``moments`` (the nearest demonstrated moments,
+        :class:`~lfdkit.interact.selection.MomentsSelector`; the better one taught by several people per
+        interaction, docs/interaction.md) or ``paper`` (one state per interaction over the window's key
+        poses); all three are fitted and reported, and the phase HMM always tells where in the demonstration
+        the person is (it bounds the DTW search)
     phase_len, phase_floor : the phase HMM's phase length (frames) and variance floor (x global variance)
+    moments_k, moments_lags, moments_stay : the nearest moments' neighbours per demonstration, the lags (frames) of the
+        features' change, and the filter's probability of keeping its belief per frame
     """
 
     def __init__(
@@ -89,6 +98,9 @@ class InteractionModel(Model):
         selector: str = "phase",
         phase_len: int = 15,
         phase_floor: float = 0.05,
+        moments_k: int = 2,
+        moments_lags: tuple[int, ...] = (5, 15, 30),
+        moments_stay: float = 0.95,
         seed: int = 0,
     ) -> None:
         if selector not in SELECTORS:
@@ -101,6 +113,8 @@ class InteractionModel(Model):
         self.topology, self.weight_scale, self.min_segment, self.seed = topology, weight_scale, min_segment, seed
         self.features = features
         self.selector, self.phase_len, self.phase_floor = selector, phase_len, phase_floor
+        MomentsSelector(moments_k, moments_lags, moments_stay)  # refuses bad settings now, not at fit
+        self.moments_k, self.moments_lags, self.moments_stay = moments_k, tuple(moments_lags), moments_stay
 
     MODEL_KIND = "InteractionModel"
 
@@ -128,6 +142,7 @@ class InteractionModel(Model):
         self.keys_ = fit_key_poses(np.concatenate(Zs), self.k, seed=self.seed)
         self.hmm_ = HMMSelector().fit([self.keys_.assign(z) for z in Zs], self.keys_.k)
         self.phase_hmm_ = PhaseHMMSelector(self.phase_len, self.phase_floor).fit([phase_features(z) for z in Zs])
+        self.moments_selector_ = MomentsSelector(self.moments_k, self.moments_lags, self.moments_stay).fit(flat, self.demo_class_)
         self.euclid_ = EuclideanSelector().fit(
             np.concatenate(Zs), np.concatenate([np.full(len(z), i) for i, z in enumerate(Zs)])
         )
@@ -232,6 +247,7 @@ class InteractionModel(Model):
     def _params_for_file(self) -> dict[str, Any]:
         p = self.get_params()
         p["features"] = list(p["features"]) if p["features"] else None
+        p["moments_lags"] = list(p["moments_lags"])
         return p
 
     def to_state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -245,6 +261,7 @@ class InteractionModel(Model):
         put("keys", {"means": self.keys_.means, "prec_chol": self.keys_.prec_chol, "log_weights": self.keys_.log_weights})
         put("hmm", self.hmm_.to_state()[0])
         put("phase_hmm", self.phase_hmm_.to_state()[0])
+        put("moments", self.moments_selector_.to_state()[0])
         put("euclid", {"Z": self.euclid_.Z_, "labels": self.euclid_.labels_})
         for i, d in enumerate(self.demos_):
             put(f"demo{i}", {"observed": d.observed, "controlled": d.controlled, "starts": self.seg_starts_[i],
@@ -276,6 +293,9 @@ class InteractionModel(Model):
         if "phase_hmm/params" not in a:
             raise ModelFileError("an interaction model from an older lfdkit (no phase HMM); fit it again")
         m.phase_hmm_ = PhaseHMMSelector.from_state(get("phase_hmm"))
+        if "moments/params" not in a:
+            raise ModelFileError("an interaction model from an older lfdkit (no nearest-moments selector); fit it again")
+        m.moments_selector_ = MomentsSelector.from_state(get("moments"))
         m.euclid_ = EuclideanSelector().fit(a["euclid/Z"], a["euclid/labels"])
         m.demos_, m.local_, m.seg_starts_, m.seg_w_, m.seg_corr_, m.demo_L_ = [], [], [], [], [], []
         for i, lab in enumerate(m.labels_):

@@ -48,6 +48,7 @@ class ResponseStep(Result):
     """One :meth:`Responder.step`.
 
     label : the chosen interaction (the model's selector); phase_label : the phase HMM's choice;
+        moments_label : the nearest moments' choice;
         baseline_label : the Euclidean baseline's (the paper's HMM: :meth:`Responder.paper_label`)
     posterior : (n_interactions,) the selector's P(interaction)
     demo, frame : the demonstration followed (the chosen interaction's most probable one) and its matched frame
@@ -60,6 +61,7 @@ class ResponseStep(Result):
     label: str
     posterior: np.ndarray
     phase_label: str
+    moments_label: str
     baseline_label: str
     demo: int
     frame: int
@@ -102,6 +104,8 @@ class Responder:
         self._z: deque[np.ndarray] = deque(maxlen=VELOCITY_LAG + 1)
         self._phase = copy.copy(self.model.phase_hmm_)
         self._phase.reset()
+        self._moments = copy.copy(self.model.moments_selector_)
+        self._moments.reset()
         if self.arm is not None:
             self.arm.reset()
 
@@ -116,7 +120,7 @@ class Responder:
         H = len(WL)
         if H < 3:
             return int(np.argmin(np.sum((ZL - WL[-1]) ** 2, axis=1)))
-        if m.selector == "phase":  # the phase HMM knows where in the demonstration we are
+        if m.selector != "paper":  # the phase HMM knows where in the demonstration we are
             p0, p1 = self._phase.phase_frames(i)
             a, b = max(p0 - H, 0), min(p1 + H, len(ZL))
         elif self._last is not None and self._last[0] == i:
@@ -139,7 +143,7 @@ class Responder:
 
     def paper_label(self) -> str:
         """The paper's HMM's choice for the current window of key poses (for comparisons; with
-        ``selector="phase"`` the step itself does not compute it: a sizeable part of the step's budget)."""
+        the other selectors the step itself does not compute it: a sizeable part of the step's budget)."""
         return self.model.interactions_[self.model.choose(self._paper_posterior())[0]]
 
     def _paper_posterior(self) -> np.ndarray:
@@ -159,9 +163,16 @@ class Responder:
         z = m.G_.transform(feat)
         self._z.append(z[0])
         post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
-        post_demo = post_phase if m.selector == "phase" else self._paper_posterior()
-        c, i = m.choose(post_demo)  # interaction c, followed through its demonstration i
-        c_phase = c if m.selector == "phase" else m.choose(post_phase)[0]
+        post_moments = self._moments.step(feat[0])
+        c_phase, i = m.choose(post_phase)
+        c_moments = int(np.argmax(post_moments))
+        if m.selector == "moments":  # followed through its demonstration the phase HMM finds most probable
+            c, posterior = c_moments, post_moments
+            i = int(np.argmax(np.where(m.demo_class_ == c, post_phase, -1.0)))
+        else:
+            post_demo = post_phase if m.selector == "phase" else self._paper_posterior()
+            c, i = m.choose(post_demo)  # interaction c, followed through its demonstration i
+            posterior = m.by_interaction(post_demo)
         t = self._match_frame(i)
         self._last = (i, t)
         demo = m.demos_[i]
@@ -176,16 +187,16 @@ class Responder:
             tgt = self.arm.target(X)
             q, err = self.arm.solve(tgt, self.dt)
         label, baseline = m.interactions_[c], m.labels_[m.euclid_.select(z[0])]
-        return ResponseStep(label, m.by_interaction(post_demo), m.interactions_[c_phase], baseline, i, t, X, e0, e1,
-                            q, tgt, err)  # fmt: skip
+        return ResponseStep(label, posterior, m.interactions_[c_phase], m.interactions_[c_moments], baseline, i, t,
+                            X, e0, e1, q, tgt, err)  # fmt: skip
 
 
 @dataclass(frozen=True)
 class Replay(Result):
     """A :class:`Responder` run over a recording (:func:`replay`), per frame (T rows).
 
-    labels, phase, paper, baseline : (T,) interaction indices into ``model.interactions_`` chosen by the
-        model's selector, the phase HMM, the paper's HMM and the Euclidean baseline
+    labels, moments, phase, paper, baseline : (T,) interaction indices into ``model.interactions_`` chosen by
+        the model's selector, the nearest moments, the phase HMM, the paper's HMM and the Euclidean baseline
     demos, frames : (T,) the demonstration followed and its matched frame
     controlled : (T, Nc, 3) m adapted controlled markers (pair frame)
     energy_before, energy_after : (T,) deformation energies; latency_ms : (T,) the step's wall time
@@ -194,6 +205,7 @@ class Replay(Result):
     """
 
     labels: np.ndarray
+    moments: np.ndarray
     phase: np.ndarray
     paper: np.ndarray
     baseline: np.ndarray
@@ -227,6 +239,7 @@ def replay(
         k: []
         for k in (
             "labels",
+            "moments",
             "phase",
             "paper",
             "baseline",
@@ -247,6 +260,7 @@ def replay(
         out["labels"].append(lab[s.label])
         out["baseline"].append(lab[s.baseline_label])
         out["phase"].append(lab[s.phase_label])
+        out["moments"].append(lab[s.moments_label])
         out["paper"].append(lab[r.paper_label()])  # after the timing: not part of the step
         for k in ("demos", "frames", "controlled", "energy_before", "energy_after"):
             out[k].append(getattr(s, {"frames": "frame", "demos": "demo"}.get(k, k)))

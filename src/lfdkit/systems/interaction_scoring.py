@@ -121,6 +121,7 @@ def evaluate_run(
         k = model.interactions_.index(truth_label)
         metrics["selection_accuracy"] = float(np.mean(rep["labels"][sl] == k))
         metrics["baseline_accuracy"] = float(np.mean(rep["baseline"][sl] == k))
+        metrics["moments_accuracy"] = float(np.mean(rep["moments"][sl] == k))
         metrics["phase_hmm_accuracy"] = float(np.mean(rep["phase"][sl] == k))
         metrics["paper_hmm_accuracy"] = float(np.mean(rep["paper"][sl] == k))
     if P is not None:
