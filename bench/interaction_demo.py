@@ -52,6 +52,7 @@ def run(seed: int) -> dict[str, dict]:
         out[name] = {
             "segment": seg,
             "selection_accuracy": m["selection_accuracy"],
+            "phase_selection_accuracy": m["phase_hmm_accuracy"],  # the phase HMM, for comparison
             "hand_error_m": m["hand_error_m"],
             "rest_hand_error_m": float(np.mean(np.linalg.norm(C[~hold] - P[~hold], axis=1))),
             "partner_placement_error_m": m["partner_placement_error_m"],
@@ -67,13 +68,13 @@ def run(seed: int) -> dict[str, dict]:
 
 
 def summary(runs: dict[int, dict]) -> dict:
-    keys = ("selection_accuracy", "hand_error_m", "rest_hand_error_m", "partner_placement_error_m",
+    keys = ("selection_accuracy", "phase_selection_accuracy", "hand_error_m", "rest_hand_error_m", "partner_placement_error_m",
             "contact_hand_error_m", "hold_hand_error_m", "hold_answer_gap_m", "hold_partner_gap_m")  # fmt: skip
     s: dict[str, dict] = {}
     for name in OFFSETS:
         rows = [r[name] for r in runs.values()]
         s[name] = {k: {"mean": float(np.mean([r[k] for r in rows])), "worst": float(np.max([r[k] for r in rows]))
-                       if k != "selection_accuracy" else float(np.min([r[k] for r in rows]))} for k in keys}  # fmt: skip
+                       if "selection" not in k else float(np.min([r[k] for r in rows]))} for k in keys}  # fmt: skip
     up = [r["+20cm"] for r in runs.values()]
     s["+20cm"].update({f"rise_{w}_m": float(np.mean([r[f"rise_{w}_m"] for r in up])) for w in ("observed", "answer", "partner")})
     sel = [r for r in runs.values() if r["+20cm"]["selection_accuracy"] >= 0.5]

@@ -232,6 +232,31 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
             "tuning_s": round(tune_s, 1), "runs": runs}  # fmt: skip
 
 
+def one_pair(data: Data) -> dict:
+    """The previous protocol, with the library's default settings: one pair teaches (one way, or both
+    partners as demonstrations), each of the other three pairs' eight runs is selected frame by frame;
+    mean diagonal per selector over the 12 teacher/test combinations (selection only, no robot)."""
+    from lfdkit.interact.evaluation import select_labels
+    from lfdkit.systems.interaction import InteractionModel
+
+    out: dict = {}
+    for both in (False, True):
+        acc: dict[str, dict[str, list[float]]] = {s: {k: [] for k in REAL} for s in ("moments", "phase", "paper")}
+        for teach in PAIRS:
+            m = InteractionModel().fit(data.demos([teach], both))
+            for _, kind, _, d, seg, _ in data.tests([p for p in PAIRS if p != teach]):
+                truth = m.interactions_.index(kind)
+                for sel in ("moments", "phase"):
+                    acc[sel][kind].append(float(np.mean(select_labels(m, d.observed, sel)[seg] == truth)))
+                acc["paper"][kind].append(float(np.mean(_paper_labels(m, d.observed)[seg] == truth)))
+        out["both_ways" if both else "one_way"] = {
+            sel: {"mean_diagonal": round(float(np.mean([np.mean(v) for v in a.values()])), 3),
+                  "per_interaction": {k: round(float(np.mean(v)), 3) for k, v in a.items()}}
+            for sel, a in acc.items()
+        }  # fmt: skip
+    return out
+
+
 def summarise(folds: list[dict]) -> dict:
     """Means over folds and runs, the worst fold and run beside them."""
     from lfdkit.interact.evaluation import confusion
@@ -298,7 +323,7 @@ def main() -> None:
     out = {"machine": machine(), "protocol": "leave one pair out; settings by inner leave-one-pair-out on the training pairs",
            "grid": {k: [list(x) if isinstance(x, tuple) else x for x in v] for k, v in (GRID | MOMENTS_GRID).items()}
            | {"k": K_GRID},
-           "quick": a.quick, "summary": summarise(folds), "folds": folds,
+           "quick": a.quick, "summary": summarise(folds), "one_pair": one_pair(data), "folds": folds,
            "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
     emit(out, a.out)
 

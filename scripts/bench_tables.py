@@ -76,7 +76,9 @@ def interaction_lopo() -> str:
     """Leave-one-pair-out: selection per selector, partner prediction per predictor, the robots."""
     d = load("interaction_lopo")
     sm = d["summary"]
-    names = {"ours": "phase HMM (ours)", "paper_hmm": "paper's HMM", "euclidean": "Euclidean"}
+    names = {"ours": "**chosen per fold (ours)**", "moments": "nearest moments", "phase_hmm": "phase HMM",
+             "paper_hmm": "paper's HMM", "euclidean": "Euclidean"}  # fmt: skip
+    names = {k: v for k, v in names.items() if k in sm}  # runs before the nearest moments have no such row
     inter = list(sm["ours"]["per_interaction"])
     rows = [[names[k], _f(sm[k]["mean_diagonal"], 3), " / ".join(_f(x, 2) for x in sm[k]["mean_diagonal_per_fold"]),
              *(_f(sm[k]["per_interaction"][i], 2) for i in inter), _f(sm[k]["worst_run_accuracy"], 2),
@@ -97,10 +99,27 @@ def interaction_lopo() -> str:
             for r in ("jaco", "nao") if r in sm]  # fmt: skip
     rob = _table(["robot", "hand vs IK target (m)", "hand vs partner, contact (m)", "joint-limit violations",
                   "velocity-limit violations", "step p50 (ms)", "step p99, worst recording (ms)"], rows)  # fmt: skip
-    chosen = "; ".join(f"pair {f['held_out_pair']}: features {'+'.join(f['settings']['features'])}, phase "
-                       f"{f['settings']['phase_len']}, floor {f['settings']['phase_floor']}, both ways "
-                       f"{f['settings']['both']}, K {f['settings']['k']}" for f in d["folds"])  # fmt: skip
-    return f"{sel}\n\n{part}\n\n{rob}\n\nSettings chosen on the training pairs: {chosen}.\n"
+    def chosen_in(f: dict) -> str:
+        s = f["settings"]
+        moments = (f"selector **{s['selector']}** (inner mean diagonal: moments {_f(s['inner_mean_diagonal_moments'], 3)}, "
+                   f"phase HMM {_f(s['inner_mean_diagonal_phase'], 3)}), moments k {s['moments_k']} per demonstration, "
+                   f"lags {'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}, "
+                   if "selector" in s else "")  # fmt: skip
+        return (f"pair {f['held_out_pair']}: {moments}features {'+'.join(s['features'])}, phase {s['phase_len']}, "
+                f"floor {s['phase_floor']}, both ways {s['both']}, K {s['k']}")
+
+    chosen = "; ".join(chosen_in(f) for f in d["folds"])
+    one = ""
+    if "one_pair" in d:
+        op = d["one_pair"]
+        sn = {"moments": "nearest moments (default)", "phase": "phase HMM", "paper": "paper's HMM"}
+        rows = [[f"{sn[k]}, {w.replace('_', ' ')}", _f(op[w][k]["mean_diagonal"], 3),
+                 *(_f(op[w][k]["per_interaction"][i], 2) for i in inter)]
+                for w in ("one_way", "both_ways") for k in sn]  # fmt: skip
+        one = ("\n\nTaught by one pair (the library's default settings, not tuned here), each of the other "
+               "pairs' runs selected online; mean over the 12 teacher / test combinations:\n\n"
+               + _table(["selector, the teaching pair", "mean diagonal", *inter], rows))
+    return f"{sel}{one}\n\n{part}\n\n{rob}\n\nSettings chosen on the training pairs: {chosen}.\n"
 
 
 def interaction_demo() -> str:
@@ -119,7 +138,10 @@ def interaction_demo() -> str:
             + f"\n\nAt +20 cm the answer's hand over the hold rose {_f(up['rise_answer_m'], 3)} m with the person's "
             f"{_f(up['rise_observed_m'], 3)} m (the real partner's {_f(up['rise_partner_m'], 3)} m); on the "
             f"{up['runs_selected']} seeds whose hand-over was taken for a hand-over on most frames, the hold error is "
-            f"{_f(up['hold_hand_error_m_where_selected'], 3)} m.\n")
+            f"{_f(up['hold_hand_error_m_where_selected'], 3)} m."
+            + (f" The phase HMM (`--selector phase`) takes the raised hand-over for a hand-over on "
+               f"{_f(up['phase_selection_accuracy']['mean'], 3)} of its frames (worst "
+               f"{_f(up['phase_selection_accuracy']['worst'], 3)})." if "phase_selection_accuracy" in up else "") + "\n")
 
 
 def gpcca_paper() -> str:
@@ -809,10 +831,13 @@ def readme() -> str:
         o = sm["ours"]
         rows.append(["interaction, leave one pair out (4 real pairs, 32 online runs)", "`python bench/interaction_lopo.py`",
                      f"selection {o['mean_diagonal']:.2f} (paper's HMM {sm['paper_hmm']['mean_diagonal']:.2f}, Euclidean "
-                     f"{sm['euclidean']['mean_diagonal']:.2f}), worst interaction {min(o['per_interaction'].values()):.2f}; "
+                     f"{sm['euclidean']['mean_diagonal']:.2f}"
+                     + (f"; nearest moments alone {sm['moments']['mean_diagonal']:.2f}" if "moments" in sm else "")
+                     + f"), worst interaction {min(o['per_interaction'].values()):.2f}, time to decision "
+                     f"{o['time_to_decision_mean']:.2f}; "
                      f"partner arm {sm['partner_responder']['arm_mse_m2_mean']:.3f} m^2 (nearest demonstration "
                      f"{sm['partner_nearest_demo_dtw']['arm_mse_m2_mean']:.3f})",
-                     ">= 0.93, none < 0.85; <= 0.03 m^2", "[interaction](docs/interaction.md)"])  # fmt: skip
+                     ">= 0.93, none < 0.85; decision <= 0.40; <= 0.03 m^2", "[interaction](docs/interaction.md)"])  # fmt: skip
     if d := _maybe("live_load"):
         m = d["load"]
         rows.append([f"live responder server, {d['clients']} clients at 30 Hz + garbage + flaky client ({d['robot'].upper()})",

@@ -45,9 +45,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument(
         "--selector",
         choices=("moments", "phase", "paper"),
-        default="phase",
-        help="what picks the interaction: our phase HMM (ordered phases; default, best with one demonstration "
-        "per interaction), the nearest demonstrated moments (best taught by several people) or the paper's HMM",
+        default="moments",
+        help="what picks the interaction: the nearest demonstrated moments (default: best on people it has not "
+        "seen), our phase HMM (ordered phases) or the paper's HMM (one state per interaction)",
     )
     q.add_argument("--phase-len", type=int, default=15, help="phase HMM: frames per phase")
     q.add_argument("--phase-floor", type=float, default=0.05, help="phase HMM: variance floor (x global variance)")

@@ -194,30 +194,45 @@ class PhaseHMMSelector(Model):
     def _prep(self) -> None:
         self._inv = 1.0 / self.var_
         self._c = -0.5 * np.log(self.var_).sum(1)
+        # the same chain kept within each demonstration (its last phase stays or starts it again): the
+        # filtered phase *given* that demonstration, for when another selector chose it
+        W = self.transmat_ * (self.owner_[:, None] == self.owner_[None, :])
+        last = np.flatnonzero(np.append(self.owner_[1:] != self.owner_[:-1], True))
+        W[last, self.first_phases] += 1.0 - W[last].sum(1)
+        self._within = W
+        self._within_start = np.zeros(len(self.owner_))
+        self._within_start[self.first_phases] = 1.0
         self.reset()
 
     def reset(self) -> None:
         """Forget the history (a new interaction session)."""
         self._alpha: np.ndarray | None = None
+        self._alpha_within: np.ndarray | None = None
 
     def step(self, x: np.ndarray) -> np.ndarray:
         """One feature vector (d,) -> P(interaction | all features since :meth:`reset`), shape (S,)."""
         d = np.asarray(x, float) - self.means_
         ll = self._c - 0.5 * np.einsum("nd,nd->n", d * d, self._inv)
-        a = self.startprob_ if self._alpha is None else self._alpha @ self.transmat_
-        a = a * np.exp(ll - ll.max())
+        e = np.exp(ll - ll.max())
+        a = (self.startprob_ if self._alpha is None else self._alpha @ self.transmat_) * e
         s = a.sum()
         self._alpha = a / s if s > 0 and np.isfinite(s) else self.startprob_.copy()
+        w = (self._within_start if self._alpha_within is None else self._alpha_within @ self._within) * e
+        z = np.bincount(self.owner_, w, minlength=self.n_interactions)[self.owner_]
+        self._alpha_within = np.where(z > 0, w / np.where(z > 0, z, 1.0), self._within_start)
         return np.bincount(self.owner_, self._alpha, minlength=self.n_interactions)
 
-    def phase_frames(self, i: int) -> tuple[int, int]:
+    def phase_frames(self, i: int, within: bool = False) -> tuple[int, int]:
         """Frames [start, end) of interaction ``i``'s demonstration in its most probable phase now: where
         the demonstration is, in time (the phases run forward, so the rest before an interaction is not
-        mistaken for the rest after it)."""
-        if self._alpha is None:
+        mistaken for the rest after it). ``within``: the most probable phase given that the person performs
+        this demonstration (its own chain filtered alone), not the joint one: for a demonstration another
+        selector chose while this HMM believes a different one."""
+        alpha = self._alpha_within if within else self._alpha
+        if alpha is None:
             j = int(np.flatnonzero(self.owner_ == i)[0])
         else:
-            j = int(np.argmax(np.where(self.owner_ == i, self._alpha, -1.0)))
+            j = int(np.argmax(np.where(self.owner_ == i, alpha, -1.0)))
         return int(self.bounds_[j, 0]), int(self.bounds_[j, 1])
 
     def filter(self, X: np.ndarray) -> np.ndarray:
@@ -313,7 +328,7 @@ class MomentsSelector(Model):
         self.moments_ = (E - self.mean_) / self.scale_
         self.moment_labels_ = np.concatenate([np.full(len(x), c) for x, c in zip(seqs, labels, strict=True)])
         self.n_interactions_ = int(labels.max()) + 1
-        self.n_demos_ = len(seqs)
+        self.starts_ = np.cumsum([0] + [len(x) for x in seqs])  # demonstration i's moments: starts_[i]:starts_[i+1]
         self._prep()
         return self
 
@@ -321,7 +336,7 @@ class MomentsSelector(Model):
         from scipy.spatial import cKDTree
 
         self._tree = cKDTree(self.moments_)
-        self._kk = min(self.k * self.n_demos_, len(self.moments_))
+        self._kk = min(self.k * (len(self.starts_) - 1), len(self.moments_))
         count = np.bincount(self.moment_labels_, minlength=self.n_interactions_).astype(float)
         self._per_moment = 1.0 / np.maximum(count, 1.0)
         self.reset()
@@ -372,7 +387,8 @@ class MomentsSelector(Model):
             "labels": self.moment_labels_,
             "mean": self.mean_,
             "scale": self.scale_,
-            "params": np.array([self.k, self.stay, self.n_interactions_, self.n_demos_], float),
+            "params": np.array([self.k, self.stay, self.n_interactions_], float),
+            "starts": self.starts_,
             "lags": np.array(self.lags, int),
         }, {}
 
@@ -381,6 +397,6 @@ class MomentsSelector(Model):
         p = s["params"]
         h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]))
         h.moments_, h.moment_labels_ = s["moments"], s["labels"].astype(int)
-        h.mean_, h.scale_, h.n_interactions_, h.n_demos_ = s["mean"], s["scale"], int(p[2]), int(p[3])
+        h.mean_, h.scale_, h.n_interactions_, h.starts_ = s["mean"], s["scale"], int(p[2]), s["starts"].astype(int)
         h._prep()
         return h

@@ -8,10 +8,10 @@ phases of each demonstration, Gaussian emissions on G and its velocity) and the 
 (PCA, 4-D) segmented by Hotelling's T^2, per-segment weights (Eq. 5) and marker correlations for the
 interaction-mesh topology (Eq. 4).
 
-Runtime (:class:`Responder`, one ``step`` per observed pose): the pose in G -> the phase HMM's filtered
-posterior, which tells the interaction and where in each demonstration the person is (with
-``selector="moments"`` the nearest demonstrated moments' filtered posterior tells the interaction; with
-``selector="paper"``, the window of H key poses -> the paper's HMM) -> interaction i;
+Runtime (:class:`Responder`, one ``step`` per observed pose): the nearest demonstrated moments' filtered
+posterior -> interaction i (``selector="phase"``: the phase HMM's; ``selector="paper"``: the window of H
+key poses -> the paper's HMM), and the phase HMM's filtered posterior -> where in each demonstration the
+person is;
 the window in L_i aligned by subsequence DTW (dtaidistance) within the phase HMM's current phase (the
 paper's selector: segment matching first) -> the demonstration frame t; the interaction mesh of frame t deformed to the live
 observed pose (Eq. 6, observed markers hard constraints) -> the controlled agent's markers -> robot IK
@@ -72,13 +72,12 @@ class InteractionModel(Model):
     features : the observed markers the posture spaces use (torso-relative, arm-length units); the default,
         the gesture arm's elbow and hand, selected interactions across people twice as well as all eight
         markers on the real recordings (``None``: all markers)
-    selector : what picks the interaction at run time: ``phase`` (default: our phase HMM, ordered phases per
-        interaction, :class:`~lfdkit.interact.selection.PhaseHMMSelector`; the better one with one
-        demonstration per interaction), ``moments`` (the nearest demonstrated moments,
-        :class:`~lfdkit.interact.selection.MomentsSelector`; the better one taught by several people per
-        interaction, docs/interaction.md) or ``paper`` (one state per interaction over the window's key
-        poses); all three are fitted and reported, and the phase HMM always tells where in the demonstration
-        the person is (it bounds the DTW search)
+    selector : what picks the interaction at run time: ``moments`` (default: the nearest demonstrated
+        moments, :class:`~lfdkit.interact.selection.MomentsSelector`; on people it has not seen the best of
+        the three, taught by one pair of people or several: docs/interaction.md), ``phase`` (our phase HMM:
+        ordered phases per interaction, :class:`~lfdkit.interact.selection.PhaseHMMSelector`) or ``paper``
+        (one state per interaction over the window's key poses); all three are fitted and reported, and the
+        phase HMM always tells where in the demonstration the person is (it bounds the DTW search)
     phase_len, phase_floor : the phase HMM's phase length (frames) and variance floor (x global variance)
     moments_k, moments_lags, moments_stay : the nearest moments' neighbours per demonstration, the lags (frames) of the
         features' change, and the filter's probability of keeping its belief per frame
@@ -95,7 +94,7 @@ class InteractionModel(Model):
         weight_scale: float = 1.0,
         min_segment: int = 10,
         features: tuple[str, ...] = ("r_elbow", "r_hand"),
-        selector: str = "phase",
+        selector: str = "moments",
         phase_len: int = 15,
         phase_floor: float = 0.05,
         moments_k: int = 2,

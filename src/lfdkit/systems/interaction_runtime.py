@@ -121,7 +121,7 @@ class Responder:
         if H < 3:
             return int(np.argmin(np.sum((ZL - WL[-1]) ** 2, axis=1)))
         if m.selector != "paper":  # the phase HMM knows where in the demonstration we are
-            p0, p1 = self._phase.phase_frames(i)
+            p0, p1 = self._phase.phase_frames(i, within=m.selector == "moments")
             a, b = max(p0 - H, 0), min(p1 + H, len(ZL))
         elif self._last is not None and self._last[0] == i:
             t0 = self._last[1]
