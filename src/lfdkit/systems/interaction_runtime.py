@@ -111,7 +111,8 @@ class Responder:
 
     def _match_frame(self, i: int) -> int:
         """The demonstration frame matching the recent window: subsequence DTW in L_i over the frames of
-        the phase HMM's most probable phase widened by the window; with the paper's selector, segment
+        the phase HMM's most probable phase widened by the window (with the nearest moments: its most probable
+        phase given demonstration i, which the phase HMM itself may not believe); with the paper's selector, segment
         matching (Euclidean) first and, once locked on interaction i, the search stays near the last
         match (the demonstration runs forward)."""
         m = self.model
