@@ -128,3 +128,21 @@ def test_cli_refuses_bad_lags(tmp_path, capsys):
 
     rc = main(["interact", "fit", "--builtin", "0", "--moments-lags", "5,x", "--out", str(tmp_path / "m.npz")])
     assert rc == 2 and "--moments-lags" in capsys.readouterr().err
+
+
+def test_phase_given_a_demonstration_the_phase_hmm_does_not_believe():
+    """The phase HMM's phase *given* demonstration B follows the person's progress through B even while its
+    joint posterior is all on A (what bounds the DTW search when the nearest moments chose B)."""
+    from lfdkit.interact.selection import PhaseHMMSelector
+
+    ramp = np.linspace(0.0, 1.0, 90)
+    A = np.stack([ramp, np.zeros(90)], 1)
+    B = np.stack([ramp, np.full(90, 0.3)], 1)  # the same progress, a little off in the second feature
+    hmm = PhaseHMMSelector(phase_len=10, floor=0.05).fit([A, B])
+    for x in A[:55]:
+        post = hmm.step(x)
+    assert post[0] > 0.99  # the joint belief is on A
+    a, b = hmm.phase_frames(1, within=True)
+    assert a - 10 <= 54 < b + 10  # B's phase given B: where the person is in it
+    hmm.reset()
+    assert hmm.phase_frames(1, within=True) == (0, 10)  # a fresh history starts at B's first phase
