@@ -48,7 +48,7 @@ MOMENTS_GRID = {
     "both": GRID["both"],
     "moments_k": [1, 2, 4],
     "moments_lags": [(5, 15, 30), (3, 10, 20, 40)],
-    "moments_stay": [0.95, 0.99],
+    "moments_stay": [0.95, 0.99, 0.995],
 }
 SELECTORS = {"ours": "labels", "moments": "moments", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
 
@@ -147,8 +147,8 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     mgrid = [dict(zip(MOMENTS_GRID, v, strict=True)) for v in itertools.product(*MOMENTS_GRID.values())]
     if quick:
         grid = [{"features": ("r_elbow", "r_hand"), "phase_len": 15, "phase_floor": 0.05, "both": True}]
-        mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 2, "moments_lags": (5, 15, 30),
-                  "moments_stay": 0.95}]  # fmt: skip
+        mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 1, "moments_lags": (5, 15, 30),
+                  "moments_stay": 0.99}]  # fmt: skip
     phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]
     moments = [(_moments_score(data, train, cfg), cfg) for cfg in mgrid]
     (p_mean, _, p_worst), p_best = max(phase, key=rank)

@@ -97,9 +97,9 @@ class InteractionModel(Model):
         selector: str = "moments",
         phase_len: int = 15,
         phase_floor: float = 0.05,
-        moments_k: int = 2,
+        moments_k: int = 1,
         moments_lags: tuple[int, ...] = (5, 15, 30),
-        moments_stay: float = 0.95,
+        moments_stay: float = 0.99,
         seed: int = 0,
     ) -> None:
         if selector not in SELECTORS:
