@@ -1,14 +1,16 @@
 """Paper 003 on people the model has not seen: leave-one-pair-out over the four shared pairs.
 
-For each held-out pair: the settings (which selector runs the robot, the nearest moments' neighbours, lags and
-filter, features, phase length, phase variance floor, both partners as demonstrations, the paper HMM's K) are
-chosen by an inner leave-one-pair-out over the three training pairs (the held-out pair never tunes anything); the model is fitted on the training pairs' recordings; each of the
+For each held-out pair: the settings (the nearest moments' neighbours, lags and filter, features, phase length,
+phase variance floor, both partners as demonstrations, the paper HMM's K) are chosen by an inner
+leave-one-pair-out over the three training pairs (the held-out pair never tunes anything); the model is fitted
+on the training pairs' recordings with the library's default selector, the nearest moments; each of the
 held-out pair's four recordings is run online, frame by frame, through ``Responder.step`` with each partner
 as the observed person (8 runs per fold), with JACO and NAO in the loop. Scored over the annotated segments:
 
-* selection: confusion matrix, mean diagonal, per interaction, for the chosen selector ("ours"), the nearest
-  moments and the phase HMM each with its own chosen settings, the paper's HMM and the Euclidean baseline; time-to-decision (the fraction of the segment after which the choice is right and stays
-  right; 1 = never) and flips;
+* selection: confusion matrix, mean diagonal, per interaction, for the nearest moments ("ours"), the phase HMM,
+  the paper's HMM and the Euclidean baseline; time-to-decision (the fraction of the segment after which the
+  choice is right and stays right; 1 = never) and flips; and, with the library's default settings, the
+  previous protocol (one pair teaches, the other three are tested: ``one_pair``);
 * partner prediction: the partner's gesture arm relative to its own shoulder at the segment's start (MSE,
   m^2) and the hand's absolute error (m), for the responder, the nearest training demonstration's partner
   aligned by DTW (offline) and the mean training partner of the true interaction (oracle label);
@@ -50,7 +52,7 @@ MOMENTS_GRID = {
     "moments_lags": [(5, 15, 30), (3, 10, 20, 40)],
     "moments_stay": [0.95, 0.99, 0.995],
 }
-SELECTORS = {"ours": "labels", "moments": "moments", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
+SELECTORS = {"ours": "labels", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
 
 
 def _annotation() -> dict[tuple[str, int], slice]:
@@ -140,32 +142,28 @@ def rank(scored: tuple) -> tuple[float, float]:
 
 
 def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
-    """Every setting by the inner leave-one-pair-out: the best phase-HMM settings and the best nearest-moments
-    settings; the selector with the higher inner mean diagonal runs the robot, and the other one's settings
-    are the best ones with the same features and partners (the model shares them)."""
+    """Every setting by the inner leave-one-pair-out: the nearest moments' (the selector that runs the robot,
+    the library's default) with the markers and partners, then the phase HMM's best with those (the model
+    shares them), then K by the paper HMM's. The phase HMM's best over all its settings is kept for the record
+    (would the inner leave-one-pair-out have preferred it?)."""
     grid = [dict(zip(GRID, v, strict=True)) for v in itertools.product(*GRID.values())]
     mgrid = [dict(zip(MOMENTS_GRID, v, strict=True)) for v in itertools.product(*MOMENTS_GRID.values())]
     if quick:
         grid = [{"features": ("r_elbow", "r_hand"), "phase_len": 15, "phase_floor": 0.05, "both": True}]
         mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 1, "moments_lags": (5, 15, 30),
                   "moments_stay": 0.99}]  # fmt: skip
-    phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]
-    moments = [(_moments_score(data, train, cfg), cfg) for cfg in mgrid]
-    (p_mean, _, p_worst), p_best = max(phase, key=rank)
-    (m_mean, m_worst), m_best = max(moments, key=rank)
     shared = ("features", "both")
-    if round(m_mean, 3) > round(p_mean, 3):
-        selector = "moments"
-        (p_mean, _, p_worst), p_best = max((s for s in phase if all(s[1][k] == m_best[k] for k in shared)), key=rank)
-    else:
-        selector = "phase"
-        (m_mean, m_worst), m_best = max((s for s in moments if all(s[1][k] == p_best[k] for k in shared)), key=rank)
+    (m_mean, m_worst), m_best = max(((_moments_score(data, train, cfg), cfg) for cfg in mgrid), key=rank)
+    phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]
+    (any_mean, _, _), _ = max(phase, key=rank)
+    (p_mean, _, p_worst), p_best = max((s for s in phase if all(s[1][k] == m_best[k] for k in shared)), key=rank)
     ks = [10] if quick else K_GRID
     k_scores = {k: _settings_score(data, train, p_best, k)[1] for k in ks}
     k_best = max(k_scores, key=lambda k: (round(k_scores[k], 3), -k))
-    return {**p_best, **{k: m_best[k] for k in MOMENTS_GRID if k not in shared}, "selector": selector, "k": k_best,
-            "inner_mean_diagonal_phase": round(p_mean, 3), "inner_worst_phase": round(p_worst, 3),
+    return {**p_best, **{k: m_best[k] for k in MOMENTS_GRID if k not in shared}, "k": k_best,
             "inner_mean_diagonal_moments": round(m_mean, 3), "inner_worst_moments": round(m_worst, 3),
+            "inner_mean_diagonal_phase": round(p_mean, 3), "inner_worst_phase": round(p_worst, 3),
+            "inner_mean_diagonal_phase_any_markers": round(any_mean, 3),
             "inner_paper_by_k": {str(k): round(v, 3) for k, v in k_scores.items()},
             "grid_size": len(grid) + len(mgrid)}  # fmt: skip
 
@@ -181,7 +179,7 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
     cfg = _choose_settings(data, train, quick)
     tune_s = time.perf_counter() - t0
     model = InteractionModel(k=cfg["k"], features=cfg["features"], phase_len=cfg["phase_len"],
-                             phase_floor=cfg["phase_floor"], selector=cfg["selector"], moments_k=cfg["moments_k"],
+                             phase_floor=cfg["phase_floor"], selector="moments", moments_k=cfg["moments_k"],
                              moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
                              ).fit(data.demos(train, cfg["both"]))  # fmt: skip
     mk = model.markers_

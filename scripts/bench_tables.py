@@ -76,9 +76,8 @@ def interaction_lopo() -> str:
     """Leave-one-pair-out: selection per selector, partner prediction per predictor, the robots."""
     d = load("interaction_lopo")
     sm = d["summary"]
-    names = {"ours": "**chosen per fold (ours)**", "moments": "nearest moments", "phase_hmm": "phase HMM",
-             "paper_hmm": "paper's HMM", "euclidean": "Euclidean"}  # fmt: skip
-    names = {k: v for k, v in names.items() if k in sm}  # runs before the nearest moments have no such row
+    names = {"ours": "**nearest moments (ours, default)**", "phase_hmm": "phase HMM", "paper_hmm": "paper's HMM",
+             "euclidean": "Euclidean"}  # fmt: skip
     inter = list(sm["ours"]["per_interaction"])
     rows = [[names[k], _f(sm[k]["mean_diagonal"], 3), " / ".join(_f(x, 2) for x in sm[k]["mean_diagonal_per_fold"]),
              *(_f(sm[k]["per_interaction"][i], 2) for i in inter), _f(sm[k]["worst_run_accuracy"], 2),
@@ -101,12 +100,11 @@ def interaction_lopo() -> str:
                   "velocity-limit violations", "step p50 (ms)", "step p99, worst recording (ms)"], rows)  # fmt: skip
     def chosen_in(f: dict) -> str:
         s = f["settings"]
-        moments = (f"selector **{s['selector']}** (inner mean diagonal: moments {_f(s['inner_mean_diagonal_moments'], 3)}, "
-                   f"phase HMM {_f(s['inner_mean_diagonal_phase'], 3)}), moments k {s['moments_k']} per demonstration, "
-                   f"lags {'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}, "
-                   if "selector" in s else "")  # fmt: skip
-        return (f"pair {f['held_out_pair']}: {moments}features {'+'.join(s['features'])}, phase {s['phase_len']}, "
-                f"floor {s['phase_floor']}, both ways {s['both']}, K {s['k']}")
+        return (f"pair {f['held_out_pair']}: moments k {s['moments_k']} per demonstration, lags "
+                f"{'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}, features {'+'.join(s['features'])}, "
+                f"both ways {s['both']}, phase {s['phase_len']}, floor {s['phase_floor']}, K {s['k']} (inner mean "
+                f"diagonal: moments {_f(s['inner_mean_diagonal_moments'], 3)}, phase HMM with their markers "
+                f"{_f(s['inner_mean_diagonal_phase'], 3)}, with any {_f(s['inner_mean_diagonal_phase_any_markers'], 3)})")
 
     chosen = "; ".join(chosen_in(f) for f in d["folds"])
     one = ""
@@ -832,7 +830,7 @@ def readme() -> str:
         rows.append(["interaction, leave one pair out (4 real pairs, 32 online runs)", "`python bench/interaction_lopo.py`",
                      f"selection {o['mean_diagonal']:.2f} (paper's HMM {sm['paper_hmm']['mean_diagonal']:.2f}, Euclidean "
                      f"{sm['euclidean']['mean_diagonal']:.2f}"
-                     + (f"; nearest moments alone {sm['moments']['mean_diagonal']:.2f}" if "moments" in sm else "")
+                     + f"; phase HMM {sm['phase_hmm']['mean_diagonal']:.2f}"
                      + f"), worst interaction {min(o['per_interaction'].values()):.2f}, time to decision "
                      f"{o['time_to_decision_mean']:.2f}; "
                      f"partner arm {sm['partner_responder']['arm_mse_m2_mean']:.3f} m^2 (nearest demonstration "
