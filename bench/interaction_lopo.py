@@ -50,6 +50,8 @@ MOMENTS_GRID = {
     "both": GRID["both"],
     "moments_k": [1, 2, 4],
     "moments_lags": [(5, 15, 30), (3, 10, 20, 40)],
+    # the top, 0.995, keeps a belief about 200 frames (7 s): stickier would fit recordings of one interaction
+    # each and slow a live session that goes from one interaction to the next
     "moments_stay": [0.95, 0.99, 0.995],
 }
 SELECTORS = {"ours": "labels", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
@@ -151,7 +153,7 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     if quick:
         grid = [{"features": ("r_elbow", "r_hand"), "phase_len": 15, "phase_floor": 0.05, "both": True}]
         mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 1, "moments_lags": (5, 15, 30),
-                  "moments_stay": 0.99}]  # fmt: skip
+                  "moments_stay": 0.995}]  # fmt: skip
     shared = ("features", "both")
     (m_mean, m_worst), m_best = max(((_moments_score(data, train, cfg), cfg) for cfg in mgrid), key=rank)
     phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]

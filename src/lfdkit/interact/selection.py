@@ -302,7 +302,7 @@ class MomentsSelector(Model):
     (leave-one-pair-out on the real recordings: docs/interaction.md).
     """
 
-    def __init__(self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.99) -> None:
+    def __init__(self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.995) -> None:
         lags = tuple(int(x) for x in lags)
         if k < 1:
             raise InvalidArgument(f"k must be >= 1 neighbours per demonstration, got {k}")

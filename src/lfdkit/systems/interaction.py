@@ -99,7 +99,7 @@ class InteractionModel(Model):
         phase_floor: float = 0.05,
         moments_k: int = 1,
         moments_lags: tuple[int, ...] = (5, 15, 30),
-        moments_stay: float = 0.99,
+        moments_stay: float = 0.995,
         seed: int = 0,
     ) -> None:
         if selector not in SELECTORS:
