@@ -286,8 +286,9 @@ class MomentsSelector(Model):
     A *moment* is one frame's posture features and their change over the last ``lags`` frames
     (:func:`delay_embed`: where the hand is and where it came from, at 1/6, 1/2 and 1 s at 30 Hz), each
     dimension standardised over the demonstrations. Of the ``k`` x (number of demonstrations) nearest
-    demonstrated moments (scipy's cKDTree; one query per step, where scikit-learn's
-    ``KNeighborsClassifier`` validates its input on every call, a large part of the step's budget), each
+    demonstrated moments (exhaustive: one matrix-vector product and a partial sort per step, which on these
+    20-30-D moments beats both scipy's cKDTree query and scikit-learn's ``KNeighborsClassifier``, whose
+    per-call input validation alone is a large part of the step's budget), each
     interaction's count divided by its number of moments is P(interaction | moment) up to normalisation
     (the k-nearest-neighbour density ratio with equal priors: a longer or more often demonstrated
     interaction does not win by its frame count; scikit-learn's ``predict_proba`` reweighted so, tested).
@@ -333,9 +334,7 @@ class MomentsSelector(Model):
         return self
 
     def _prep(self) -> None:
-        from scipy.spatial import cKDTree
-
-        self._tree = cKDTree(self.moments_)
+        self._sq = np.einsum("nd,nd->n", self.moments_, self.moments_)
         self._kk = min(self.k * (len(self.starts_) - 1), len(self.moments_))
         count = np.bincount(self.moment_labels_, minlength=self.n_interactions_).astype(float)
         self._per_moment = 1.0 / np.maximum(count, 1.0)
@@ -349,10 +348,14 @@ class MomentsSelector(Model):
     def proba(self, moments: np.ndarray) -> np.ndarray:
         """Moments (T, D) (unstandardised, from :func:`delay_embed`) -> P(interaction | moment) (T, S), unfiltered."""
         Q = (np.atleast_2d(moments) - self.mean_) / self.scale_
-        _, idx = self._tree.query(Q, k=self._kk)
-        lab = self.moment_labels_[np.asarray(idx).reshape(len(Q), -1)]
-        S = self.n_interactions_
-        P = np.stack([np.count_nonzero(lab == c, axis=1) for c in range(S)], 1) * self._per_moment
+        S, k = self.n_interactions_, self._kk
+        P = np.empty((len(Q), S))
+        for a in range(0, len(Q), 1024):  # squared distances less |q|^2 (the same order), a block at a time
+            D = self._sq[None] - 2.0 * (Q[a : a + 1024] @ self.moments_.T)
+            near = np.argpartition(D, k - 1, axis=1)[:, :k] if k < D.shape[1] else np.argsort(D, axis=1)
+            lab = self.moment_labels_[near] + S * np.arange(len(D))[:, None]
+            P[a : a + 1024] = np.bincount(lab.ravel(), minlength=S * len(D)).reshape(len(D), S)
+        P *= self._per_moment
         return P / P.sum(1, keepdims=True)
 
     def _update(self, p: np.ndarray) -> np.ndarray:
