@@ -14,7 +14,9 @@ from lfdkit.interact.selection import MomentsSelector, delay_embed
 def _sequences(seed: int = 0) -> tuple[list[np.ndarray], list[int]]:
     """Five random-walk feature trajectories (T, 3) of three interactions (two with two demonstrations)."""
     rng = np.random.default_rng(seed)
-    seqs = [np.cumsum(rng.normal(size=(n, 3)), axis=0) + 3 * c for n, c in ((60, 0), (80, 1), (50, 2), (70, 0), (40, 1))]
+    seqs = [
+        np.cumsum(rng.normal(size=(n, 3)), axis=0) + 3 * c for n, c in ((60, 0), (80, 1), (50, 2), (70, 0), (40, 1))
+    ]
     return seqs, [0, 1, 2, 0, 1]
 
 
