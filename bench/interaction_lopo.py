@@ -17,7 +17,7 @@ as the observed person (8 runs per fold), with JACO and NAO in the loop. Scored 
 * the robot: its hand against the IK target, against the real partner's hand (contact interactions),
   joint-position and velocity-limit violations, and the step's latency including IK.
 
-Usage: ``python bench/interaction_lopo.py [--out FILE] [--quick]`` (about 15 minutes; ``--quick``: a
+Usage: ``python bench/interaction_lopo.py [--out FILE] [--quick]`` (4-8 minutes; ``--quick``: a
 one-point grid).
 """
 

@@ -376,7 +376,7 @@ class MomentsSelector(Model):
 
     def filter(self, F: np.ndarray) -> np.ndarray:
         """Posture features (T, d) -> filtered P(interaction) per frame (T, S), from a fresh history (the
-        same as :meth:`step` frame by frame, tested; one batched tree query)."""
+        same as :meth:`step` frame by frame, tested; the search batched)."""
         self.reset()
         P = self.proba(delay_embed(F, self.lags))
         out = np.array([self._update(p) for p in P])
