@@ -53,7 +53,6 @@ MOMENTS_GRID = {
     # the top, 0.995, keeps a belief about 200 frames (7 s): stickier would fit recordings of one interaction
     # each and slow a live session that goes from one interaction to the next
     "moments_stay": [0.95, 0.99, 0.995],
-    "moments_margin": [0.0, 0.4, 0.8],
 }
 SELECTORS = {"ours": "labels", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
 
@@ -109,36 +108,24 @@ def _settings_score(data: Data, train: list[int], cfg: dict, k: int) -> tuple[fl
     return float(np.mean(per)), float(np.mean([np.mean(v) for v in paper.values()])), float(min(per))
 
 
-def _moments_score(data: Data, train: list[int], cfg: dict) -> tuple[float, float, float]:
+def _moments_score(data: Data, train: list[int], cfg: dict) -> tuple[float, float]:
     """Inner leave-one-pair-out of the nearest moments alone (what the model fits from the same features):
-    (mean diagonal, mean time to decision, worst interaction)."""
+    (mean diagonal, worst interaction)."""
     from lfdkit.interact.demos import MARKERS, posture_features
-    from lfdkit.interact.evaluation import decision
     from lfdkit.interact.selection import MomentsSelector
 
     def feats(d):
         return posture_features(d.observed, MARKERS, list(cfg["features"]))
 
     acc: dict[str, list[float]] = {k_: [] for k_ in REAL}
-    ttd = []
     for held in train:
         demos = data.demos([p for p in train if p != held], cfg["both"])
-        sel = MomentsSelector(cfg["moments_k"], cfg["moments_lags"], cfg["moments_stay"], cfg["moments_margin"])
+        sel = MomentsSelector(cfg["moments_k"], cfg["moments_lags"], cfg["moments_stay"])
         sel.fit([feats(d) for d in demos], [REAL.index(d.label) for d in demos])
         for _, kind, _, d, seg, _ in data.tests([held]):
-            dec = decision(sel.labels(feats(d)), REAL.index(kind), seg)
-            acc[kind].append(dec.accuracy)
-            ttd.append(dec.time_to_decision)
+            acc[kind].append(float(np.mean(sel.filter(feats(d)).argmax(1)[seg] == REAL.index(kind))))
     per = [np.mean(v) for v in acc.values()]
-    return float(np.mean(per)), float(np.mean(ttd)), float(min(per))
-
-
-def rank_moments(scored: tuple) -> tuple[float, float]:
-    """The nearest moments' settings weigh the issue's two selection goals equally: the inner mean diagonal
-    and the share of the segment before the choice settles (mean diagonal - time to decision, to 3 places),
-    then the worst interaction."""
-    (mean, ttd, worst), _ = scored
-    return round(mean - ttd, 3), worst
+    return float(np.mean(per)), float(min(per))
 
 
 def _paper_labels(model, O: np.ndarray) -> np.ndarray:
@@ -158,8 +145,7 @@ def rank(scored: tuple) -> tuple[float, float]:
 
 def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     """Every setting by the inner leave-one-pair-out: the nearest moments' (the selector that runs the robot,
-    the library's default) with the markers and partners, by mean diagonal and decision time
-    (:func:`rank_moments`), then the phase HMM's best with those (the model
+    the library's default) with the markers and partners, then the phase HMM's best with those (the model
     shares them), then K by the paper HMM's. The phase HMM's best over all its settings is kept for the record
     (would the inner leave-one-pair-out have preferred it?)."""
     grid = [dict(zip(GRID, v, strict=True)) for v in itertools.product(*GRID.values())]
@@ -167,9 +153,9 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     if quick:
         grid = [{"features": ("r_elbow", "r_hand"), "phase_len": 15, "phase_floor": 0.05, "both": True}]
         mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 1, "moments_lags": (5, 15, 30),
-                  "moments_stay": 0.995, "moments_margin": 0.0}]  # fmt: skip
+                  "moments_stay": 0.995}]  # fmt: skip
     shared = ("features", "both")
-    (m_mean, m_ttd, m_worst), m_best = max(((_moments_score(data, train, cfg), cfg) for cfg in mgrid), key=rank_moments)
+    (m_mean, m_worst), m_best = max(((_moments_score(data, train, cfg), cfg) for cfg in mgrid), key=rank)
     phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]
     (any_mean, _, _), _ = max(phase, key=rank)
     (p_mean, _, p_worst), p_best = max((s for s in phase if all(s[1][k] == m_best[k] for k in shared)), key=rank)
@@ -178,7 +164,6 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     k_best = max(k_scores, key=lambda k: (round(k_scores[k], 3), -k))
     return {**p_best, **{k: m_best[k] for k in MOMENTS_GRID if k not in shared}, "k": k_best,
             "inner_mean_diagonal_moments": round(m_mean, 3), "inner_worst_moments": round(m_worst, 3),
-            "inner_time_to_decision_moments": round(m_ttd, 3),
             "inner_mean_diagonal_phase": round(p_mean, 3), "inner_worst_phase": round(p_worst, 3),
             "inner_mean_diagonal_phase_any_markers": round(any_mean, 3),
             "inner_paper_by_k": {str(k): round(v, 3) for k, v in k_scores.items()},
@@ -198,7 +183,7 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
     model = InteractionModel(k=cfg["k"], features=cfg["features"], phase_len=cfg["phase_len"],
                              phase_floor=cfg["phase_floor"], selector="moments", moments_k=cfg["moments_k"],
                              moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
-                             moments_margin=cfg["moments_margin"]).fit(data.demos(train, cfg["both"]))  # fmt: skip
+                             ).fit(data.demos(train, cfg["both"]))  # fmt: skip
     mk = model.markers_
     train_segs = [(r[3].observed[r[4]], r[3].controlled[r[4]], r[1]) for r in data.tests(train)]
 

@@ -101,8 +101,7 @@ def interaction_lopo() -> str:
     def chosen_in(f: dict) -> str:
         s = f["settings"]
         return (f"pair {f['held_out_pair']}: moments k {s['moments_k']} per demonstration, lags "
-                f"{'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}, margin {s.get('moments_margin', 0.0)}, "
-                f"features {'+'.join(s['features'])}, "
+                f"{'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}, features {'+'.join(s['features'])}, "
                 f"both ways {s['both']}, phase {s['phase_len']}, floor {s['phase_floor']}, K {s['k']} (inner mean "
                 f"diagonal: moments {_f(s['inner_mean_diagonal_moments'], 3)}, phase HMM with their markers "
                 f"{_f(s['inner_mean_diagonal_phase'], 3)}, with any {_f(s['inner_mean_diagonal_phase_any_markers'], 3)})")

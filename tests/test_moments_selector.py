@@ -61,35 +61,18 @@ def test_online_steps_are_the_batch_filter_and_the_filter_commits():
     assert np.sum(np.diff(batch.argmax(1)) != 0) <= np.sum(np.diff(raw) != 0)
 
 
-def test_the_choice_changes_only_by_more_than_the_margin():
-    seqs, labels = _sequences()
-    sel = MomentsSelector(margin=0.3).fit(seqs, labels)
-    got = [sel.choose(np.array(p)) for p in ([0.6, 0.3, 0.1], [0.4, 0.5, 0.1], [0.2, 0.7, 0.1], [0.3, 0.2, 0.5])]
-    assert got == [0, 0, 1, 1]  # 0.5 is not 0.3 ahead of 0.4, 0.7 is; 0.5 is 0.3 ahead of 0.2, not more
-    sel.reset()
-    assert sel.choose(np.array([0.1, 0.2, 0.7])) == 2  # a fresh history takes the most probable
-    # the batch labels are what the online steps and choices give, and a margin changes the choice less often
-    F = np.concatenate([seqs[0][:30], seqs[1][:30], seqs[2][:30]]) + 0.1
-    sel.reset()
-    online = [sel.choose(sel.step(f)) for f in F]
-    np.testing.assert_array_equal(sel.labels(F), online)
-    plain = MomentsSelector().fit(seqs, labels).labels(F)
-    assert np.sum(np.diff(online) != 0) <= np.sum(np.diff(plain) != 0)
-
-
 def test_state_round_trip():
     seqs, labels = _sequences()
-    sel = MomentsSelector(k=2, margin=0.2).fit(seqs, labels)
+    sel = MomentsSelector(k=2).fit(seqs, labels)
     back = MomentsSelector.from_state(sel.to_state()[0])
-    assert (back.k, back.lags, back.stay, back.margin) == (sel.k, sel.lags, sel.stay, sel.margin)
+    assert (back.k, back.lags, back.stay) == (sel.k, sel.lags, sel.stay)
     F = seqs[2] + 0.2
     np.testing.assert_allclose(back.filter(F), sel.filter(F))
 
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"k": 0}, "neighbours"), ({"lags": ()}, "lags"), ({"lags": (0, 5)}, "lags"), ({"stay": 1.0}, "stay"),
-     ({"margin": 1.0}, "margin"), ({"margin": -0.1}, "margin")],  # fmt: skip
+    [({"k": 0}, "neighbours"), ({"lags": ()}, "lags"), ({"lags": (0, 5)}, "lags"), ({"stay": 1.0}, "stay")],
 )
 def test_bad_settings_are_refused(kwargs, match):
     with pytest.raises(InvalidArgument, match=match):

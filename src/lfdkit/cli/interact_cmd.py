@@ -56,8 +56,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="nearest moments: frames over which the features' change is taken, comma-separated")  # fmt: skip
     q.add_argument("--moments-stay", type=float, default=0.995,
                    help="nearest moments: the filter's probability of keeping its belief per frame, in [0, 1)")  # fmt: skip
-    q.add_argument("--moments-margin", type=float, default=0.0,
-                   help="nearest moments: how far another interaction must be ahead to change the choice, in [0, 1)")  # fmt: skip
     q.add_argument("--features", help="observed markers the posture spaces use, comma-separated "
                    "(default r_elbow,r_hand; 'all': the eight markers)")  # fmt: skip
     q.add_argument("--fps", type=float, default=30.0)
@@ -121,7 +119,6 @@ def _fit(args: argparse.Namespace) -> int:
     model = InteractionModel(g_dim=g, l_dim=args.l_dim, k=args.k, window=args.window, topology=args.topology,
                              selector=args.selector, phase_len=args.phase_len, phase_floor=args.phase_floor,
                              moments_k=args.moments_k, moments_lags=lags, moments_stay=args.moments_stay,
-                             moments_margin=args.moments_margin,
                              **extra)  # fmt: skip
     model.fit(demos)
     model.save(args.out)

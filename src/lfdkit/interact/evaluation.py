@@ -131,7 +131,7 @@ def select_labels(model, observed: np.ndarray, selector: str | None = None) -> n
     selector = selector or model.selector
     F = posture_features(observed, model.markers_, model._use)
     if selector == "moments":
-        return model.moments_selector_.labels(F)
+        return np.argmax(model.moments_selector_.filter(F), axis=1)
     if selector != "phase":
         raise DataError(f"select_labels scores the moments or phase selector, got {selector!r}")
     post = model.phase_hmm_.filter(phase_features(model.G_.transform(F)))

@@ -294,10 +294,7 @@ class MomentsSelector(Model):
     interaction does not win by its frame count; scikit-learn's ``predict_proba`` reweighted so, tested).
     A sticky forward filter then keeps the choice from flipping frame by frame: the belief stays with
     probability ``stay`` (else restarts uniformly) and is multiplied by each frame's probabilities (plus
-    half of one neighbour's share, so no interaction is ever ruled out for good). The choice
-    (:meth:`choose`) moves to another interaction only when its probability is ahead of the current
-    choice's by more than ``margin`` (0: the most probable one): a robot that changes its mind mid-gesture
-    is worse than a late but steady one.
+    half of one neighbour's share, so no interaction is ever ruled out for good).
 
     Why not only the phase HMM: it scores a new person by how close they pass each demonstration's phase
     means in that demonstration's order, so a person who pumps a hand-shake three times where the
@@ -306,9 +303,7 @@ class MomentsSelector(Model):
     (leave-one-pair-out on the real recordings: docs/interaction.md).
     """
 
-    def __init__(
-        self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.995, margin: float = 0.0
-    ) -> None:
+    def __init__(self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.995) -> None:
         lags = tuple(int(x) for x in lags)
         if k < 1:
             raise InvalidArgument(f"k must be >= 1 neighbours per demonstration, got {k}")
@@ -316,9 +311,7 @@ class MomentsSelector(Model):
             raise InvalidArgument(f"lags must be one or more positive frame counts, got {lags}")
         if not 0 <= stay < 1:
             raise InvalidArgument(f"stay must be in [0, 1), got {stay}")
-        if not 0 <= margin < 1:
-            raise InvalidArgument(f"margin must be in [0, 1), got {margin}")
-        self.k, self.lags, self.stay, self.margin = int(k), lags, float(stay), float(margin)
+        self.k, self.lags, self.stay = int(k), lags, float(stay)
 
     def fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> MomentsSelector:
         """``sequences``: per demonstration its posture features (T_i, d); ``labels`` (n_demos,): each
@@ -351,23 +344,6 @@ class MomentsSelector(Model):
         """Forget the history (a new interaction session)."""
         self._belief: np.ndarray | None = None
         self._recent: list[np.ndarray] = []
-        self._choice: int | None = None
-
-    def choose(self, p: np.ndarray) -> int:
-        """The interaction chosen now from the filtered probabilities (S,): the last choice, unless another
-        interaction is ahead of it by more than ``margin``."""
-        best = int(np.argmax(p))
-        if self._choice is None or p[best] > p[self._choice] + self.margin:
-            self._choice = best
-        return self._choice
-
-    def labels(self, F: np.ndarray) -> np.ndarray:
-        """Posture features (T, d) -> the chosen interaction per frame (T,), from a fresh history (what
-        :meth:`step` and :meth:`choose` give frame by frame)."""
-        P = self.filter(F)
-        out = np.array([self.choose(p) for p in P], dtype=int)
-        self.reset()
-        return out
 
     def proba(self, moments: np.ndarray) -> np.ndarray:
         """Moments (T, D) (unstandardised, from :func:`delay_embed`) -> P(interaction | moment) (T, S), unfiltered."""
@@ -414,7 +390,7 @@ class MomentsSelector(Model):
             "labels": self.moment_labels_,
             "mean": self.mean_,
             "scale": self.scale_,
-            "params": np.array([self.k, self.stay, self.n_interactions_, self.margin], float),
+            "params": np.array([self.k, self.stay, self.n_interactions_], float),
             "starts": self.starts_,
             "lags": np.array(self.lags, int),
         }, {}
@@ -422,7 +398,7 @@ class MomentsSelector(Model):
     @classmethod
     def from_state(cls, s: dict[str, np.ndarray], meta: dict | None = None) -> MomentsSelector:
         p = s["params"]
-        h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]), float(p[3]) if len(p) > 3 else 0.0)
+        h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]))
         h.moments_, h.moment_labels_ = s["moments"], s["labels"].astype(int)
         h.mean_, h.scale_, h.n_interactions_, h.starts_ = s["mean"], s["scale"], int(p[2]), s["starts"].astype(int)
         h._prep()

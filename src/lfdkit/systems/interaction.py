@@ -79,9 +79,8 @@ class InteractionModel(Model):
         (one state per interaction over the window's key poses); all three are fitted and reported, and the
         phase HMM always tells where in the demonstration the person is (it bounds the DTW search)
     phase_len, phase_floor : the phase HMM's phase length (frames) and variance floor (x global variance)
-    moments_k, moments_lags, moments_stay, moments_margin : the nearest moments' neighbours per demonstration,
-        the lags (frames) of the features' change, the filter's probability of keeping its belief per frame,
-        and by how much another interaction must be ahead to change the choice
+    moments_k, moments_lags, moments_stay : the nearest moments' neighbours per demonstration, the lags (frames) of the
+        features' change, and the filter's probability of keeping its belief per frame
     """
 
     def __init__(
@@ -101,7 +100,6 @@ class InteractionModel(Model):
         moments_k: int = 1,
         moments_lags: tuple[int, ...] = (5, 15, 30),
         moments_stay: float = 0.995,
-        moments_margin: float = 0.0,
         seed: int = 0,
     ) -> None:
         if selector not in SELECTORS:
@@ -114,9 +112,8 @@ class InteractionModel(Model):
         self.topology, self.weight_scale, self.min_segment, self.seed = topology, weight_scale, min_segment, seed
         self.features = features
         self.selector, self.phase_len, self.phase_floor = selector, phase_len, phase_floor
-        MomentsSelector(moments_k, moments_lags, moments_stay, moments_margin)  # refuses bad settings now
+        MomentsSelector(moments_k, moments_lags, moments_stay)  # refuses bad settings now, not at fit
         self.moments_k, self.moments_lags, self.moments_stay = moments_k, tuple(moments_lags), moments_stay
-        self.moments_margin = moments_margin
 
     MODEL_KIND = "InteractionModel"
 
@@ -144,9 +141,7 @@ class InteractionModel(Model):
         self.keys_ = fit_key_poses(np.concatenate(Zs), self.k, seed=self.seed)
         self.hmm_ = HMMSelector().fit([self.keys_.assign(z) for z in Zs], self.keys_.k)
         self.phase_hmm_ = PhaseHMMSelector(self.phase_len, self.phase_floor).fit([phase_features(z) for z in Zs])
-        self.moments_selector_ = MomentsSelector(
-            self.moments_k, self.moments_lags, self.moments_stay, self.moments_margin
-        ).fit(flat, self.demo_class_)
+        self.moments_selector_ = MomentsSelector(self.moments_k, self.moments_lags, self.moments_stay).fit(flat, self.demo_class_)
         self.euclid_ = EuclideanSelector().fit(
             np.concatenate(Zs), np.concatenate([np.full(len(z), i) for i, z in enumerate(Zs)])
         )

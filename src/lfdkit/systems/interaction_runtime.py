@@ -166,7 +166,7 @@ class Responder:
         post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
         post_moments = self._moments.step(feat[0])
         c_phase, i = m.choose(post_phase)
-        c_moments = self._moments.choose(post_moments)
+        c_moments = int(np.argmax(post_moments))
         if m.selector == "moments":  # followed through its demonstration the phase HMM finds most probable
             c, posterior = c_moments, post_moments
             i = int(np.argmax(np.where(m.demo_class_ == c, post_phase, -1.0)))
