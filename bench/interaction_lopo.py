@@ -75,12 +75,22 @@ class Data:
 
         ann = _annotation()
         self.runs = []  # (pair, interaction, who observed, Demo, segment)
+        self._features: dict[tuple[int, tuple[str, ...]], np.ndarray] = {}
         for p in PAIRS:
             for k in REAL:
                 a, b = (load_motion(INTERACTION / k / f"pair_{p}_rec_{REC[p]}_user_{u}.txt") for u in (1, 2))
                 seg = ann[(k[0], p)]
                 self.runs.append((p, k, 1, demo_from_pair(a, b, k), seg, (a, b)))
                 self.runs.append((p, k, 2, demo_from_pair(b, a, k), seg, (b, a)))
+
+    def features(self, d, markers: tuple[str, ...]) -> np.ndarray:
+        """The observed agent's posture features of demonstration ``d`` (computed once per markers)."""
+        from lfdkit.interact.demos import MARKERS, posture_features
+
+        key = (id(d), tuple(markers))
+        if key not in self._features:
+            self._features[key] = posture_features(d.observed, MARKERS, list(markers))
+        return self._features[key]
 
     def demos(self, pairs, both: bool):
         return [d for p, _, who, d, _, _ in self.runs if p in pairs and (both or who == 1)]
@@ -111,11 +121,10 @@ def _settings_score(data: Data, train: list[int], cfg: dict, k: int) -> tuple[fl
 def _moments_score(data: Data, train: list[int], cfg: dict) -> tuple[float, float]:
     """Inner leave-one-pair-out of the nearest moments alone (what the model fits from the same features):
     (mean diagonal, worst interaction)."""
-    from lfdkit.interact.demos import MARKERS, posture_features
     from lfdkit.interact.selection import MomentsSelector
 
     def feats(d):
-        return posture_features(d.observed, MARKERS, list(cfg["features"]))
+        return data.features(d, cfg["features"])
 
     acc: dict[str, list[float]] = {k_: [] for k_ in REAL}
     for held in train:

@@ -142,7 +142,7 @@ def test_phase_given_a_demonstration_the_phase_hmm_does_not_believe():
     B = np.stack([ramp, np.full(90, 0.3)], 1)  # the same progress, a little off in the second feature
     hmm = PhaseHMMSelector(phase_len=10, floor=0.05).fit([A, B])
     for x in A[:55]:
-        post = hmm.step(x)
+        post = hmm.step(x, within=True)
     assert post[0] > 0.99  # the joint belief is on A
     a, b = hmm.phase_frames(1, within=True)
     assert a - 10 <= 54 < b + 10  # B's phase given B: where the person is in it

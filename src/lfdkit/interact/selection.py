@@ -5,6 +5,8 @@ emissions on posture and velocity, filtered over the whole history) and the near
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from lfdkit.base import Model
@@ -209,25 +211,32 @@ class PhaseHMMSelector(Model):
         self._alpha: np.ndarray | None = None
         self._alpha_within: np.ndarray | None = None
 
-    def step(self, x: np.ndarray) -> np.ndarray:
-        """One feature vector (d,) -> P(interaction | all features since :meth:`reset`), shape (S,)."""
+    def step(self, x: np.ndarray, within: bool = False) -> np.ndarray:
+        """One feature vector (d,) -> P(interaction | all features since :meth:`reset`), shape (S,).
+        ``within``: also filter each demonstration's own chain (for :meth:`phase_frames` ``within``; a
+        second forward step, so only when a session asks for it on every step)."""
         d = np.asarray(x, float) - self.means_
         ll = self._c - 0.5 * np.einsum("nd,nd->n", d * d, self._inv)
         e = np.exp(ll - ll.max())
         a = (self.startprob_ if self._alpha is None else self._alpha @ self.transmat_) * e
         s = a.sum()
         self._alpha = a / s if s > 0 and np.isfinite(s) else self.startprob_.copy()
+        if within:
+            self._step_within(e)
+        return np.bincount(self.owner_, self._alpha, minlength=self.n_interactions)
+
+    def _step_within(self, e: np.ndarray) -> None:
+        """The forward step of every demonstration's own chain, with this frame's emission ratios ``e`` (N,)."""
         w = (self._within_start if self._alpha_within is None else self._alpha_within @ self._within) * e
         z = np.bincount(self.owner_, w, minlength=self.n_interactions)[self.owner_]
         self._alpha_within = np.where(z > 0, w / np.where(z > 0, z, 1.0), self._within_start)
-        return np.bincount(self.owner_, self._alpha, minlength=self.n_interactions)
 
     def phase_frames(self, i: int, within: bool = False) -> tuple[int, int]:
         """Frames [start, end) of interaction ``i``'s demonstration in its most probable phase now: where
         the demonstration is, in time (the phases run forward, so the rest before an interaction is not
         mistaken for the rest after it). ``within``: the most probable phase given that the person performs
-        this demonstration (its own chain filtered alone), not the joint one: for a demonstration another
-        selector chose while this HMM believes a different one."""
+        this demonstration (its own chain filtered alone, by :meth:`step` with ``within``), not the joint one:
+        for a demonstration another selector chose while this HMM believes a different one."""
         alpha = self._alpha_within if within else self._alpha
         if alpha is None:
             j = int(np.flatnonzero(self.owner_ == i)[0])
@@ -329,13 +338,13 @@ class MomentsSelector(Model):
         self.moments_ = (E - self.mean_) / self.scale_
         self.moment_labels_ = np.concatenate([np.full(len(x), c) for x, c in zip(seqs, labels, strict=True)])
         self.n_interactions_ = int(labels.max()) + 1
-        self.starts_ = np.cumsum([0] + [len(x) for x in seqs])  # demonstration i's moments: starts_[i]:starts_[i+1]
+        self.n_demos_ = len(seqs)
         self._prep()
         return self
 
     def _prep(self) -> None:
         self._sq = np.einsum("nd,nd->n", self.moments_, self.moments_)
-        self._kk = min(self.k * (len(self.starts_) - 1), len(self.moments_))
+        self._kk = min(self.k * self.n_demos_, len(self.moments_))
         count = np.bincount(self.moment_labels_, minlength=self.n_interactions_).astype(float)
         self._per_moment = 1.0 / np.maximum(count, 1.0)
         self.reset()
@@ -343,7 +352,7 @@ class MomentsSelector(Model):
     def reset(self) -> None:
         """Forget the history (a new interaction session)."""
         self._belief: np.ndarray | None = None
-        self._recent: list[np.ndarray] = []
+        self._recent: deque[np.ndarray] = deque(maxlen=max(self.lags) + 1)
 
     def proba(self, moments: np.ndarray) -> np.ndarray:
         """Moments (T, D) (unstandardised, from :func:`delay_embed`) -> P(interaction | moment) (T, S), unfiltered."""
@@ -368,8 +377,6 @@ class MomentsSelector(Model):
     def step(self, f: np.ndarray) -> np.ndarray:
         """One frame's posture features (d,) -> filtered P(interaction | all frames since :meth:`reset`), (S,)."""
         self._recent.append(np.asarray(f, float))
-        if len(self._recent) > max(self.lags) + 1:
-            self._recent.pop(0)
         cur, n = self._recent[-1], len(self._recent)
         m = np.concatenate([cur] + [cur - self._recent[max(n - 1 - lag, 0)] for lag in self.lags])
         return self._update(self.proba(m)[0]).copy()
@@ -390,8 +397,7 @@ class MomentsSelector(Model):
             "labels": self.moment_labels_,
             "mean": self.mean_,
             "scale": self.scale_,
-            "params": np.array([self.k, self.stay, self.n_interactions_], float),
-            "starts": self.starts_,
+            "params": np.array([self.k, self.stay, self.n_interactions_, self.n_demos_], float),
             "lags": np.array(self.lags, int),
         }, {}
 
@@ -400,6 +406,6 @@ class MomentsSelector(Model):
         p = s["params"]
         h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]))
         h.moments_, h.moment_labels_ = s["moments"], s["labels"].astype(int)
-        h.mean_, h.scale_, h.n_interactions_, h.starts_ = s["mean"], s["scale"], int(p[2]), s["starts"].astype(int)
+        h.mean_, h.scale_, h.n_interactions_, h.n_demos_ = s["mean"], s["scale"], int(p[2]), int(p[3])
         h._prep()
         return h

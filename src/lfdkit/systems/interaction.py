@@ -207,7 +207,11 @@ class InteractionModel(Model):
     def choose(self, p_demo: np.ndarray) -> tuple[int, int]:
         """(interaction, demonstration): the most probable interaction, and its most probable demonstration."""
         c = int(np.argmax(self.by_interaction(p_demo)))
-        return c, int(np.argmax(np.where(self.demo_class_ == c, p_demo, -1.0)))
+        return c, self.best_demo(c, p_demo)
+
+    def best_demo(self, c: int, p_demo: np.ndarray) -> int:
+        """Interaction ``c``'s most probable demonstration under per-demonstration probabilities (n_demos,)."""
+        return int(np.argmax(np.where(self.demo_class_ == c, p_demo, -1.0)))
 
     def frame_for(self, observed: Motion, partner: Motion | None = None, frames: int = 10) -> PairFrame:
         """The pair frame of a new recording: toward the partner when given, else along the observed

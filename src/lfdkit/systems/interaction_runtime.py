@@ -163,17 +163,20 @@ class Responder:
         self._feats.append(feat[0])
         z = m.G_.transform(feat)
         self._z.append(z[0])
-        post_phase = self._phase.step(np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG]))
+        zv = np.concatenate([z[0], (z[0] - self._z[0]) / VELOCITY_LAG])
+        post_phase = self._phase.step(zv, within=m.selector == "moments")
         post_moments = self._moments.step(feat[0])
-        c_phase, i = m.choose(post_phase)
+        c_phase, i_phase = m.choose(post_phase)
         c_moments = int(np.argmax(post_moments))
-        if m.selector == "moments":  # followed through its demonstration the phase HMM finds most probable
-            c, posterior = c_moments, post_moments
-            i = int(np.argmax(np.where(m.demo_class_ == c, post_phase, -1.0)))
+        # interaction c, followed through its demonstration i
+        if m.selector == "moments":  # the demonstration the phase HMM finds most probable
+            c, i, posterior = c_moments, m.best_demo(c_moments, post_phase), post_moments
+        elif m.selector == "phase":
+            c, i, posterior = c_phase, i_phase, m.by_interaction(post_phase)
         else:
-            post_demo = post_phase if m.selector == "phase" else self._paper_posterior()
-            c, i = m.choose(post_demo)  # interaction c, followed through its demonstration i
-            posterior = m.by_interaction(post_demo)
+            post_paper = self._paper_posterior()
+            c, i = m.choose(post_paper)
+            posterior = m.by_interaction(post_paper)
         t = self._match_frame(i)
         self._last = (i, t)
         demo = m.demos_[i]
