@@ -304,3 +304,64 @@ def test_back_constrained_gradient_and_constraint(tmp_path):
     np.testing.assert_array_equal(m2.project(Y[:5] + 0.01, refine=False), m.project(Y[:5] + 0.01, refine=False))
     with pytest.raises(LfdError, match="back_constraint"):
         GPLVM(2, back_constraint=0.0)
+
+
+def _level_lls(monkeypatch) -> list[tuple[int, float]]:
+    """Record (rows, log-likelihood) after every optimisation of every multiscale level."""
+    seen: list[tuple[int, float]] = []
+    orig = SharedGPLVM._optimize
+
+    def spy(self, X0, max_iter, trace_from=None):
+        orig(self, X0, max_iter, trace_from)
+        seen.append((X0.shape[0], self.log_likelihood_))
+
+    monkeypatch.setattr(SharedGPLVM, "_optimize", spy)
+    return seen
+
+
+@pytest.mark.parametrize("compare_rows", [0, 100, 10**6])
+def test_starts_are_carried_and_compared_at_the_level_of_compare_rows(monkeypatch, compare_rows):
+    """Every noise-level start is carried through the levels; the fit keeps the start that is best on the
+    first level with at least ``compare_rows`` rows (capped at the level before the finest), so it equals
+    that start's single-start fit exactly."""
+    _, Y = _gp_data(n=200)  # levels 50, 100, 200
+    seen = _level_lls(monkeypatch)
+    single = {}
+    for f in (1.0, 0.3):
+        seen.clear()
+        m = GPLVM(2, n_restarts=1, noise_init=f, compare_rows=compare_rows).fit(Y)
+        single[f] = (m, dict(seen))
+    assert m.levels_ == [50, 100, 200]
+    at = {0: 50, 100: 100, 10**6: 100}[compare_rows]
+    best = max(single, key=lambda f: single[f][1][at])
+    both = GPLVM(2, n_restarts=2, noise_init=1.0, compare_rows=compare_rows).fit(Y)
+    np.testing.assert_array_equal(both.X_, single[best][0].X_)
+    assert both.n_fev_ > single[best][0].n_fev_  # the dropped start's evaluations are counted
+
+
+def _pair_walks(cmu_dir, subjects: tuple[str, str], n: int) -> np.ndarray:
+    """bench/gplvm_vs_gpy.py's data: the subjects' walks stacked, constant channels dropped, n evenly spaced
+    frames, standardised."""
+    from lfdkit.motion.io import load_motion
+
+    Y = np.concatenate([load_motion(sorted((cmu_dir / "asfamc" / s).glob("*.amc"))[0]).channels for s in subjects])
+    Y = Y[:, Y.std(0) > 1e-9]
+    Y = Y[np.linspace(0, len(Y) - 1, n).round().astype(int)]
+    Y = Y[:, Y.std(0) > 1e-12]
+    return (Y - Y.mean(0)) / Y.std(0)
+
+
+def test_reaches_gpys_optimum_on_the_pair_where_the_coarsest_comparison_missed(cmu_dir):
+    """Subjects 38 + 39 at 400 frames: comparing the starts on the coarsest 50 rows kept the start that ends
+    in a worse basin than GPy's; compared on 100 rows the default reaches GPy's optimum. GPy's value is the
+    benchmark's cached run on the same data (docs/bench/gpy_cache.json)."""
+    import json
+    from pathlib import Path
+
+    gpy = json.loads((Path(__file__).resolve().parents[1] / "docs/bench/gpy_cache.json").read_text())
+    Y = _pair_walks(cmu_dir, ("38", "39"), 400)
+    ref = gpy[f"38+39/400/{Y.shape[1]}"]["gpy_ll"]
+    m = GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0).fit(Y)
+    assert m.log_likelihood_ >= ref
+    coarse = GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0, compare_rows=0).fit(Y)
+    assert coarse.log_likelihood_ < ref

@@ -128,8 +128,12 @@ class SharedGPLVM(Model):
         similar latent points (a free GPLVM may place them apart), and :meth:`project` of space 0 starts from
         the back-mapping. The fit is direct (no multiscale levels).
     n_restarts : the coarsest level (or the direct fit) starts from up to 3 noise levels
-        (``noise_init`` x 1, 0.3, 0.1; default the first two) and keeps the best likelihood; GPLVM likelihoods have many
+        (``noise_init`` x 1, 0.3, 0.1; default the first two); GPLVM likelihoods have many
         local optima and the noise level decides which basin the optimiser falls into
+    compare_rows : a multiscale fit carries every start through the levels and keeps the best likelihood at
+        the first level of at least this many rows (at the latest the one before the finest; 0: the coarsest).
+        Compared on a few dozen rows the better start often ends in the worse basin; chosen on recordings
+        outside the GPy benchmark's subjects, at no extra time (docs/latent.md)
     """
 
     def __init__(
@@ -151,6 +155,7 @@ class SharedGPLVM(Model):
         final_iter: int | None = None,
         level_ratio: float = 2.0,
         final_gain: float = 2e-3,
+        compare_rows: int = 100,
     ) -> None:
         check_back_constraint(back_constraint)  # stored as given (scikit-learn's clone compares by identity)
         self.back_constraint = back_constraint
@@ -169,6 +174,7 @@ class SharedGPLVM(Model):
         self.level_ratio = level_ratio
         self.final_gain = final_gain
         self.n_restarts = n_restarts
+        self.compare_rows = compare_rows
 
     # ------------------------------------------------------------------ fitting
     def _init_spaces(self, Ys: list[np.ndarray]) -> None:
@@ -329,38 +335,7 @@ class SharedGPLVM(Model):
         elif self.schedule == "direct" or N < 2 * self.min_points or self.back_constraint is not None:
             self._optimize_restarts()
         else:
-            sizes = [N]
-            r = float(self.level_ratio)
-            while int(sizes[0] / r) >= self.min_points:
-                sizes.insert(0, int(sizes[0] / r))
-            prev: SharedGPLVM | None = None
-            prev_rows = np.array([], dtype=int)
-            for n in sizes:
-                rows = np.linspace(0, N - 1, n).round().astype(int)
-                m = self if n == N else self._clone_settings()
-                if m is not self:
-                    m._init_spaces([Y[rows] for Y in Ys])
-                if prev is None:
-                    m._optimize_restarts()
-                else:
-                    X0 = np.empty((n, self.latent_dim))
-                    old = np.isin(rows, prev_rows)
-                    X0[old] = prev.X_[np.searchsorted(prev_rows, rows[old])]
-                    with single_blas_thread():
-                        X0[~old] = prev.project(Ys[0][rows[~old]], 0, max_iter=50)
-                    for dst, src in zip(m.spaces_, prev.spaces_, strict=True):
-                        dst.kernel.log_params = src.kernel.log_params.copy()
-                        dst.log_noise = src.log_noise
-                        if src.log_w is not None:
-                            dst.log_w = src.log_w.copy()
-                    if m is self:
-                        self._refine_final(X0, t0)
-                    else:
-                        m._optimize(X0, self.refine_iter)
-                if m is not self:
-                    self.n_fev_ += m.n_fev_
-                prev, prev_rows = m, rows
-            self.levels_ = sizes
+            self._fit_multiscale(Ys, N, t0)
         self._refresh()
         self.fit_time_ = time.perf_counter() - t0
         return self
@@ -385,23 +360,83 @@ class SharedGPLVM(Model):
                 break
         self.trace_ = trace
 
+    def _fit_multiscale(self, Ys: list[np.ndarray], N: int, t0: float) -> None:
+        """Levels of evenly spaced rows, doubling up to all N. The coarsest level is fitted from each
+        noise-level start (:attr:`n_restarts`); every start is carried through the levels below
+        ``compare_rows`` rows and the best likelihood kept at the first level with at least that many
+        (at the latest the level before the finest), so starts are compared on more than a few dozen rows."""
+        sizes = [N]
+        r = float(self.level_ratio)
+        while int(sizes[0] / r) >= self.min_points:
+            sizes.insert(0, int(sizes[0] / r))
+        compare = next((i for i, n in enumerate(sizes) if n >= self.compare_rows), len(sizes) - 1)
+        compare = min(compare, len(sizes) - 2)
+        cands: list[tuple[SharedGPLVM, np.ndarray]] = []
+        for level, n in enumerate(sizes):
+            rows = np.linspace(0, N - 1, n).round().astype(int)
+            if level == 0:
+                for f in self._noise_starts():
+                    m = self._clone_settings()
+                    m._init_spaces([Y[rows] for Y in Ys])
+                    m._fit_from_pca(f)
+                    cands.append((m, rows))
+            else:
+                cands = [(self._next_level(prev, prev_rows, rows, Ys, t0), rows) for prev, prev_rows in cands]
+            self.n_fev_ += sum(m.n_fev_ for m, _ in cands if m is not self)  # each level's own clone
+            if level == compare:
+                cands = [max(cands, key=lambda c: c[0].log_likelihood_)]
+        self.levels_ = sizes
+
+    def _next_level(
+        self, prev: SharedGPLVM, prev_rows: np.ndarray, rows: np.ndarray, Ys: list[np.ndarray], t0: float
+    ) -> SharedGPLVM:
+        """The level of ``rows`` from the fitted coarser level ``prev``: old rows keep their latent points,
+        new rows are projected into ``prev``, hyperparameters are carried over; then refined (the finest
+        level, ``self``, by :meth:`_refine_final`)."""
+        n = rows.size
+        m = self if n == self.spaces_[0].Yn.shape[0] else self._clone_settings()
+        if m is not self:
+            m._init_spaces([Y[rows] for Y in Ys])
+        X0 = np.empty((n, self.latent_dim))
+        old = np.isin(rows, prev_rows)
+        X0[old] = prev.X_[np.searchsorted(prev_rows, rows[old])]
+        with single_blas_thread():
+            X0[~old] = prev.project(Ys[0][rows[~old]], 0, max_iter=50)
+        for dst, src in zip(m.spaces_, prev.spaces_, strict=True):
+            dst.kernel = src.kernel.copy()
+            dst.log_noise = src.log_noise
+            if src.log_w is not None:
+                dst.log_w = src.log_w.copy()
+        if m is self:
+            self._refine_final(X0, t0)
+        else:
+            m._optimize(X0, self.refine_iter)
+        return m
+
     def _clone_settings(self) -> SharedGPLVM:
         m = type(self).__new__(type(self))
         m.__dict__.update({k: v for k, v in self.__dict__.items() if not k.endswith("_")})
         m.n_fev_ = 0
         return m
 
+    def _noise_starts(self) -> tuple[float, ...]:
+        """The initial noise variances tried: ``noise_init`` x (1, 0.3, 0.1), the first ``n_restarts``."""
+        return tuple(self.noise_init * f for f in (1.0, 0.3, 0.1)[: max(1, int(self.n_restarts))])
+
+    def _fit_from_pca(self, noise: float) -> None:
+        """A fresh kernel, noise variance ``noise``, unit scales; L-BFGS from the PCA initialisation."""
+        for s in self.spaces_:
+            s.kernel = self._fresh_kernel()
+            s.log_noise = float(np.log(noise))
+            if s.log_w is not None:
+                s.log_w = np.zeros_like(s.log_w)
+        self._optimize(self._pca_init(), self.max_iter)
+
     def _optimize_restarts(self) -> None:
-        """Fit from the PCA initialisation at several initial noise levels; keep the best likelihood."""
-        X0 = self._pca_init()
+        """Fit from the PCA initialisation at each noise-level start; keep the best likelihood."""
         best = None
-        for f in (1.0, 0.3, 0.1)[: max(1, int(self.n_restarts))]:
-            for s in self.spaces_:
-                s.kernel = self._fresh_kernel()
-                s.log_noise = float(np.log(self.noise_init * f))
-                if s.log_w is not None:
-                    s.log_w = np.zeros_like(s.log_w)
-            self._optimize(X0, self.max_iter)
+        for noise in self._noise_starts():
+            self._fit_from_pca(noise)
             if best is None or self.log_likelihood_ > best[0]:
                 best = (
                     self.log_likelihood_,
@@ -715,6 +750,7 @@ class GPLVM(SharedGPLVM):
         final_iter: int | None = None,
         level_ratio: float = 2.0,
         final_gain: float = 2e-3,
+        compare_rows: int = 100,
     ) -> None:
         super().__init__(
             latent_dim,
@@ -733,6 +769,7 @@ class GPLVM(SharedGPLVM):
             final_iter=final_iter,
             level_ratio=level_ratio,
             final_gain=final_gain,
+            compare_rows=compare_rows,
         )
 
     def fit(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:  # type: ignore[override]
