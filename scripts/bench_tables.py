@@ -642,6 +642,22 @@ def gplvm_basins() -> str:
     return "\n\n".join(out)
 
 
+def gplvm_starts() -> str:
+    """Where the multiscale fit compares its noise-level starts: regret and time per rule on the selection set."""
+    d = load("gplvm_starts")
+    where = {0: "the coarsest level"}
+
+    def rule(r: dict) -> str:
+        at = "the level before the finest" if r["compare_rows"] >= 10**9 else where.get(r["compare_rows"], f"{r['compare_rows']} rows")
+        return f"{r['n_restarts']} starts, compared at {at}"
+
+    rows = [[rule(r), _f(r["mean_regret"], 1), _f(r["worst_regret"], 1), f"{r['at_best']} / {r['recordings']}",
+             f"{r['time_ratio']:.2f}x"] for r in d["summary"]]  # fmt: skip
+    c = d["chosen"]
+    return (_table(["rule", "mean regret (nats)", "worst regret", "at the best", "time"], rows)
+            + f"\n\nChosen ({d['rule']}): {rule(c)}.\n")  # fmt: skip
+
+
 def gplvm_final_iter() -> str:
     """The finest multiscale level run further (``final_iter``), beside the default fit and GPy, per pair."""
     d, base = load("gplvm_final_iter"), {(r["pair"], r["N"]): r for r in load("gplvm_vs_gpy")["rows"]}
@@ -864,7 +880,7 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "monocular_details": monocular_details, "monocular_clips": monocular_clips,
                                         "monocular_prior": monocular_prior,
                                         "retarget_quality": retarget_quality, "retarget_speed": retarget_speed,
-                                        "gplvm_basins": gplvm_basins, "hyperspace_real": hyperspace_real,
+                                        "gplvm_basins": gplvm_basins, "gplvm_starts": gplvm_starts, "hyperspace_real": hyperspace_real,
                                         "hyperspace_decoders": hyperspace_decoders,
                                         "interaction_demo": interaction_demo}
 

@@ -365,3 +365,32 @@ def test_reaches_gpys_optimum_on_the_pair_where_the_coarsest_comparison_missed(c
     assert m.log_likelihood_ >= ref
     coarse = GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0, compare_rows=0).fit(Y)
     assert coarse.log_likelihood_ < ref
+
+
+def test_default_start_rule_is_the_benchmarks_choice():
+    """The start rule was chosen by bench/gplvm_starts.py on recordings outside the GPy benchmark; the defaults
+    must be what that benchmark chose (docs/latent.md)."""
+    import json
+    from pathlib import Path
+
+    chosen = json.loads((Path(__file__).resolve().parents[1] / "docs/bench/gplvm_starts.json").read_text())["chosen"]
+    for cls in (GPLVM, SharedGPLVM):
+        m = cls()
+        assert (m.n_restarts, m.compare_rows) == (chosen["n_restarts"], chosen["compare_rows"])
+
+
+@pytest.mark.parametrize("parts", [[RBF(2, 1.3, [0.7, 1.9]), Bias(0.3)], [Bias(0.3), RBF(2), Linear(2, [0.5, 2.0])]])
+def test_sum_parts_add_a_bias_as_its_scalar_to_the_last_bit(parts):
+    """K_parts adds a bias part as a scalar (no constant matrix); the covariance must be exactly the sum of
+    the parts' matrices in their order, and the gradients the same as without the parts."""
+    X = np.random.default_rng(0).normal(size=(7, 2))
+    k = Sum(parts)
+    K, P = k.K_parts(X)
+    ref = parts[0].K(X).copy()
+    for p in parts[1:]:
+        ref += p.K(X)
+    np.testing.assert_array_equal(K, ref)
+    dK = np.random.default_rng(1).normal(size=(7, 7))
+    dK = dK + dK.T
+    for a, b in zip(k.grads(X, None, dK, P), k.grads(X, None, dK), strict=True):
+        np.testing.assert_array_equal(a, b)
