@@ -383,7 +383,7 @@ class SharedGPLVM(Model):
             else:
                 cands = [(self._next_level(prev, prev_rows, rows, Ys, t0), rows) for prev, prev_rows in cands]
             self.n_fev_ += sum(m.n_fev_ for m, _ in cands if m is not self)  # each level's own clone
-            if level == compare:
+            if level == compare:  # at the latest the level before the finest: one start reaches ``self``
                 cands = [max(cands, key=lambda c: c[0].log_likelihood_)]
         self.levels_ = sizes
 

@@ -268,18 +268,17 @@ class Sum(Kernel):
     def Kdiag(self, X):
         return sum(p.Kdiag(X) for p in self.parts)
 
-    def K_parts(self, X: np.ndarray, X2: np.ndarray | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
+    def K_parts(self, X: np.ndarray, X2: np.ndarray | None = None) -> tuple[np.ndarray, list[np.ndarray | None]]:
         """The covariance and its parts (pass the parts to ``grads`` to avoid recomputing them). A bias part is
         added as its scalar (its part is None: its gradient needs no matrix), in the parts' order, so the sum is
         the same to the last bit as adding its constant matrix."""
         parts = [None if isinstance(p, Bias) else p.K(X, X2) for p in self.parts]
         out = None
         for p, P in zip(self.parts, parts, strict=True):
-            add = P if P is not None else float(np.exp(p.log_params[0]))
             if out is None:
                 out = P.copy() if P is not None else p.K(X, X2)
             else:
-                out += add
+                out += P if P is not None else float(np.exp(p.log_params[0]))
         return out, parts
 
     def grads(self, X, X2, dK, K=None):
