@@ -134,6 +134,9 @@ class SharedGPLVM(Model):
         the first level of at least this many rows (at the latest the one before the finest; 0: the coarsest).
         Compared on a few dozen rows the better start often ends in the worse basin; chosen on recordings
         outside the GPy benchmark's subjects, at no extra time (docs/latent.md)
+    coarse_tol : relative tolerance of the coarsest multiscale level's fits (``tol`` for every other fit): every
+        finer level refines them, and a loose stop there saves most of a fit's evaluations without a worse
+        optimum on those recordings (docs/latent.md)
     """
 
     def __init__(
@@ -156,6 +159,7 @@ class SharedGPLVM(Model):
         level_ratio: float = 2.0,
         final_gain: float = 2e-3,
         compare_rows: int = 100,
+        coarse_tol: float = 1e-5,
     ) -> None:
         check_back_constraint(back_constraint)  # stored as given (scikit-learn's clone compares by identity)
         self.back_constraint = back_constraint
@@ -175,6 +179,7 @@ class SharedGPLVM(Model):
         self.final_gain = final_gain
         self.n_restarts = n_restarts
         self.compare_rows = compare_rows
+        self.coarse_tol = coarse_tol
 
     # ------------------------------------------------------------------ fitting
     def _init_spaces(self, Ys: list[np.ndarray]) -> None:
@@ -378,6 +383,7 @@ class SharedGPLVM(Model):
                 for f in self._noise_starts():
                     m = self._clone_settings()
                     m._init_spaces([Y[rows] for Y in Ys])
+                    m.tol = self.coarse_tol  # refined by every finer level: stop it early
                     m._fit_from_pca(f)
                     cands.append((m, rows))
             else:
@@ -751,6 +757,7 @@ class GPLVM(SharedGPLVM):
         level_ratio: float = 2.0,
         final_gain: float = 2e-3,
         compare_rows: int = 100,
+        coarse_tol: float = 1e-5,
     ) -> None:
         super().__init__(
             latent_dim,
@@ -770,6 +777,7 @@ class GPLVM(SharedGPLVM):
             level_ratio=level_ratio,
             final_gain=final_gain,
             compare_rows=compare_rows,
+            coarse_tol=coarse_tol,
         )
 
     def fit(self, Y: np.ndarray, X_init: np.ndarray | None = None) -> GPLVM:  # type: ignore[override]
