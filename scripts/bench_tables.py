@@ -643,19 +643,17 @@ def gplvm_basins() -> str:
 
 
 def gplvm_starts() -> str:
-    """Where the multiscale fit compares its noise-level starts: regret and time per rule on the selection set."""
+    """How the multiscale fit starts: regret, evaluations and time per rule on the selection set."""
     d = load("gplvm_starts")
-    where = {0: "the coarsest level"}
 
     def rule(r: dict) -> str:
-        at = "the level before the finest" if r["compare_rows"] >= 10**9 else where.get(r["compare_rows"], f"{r['compare_rows']} rows")
-        return f"{r['n_restarts']} starts, compared at {at}"
+        at = "the coarsest level" if r["compare_rows"] == 0 else f"{r['compare_rows']} rows"
+        return f"{r['n_restarts']} starts, compared at {at}, coarsest level to {r['coarse_tol']:.0e}"
 
     rows = [[rule(r), _f(r["mean_regret"], 1), _f(r["worst_regret"], 1), f"{r['at_best']} / {r['recordings']}",
-             f"{r['time_ratio']:.2f}x"] for r in d["summary"]]  # fmt: skip
-    c = d["chosen"]
-    return (_table(["rule", "mean regret (nats)", "worst regret", "at the best", "time"], rows)
-            + f"\n\nChosen ({d['rule']}): {rule(c)}.\n")  # fmt: skip
+             str(r["mean_evals"]), f"{r['time_ratio']:.2f}x"] for r in d["summary"]]  # fmt: skip
+    return (_table(["rule", "mean regret (nats)", "worst regret", "at the best", "evaluations", "time"], rows)
+            + f"\n\nChosen ({d['rule']}): {rule(d['chosen'])}.\n")  # fmt: skip
 
 
 def gplvm_final_iter() -> str:

@@ -352,8 +352,8 @@ def _pair_walks(cmu_dir, subjects: tuple[str, str], n: int) -> np.ndarray:
 
 
 def test_reaches_gpys_optimum_on_the_pair_where_the_coarsest_comparison_missed(cmu_dir):
-    """Subjects 38 + 39 at 400 frames: comparing the starts on the coarsest 50 rows kept the start that ends
-    in a worse basin than GPy's; compared on 100 rows the default reaches GPy's optimum. GPy's value is the
+    """Subjects 38 + 39 at 400 frames: the old rule (starts compared on the coarsest 50 rows, fitted there to
+    1e-9) kept the start that ends in a worse basin than GPy's; the default reaches GPy's optimum. GPy's value is the
     benchmark's cached run on the same data (docs/bench/gpy_cache.json)."""
     import json
     from pathlib import Path
@@ -363,20 +363,20 @@ def test_reaches_gpys_optimum_on_the_pair_where_the_coarsest_comparison_missed(c
     ref = gpy[f"38+39/400/{Y.shape[1]}"]["gpy_ll"]
     m = GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0).fit(Y)
     assert m.log_likelihood_ >= ref
-    coarse = GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0, compare_rows=0).fit(Y)
+    coarse = GPLVM(latent_dim=2, kernel="rbf", ard=True, max_iter=1000, seed=0, compare_rows=0, coarse_tol=1e-9).fit(Y)
     assert coarse.log_likelihood_ < ref
 
 
 def test_default_start_rule_is_the_benchmarks_choice():
-    """The start rule was chosen by bench/gplvm_starts.py on recordings outside the GPy benchmark; the defaults
-    must be what that benchmark chose (docs/latent.md)."""
+    """The start rule and the coarsest level's tolerance were chosen by bench/gplvm_starts.py on recordings outside
+    the GPy benchmark; the defaults must be what that benchmark chose (docs/latent.md)."""
     import json
     from pathlib import Path
 
     chosen = json.loads((Path(__file__).resolve().parents[1] / "docs/bench/gplvm_starts.json").read_text())["chosen"]
     for cls in (GPLVM, SharedGPLVM):
         m = cls()
-        assert (m.n_restarts, m.compare_rows) == (chosen["n_restarts"], chosen["compare_rows"])
+        assert (m.n_restarts, m.compare_rows, m.coarse_tol) == (chosen["n_restarts"], chosen["compare_rows"], chosen["coarse_tol"])
 
 
 @pytest.mark.parametrize("parts", [[RBF(2, 1.3, [0.7, 1.9]), Bias(0.3)], [Bias(0.3), RBF(2), Linear(2, [0.5, 2.0])]])
