@@ -12,7 +12,7 @@ compared at the coarsest level, coarsest tolerance 1e-9) in the same run.
 Stage 1, the starts: ``n_restarts`` (2 or 3) x ``compare_rows`` (0 the coarsest level, 100, 200: at N = 400 the
 level before the finest), coarsest tolerance 1e-9; chosen: the least mean regret among the rules no slower than
 1.1x the old one. Stage 2, the coarsest level's tolerance (``coarse_tol``) for that rule: 1e-9, 1e-7, 1e-5,
-1e-3, 1e-2; chosen: the fewest objective evaluations among those whose mean regret is no worse than 1e-9's.
+1e-3, 1e-2, 1e-1 (a tenth: a few iterations); chosen: the fewest objective evaluations among those whose mean regret is no worse than 1e-9's.
 
 Usage: ``python bench/gplvm_starts.py [--out docs/bench/gplvm_starts.json]`` (about 6 minutes).
 """
@@ -31,7 +31,7 @@ from _common import CMU, INTERACTION, emit, need  # noqa: E402
 
 N = 400
 START_RULES = [(2, 0), (3, 0), (2, 100), (3, 100), (2, 200), (3, 200)]
-TOLS = [1e-9, 1e-7, 1e-5, 1e-3, 1e-2]
+TOLS = [1e-9, 1e-7, 1e-5, 1e-3, 1e-2, 1e-1]
 OLD = (2, 0, 1e-9)
 REC = {1: 0, 2: 0, 3: 1, 4: 0}  # the recording of each pair that is shared
 
