@@ -159,7 +159,7 @@ class SharedGPLVM(Model):
         level_ratio: float = 2.0,
         final_gain: float = 2e-3,
         compare_rows: int = 100,
-        coarse_tol: float = 1e-3,
+        coarse_tol: float = 0.1,
     ) -> None:
         check_back_constraint(back_constraint)  # stored as given (scikit-learn's clone compares by identity)
         self.back_constraint = back_constraint
@@ -757,7 +757,7 @@ class GPLVM(SharedGPLVM):
         level_ratio: float = 2.0,
         final_gain: float = 2e-3,
         compare_rows: int = 100,
-        coarse_tol: float = 1e-3,
+        coarse_tol: float = 0.1,
     ) -> None:
         super().__init__(
             latent_dim,
