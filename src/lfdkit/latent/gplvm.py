@@ -111,7 +111,7 @@ class SharedGPLVM(Model):
     tol : relative tolerance on the objective for stopping
     schedule : ``"multiscale"`` or ``"direct"``. Direct optimises all points from the PCA
         initialisation (GPy's procedure). Multiscale first fits an evenly spaced subset of about
-        ``min_points`` rows to convergence, then doubles the subset level by level: the new rows are
+        ``min_points`` rows (to ``coarse_tol``), then doubles the subset level by level: the new rows are
         placed by projecting them into the previous level's model, and every level refines all
         points and hyperparameters for ``refine_iter`` iterations. The model and its likelihood are
         the same; multiscale reaches better optima in a fraction of the evaluations at O(N^3) cost.
