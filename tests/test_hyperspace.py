@@ -424,3 +424,11 @@ def test_cli_fit_with_real_demos_and_the_shared_decoder(tmp_path):
     assert e.value.code == 2
     missing = [*fit[:-4], "--demos", str(tmp_path / "missing.bvh"), "--out", str(tmp_path / "x.npz")]
     assert main(missing) == 2 and not (tmp_path / "x.npz").exists()  # a demonstration that does not exist
+
+
+def test_agents_keep_the_start_rule_their_figures_were_measured_with(trained):
+    """The GP core's multiscale default changed (issue 22); the hyperspace's GPLVMs keep the old rule (starts
+    compared on the coarsest level, fitted there to 1e-9) until its benchmarks choose (docs/hyperspace.md)."""
+    _, _, hs = trained
+    for m in (hs.human_model_, hs.robot_model_):
+        assert (m.compare_rows, m.coarse_tol) == (0, 1e-9)

@@ -38,6 +38,12 @@ from lfdkit.systems.hyperspace_data import Action, normalized_arm, paired_action
 __all__ = ["Action", "paired_actions", "Hyperspace", "ManifoldDistance", "VARIANCE_LIMIT", "RESIDUAL_LIMIT",
            "DECODERS"]
 
+# The multiscale start rule every hyperspace figure was measured with (the starts compared on the coarsest
+# level, fitted there to 1e-9). The GP core's default (issue 22) was chosen on GP likelihood; on the
+# hyperspace's own figures it moves JACO's Table I both ways (docs/hyperspace.md), so the hyperspace keeps
+# this rule until its benchmarks choose.
+_START_RULE = {"compare_rows": 0, "coarse_tol": 1e-9}
+
 #: how :meth:`Hyperspace.reproduce` turns a human arm into robot joints: "paper" (human latent -> T -> robot
 #: latent -> INV-Tr), "shared" (one latent space of both agents: human arm -> shared latent -> joints) or
 #: "direct" (no latent space: GP regression from the human arm to the joints, the reference for the others)
@@ -191,10 +197,11 @@ class Hyperspace(Model):
                 seed=self.seed,
                 n_restarts=1,
                 back_constraint=self.back_constraint,
+                **_START_RULE,
             ).fit(Y, X_init)
-        return GPLVM(self.latent_dim, max_iter=self.max_iter, seed=self.seed, back_constraint=self.back_constraint).fit(
-            Y, X_init
-        )
+        return GPLVM(
+            self.latent_dim, max_iter=self.max_iter, seed=self.seed, back_constraint=self.back_constraint, **_START_RULE
+        ).fit(Y, X_init)
 
     def _human(self, X: np.ndarray) -> np.ndarray:
         return normalized_arm(X) if self.normalize else X
@@ -258,7 +265,7 @@ class Hyperspace(Model):
         H, R = self._training_pairs()
         if self.decoder == "shared":
             with stage(f"shared {self.shared_dim}-D GPLVM of both agents on {len(H)} frames"):
-                self.shared_model_ = SharedGPLVM(self.shared_dim, max_iter=300, seed=self.seed).fit([H, R])
+                self.shared_model_ = SharedGPLVM(self.shared_dim, max_iter=300, seed=self.seed, **_START_RULE).fit([H, R])
                 self.shared_model_.fit_inverse(0)
         else:
             with stage(f"GP regression human arm -> robot joints on {len(H)} frames"):
