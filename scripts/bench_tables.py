@@ -648,7 +648,7 @@ def gplvm_starts() -> str:
 
     def rule(r: dict) -> str:
         at = "the coarsest level" if r["compare_rows"] == 0 else f"{r['compare_rows']} rows"
-        return f"{r['n_restarts']} starts, compared at {at}, coarsest level to {r['coarse_tol']:.0e}"
+        return f"{r['n_restarts']} starts, compared at {at}, coarsest level to {r['coarse_tol']:g}"
 
     rows = [[rule(r), _f(r["mean_regret"], 1), _f(r["worst_regret"], 1), f"{r['at_best']} / {r['recordings']}",
              str(r["mean_evals"]), f"{r['time_ratio']:.2f}x"] for r in d["summary"]]  # fmt: skip
