@@ -19,7 +19,7 @@ Also: the lift alone on the true 2-D joints (no detection error), without and wi
 the 2-D detection costs. And the procedural prior (``lfdkit.vision.pose_prior.procedural_prior``) on the same clips with the
 chosen settings of each fold, to show how far a prior of procedural performers carries to real people.
 
-Usage: ``python bench/monocular_prior.py [--out FILE] [--clips N]``.
+Usage: ``python bench/monocular_prior.py [--out FILE] [--clips N] [--calib-frames N]``.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
 NAMES: list[str] = []
 
 
-def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
+def _prepare(label: str, motion: Path, asf: Path | None, calib_frames: int) -> dict:
     """Render, calibrate and detect one clip once; its truth, bodies and 30 Hz joints for the priors."""
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import at_rate
@@ -57,7 +57,7 @@ def _prepare(label: str, motion: Path, asf: Path | None) -> dict:
     r = framing_renderer(m, size=(320, 240), seed=0)  # as `video render --distance auto`
     truth, dist = r.truth(), r.camera.distance
     frames, _ = r.render()
-    idx, f0, lab = r.calibration_frames(1, 40)
+    idx, f0, lab = r.calibration_frames(calib_frames, 40)
     suit = calibrate(f0, lab, joints2d=truth["joints2d"][idx], joint_names=TRACKED)
     t0 = time.perf_counter()
     samples, lost, side = detect_sequence(frames, suit)
@@ -147,19 +147,23 @@ def main() -> None:
     ap.add_argument("--out")
     ap.add_argument("--clips", type=int, help="only the first N clips (a quick look)")
     ap.add_argument("--workers", type=int, default=2, help="processes for the inner selection")
+    ap.add_argument("--calib-frames", type=int, default=None, metavar="N",
+                    help="frames the suit is calibrated on (default: the library's, as `video render --calib-out`)")
     a = ap.parse_args()
     need(CMU)
     from lfdkit.metrics import mpjpe
     from lfdkit.robots import load_robot
+    from lfdkit.vision.calibrate import CALIB_FRAMES
     from lfdkit.vision.pose_prior import procedural_prior
     from lfdkit.vision.render import TRACKED
 
     NAMES = TRACKED + ["pelvis"]
+    calib_frames = CALIB_FRAMES if a.calib_frames is None else a.calib_frames
     robot = load_robot("hoap2")
     listed = shared_clips()[: a.clips] if a.clips else shared_clips()
     clips = {}
     for label, motion, asf, subject in listed:
-        clips[label] = {**_prepare(label, motion, asf), "subject": subject}
+        clips[label] = {**_prepare(label, motion, asf, calib_frames), "subject": subject}
         print(label, "detected", file=sys.stderr, flush=True)
     subjects = sorted({c["subject"] for c in clips.values()})
     if len(subjects) < 3:  # an inner fold leaves two subjects out of the prior
@@ -240,6 +244,7 @@ def main() -> None:
     emit({"benchmark": "monocular_prior", "machine": machine(),
           "protocol": "leave one subject out over the shared CMU clips; settings by an inner leave-one-subject-out "
                       "over the training subjects; HOAP-2 arm commands; 320 x 240",
+          "calibration_frames": calib_frames,
           "grid": {"prior_weight": list(WEIGHTS), "turn_torso_and_side": list(TURNS), "smooth3d": list(SIGMAS)},
           "chosen_settings_key": "(prior_weight, turn_torso, turn_side, smooth3d)",
           "summary": summary, "per_subject_mpjpe_m": per_subject, "folds": folds,

@@ -11,7 +11,10 @@ from lfdkit.vision.detect import Detector, fit_joint_offsets
 from lfdkit.vision.lift import BodyProportions
 from lfdkit.vision.suit import JOINTS, PATCHES, SuitModel, SuitSpec
 
-__all__ = ["calibrate", "part_pixels", "choose_calibration_frames"]
+__all__ = ["CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frames"]
+
+#: Frames the suit is calibrated on by default (``video render --calib-out``, the demo, the benches).
+CALIB_FRAMES = 1
 
 
 def calibrate(
