@@ -39,8 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--calib-out", metavar="DIR", help="also write calibration frames that together show every part of "
                    "the suit, their label images, joints.json and calib.json (the input of `video calibrate --from DIR`)")  # fmt: skip
-    q.add_argument("--calib-frames", type=int, default=1, metavar="N",
-                   help="at least N calibration frames (more when fewer do not show every part well; "
+    q.add_argument("--calib-frames", type=int, metavar="N",
+                   help="at least N calibration frames (default: lfdkit.vision.calibrate.CALIB_FRAMES, a few frames of "
+                   "the performer, the paper's protocol; more when fewer do not show every part well; "
                    "one frame: frame.png, labels.png; more: frame_00.png, labels_00.png, ...)")  # fmt: skip
     q.set_defaults(func=_render)
     q = s.add_parser("calibrate", help="fit the suit's colours (and joint offsets) from labelled frames")
@@ -148,9 +149,10 @@ def _render(args: argparse.Namespace) -> int:
         import imageio.v2 as imageio
 
         from lfdkit.errors import InvalidArgument
+        from lfdkit.vision.calibrate import CALIB_FRAMES
         from lfdkit.vision.render import TRACKED
 
-        n = args.calib_frames
+        n = CALIB_FRAMES if args.calib_frames is None else args.calib_frames
         if not 1 <= n <= m.n_frames:
             raise InvalidArgument(f"--calib-frames must be within 1..{m.n_frames}, got {n}")
         # candidates over the whole clip: a part hidden in one frame (an ankle behind the other leg) is seen in another

@@ -146,11 +146,16 @@ class SuitRenderer:
             "fps": np.array(self.motion.fps),
         }
 
-    def calibration_frames(self, n: int = 1, candidates: int = 40) -> tuple[list[int], np.ndarray, np.ndarray]:
-        """At least ``n`` frames that together show every part of the suit, chosen among ``candidates`` spread
-        over the clip (:func:`lfdkit.vision.calibrate.choose_calibration_frames`): (clip frame indices, their
-        RGB frames (k, H, W, 3) uint8, their label images (k, H, W))."""
-        from lfdkit.vision.calibrate import choose_calibration_frames, part_pixels
+    def calibration_frames(
+        self, n: int | None = None, candidates: int = 40
+    ) -> tuple[list[int], np.ndarray, np.ndarray]:
+        """At least ``n`` frames (default :data:`lfdkit.vision.calibrate.CALIB_FRAMES`) that together show every
+        part of the suit, chosen among ``candidates`` spread over the clip
+        (:func:`lfdkit.vision.calibrate.choose_calibration_frames`): (clip frame indices, their RGB frames
+        (k, H, W, 3) uint8, their label images (k, H, W))."""
+        from lfdkit.vision.calibrate import CALIB_FRAMES, choose_calibration_frames, part_pixels
+
+        n = CALIB_FRAMES if n is None else n
 
         T = self.motion.n_frames
         cand = np.unique(np.linspace(0, T - 1, max(n, min(T, candidates))).round().astype(int))
