@@ -14,7 +14,7 @@ detected once, then lifted (HOAP-2 arm commands, the path over them) with
   figure is also given with the torso kept in the plane.
 MPJPE (m) with the body from the truth (as ``--truth``) and with the body a user calibrates (ratios from
 the clicked joints, scale from the height: span / 0.9, as ``bench/monocular_clips.py``), end-to-end fps
-(detection + lift, one process), joint-limit violations of the commands, the settings chosen per fold.
+(detection, the fastest of ``TIMING_REPEATS`` passes, + lift, one process), joint-limit violations of the commands, the settings chosen per fold.
 Also: the lift alone on the true 2-D joints (no detection error), without and with the fold's prior: what
 the 2-D detection costs. And the procedural prior (``lfdkit.vision.pose_prior.procedural_prior``) on the same clips with the
 chosen settings of each fold, to show how far a prior of procedural performers carries to real people.
@@ -39,6 +39,7 @@ WEIGHTS = (None, 0.0, 0.1, 0.3, 1.0, 3.0)  # None: no prior; else the prior with
 # None: the torso in the image plane; else (TrackerConfig.turn_torso, turn_side)
 TURNS = (None, *((c, s) for c in (0.7, 0.8, 0.9) for s in (0.0, 0.1, 0.15)))
 SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
+TIMING_REPEATS = 3  # detection passes per clip; its fps is the fastest
 NAMES: list[str] = []
 
 
@@ -59,9 +60,11 @@ def _prepare(label: str, motion: Path, asf: Path | None, calib_frames: int) -> d
     frames, _ = r.render()
     idx, f0, lab = r.calibration_frames(calib_frames, 40)
     suit = calibrate(f0, lab, joints2d=truth["joints2d"][idx], joint_names=TRACKED)
-    t0 = time.perf_counter()
-    samples, lost, side = detect_sequence(frames, suit)
-    detect_s = time.perf_counter() - t0
+    detect_s = np.inf
+    for _ in range(TIMING_REPEATS):  # the best of a few passes: the machines are noisy (identical results)
+        t0 = time.perf_counter()
+        samples, lost, side = detect_sequence(frames, suit)
+        detect_s = min(detect_s, time.perf_counter() - t0)
     cam = truth_in_camera(truth)
     height = head_ankle_span(truth["joints3d"], TRACKED) / HEAD_ANKLE_PER_STATURE
     user = BodyProportions(torso_from_stature(height), suit.body_ratios)
@@ -244,7 +247,7 @@ def main() -> None:
     emit({"benchmark": "monocular_prior", "machine": machine(),
           "protocol": "leave one subject out over the shared CMU clips; settings by an inner leave-one-subject-out "
                       "over the training subjects; HOAP-2 arm commands; 320 x 240",
-          "calibration_frames": calib_frames,
+          "calibration_frames": calib_frames, "timing_repeats": TIMING_REPEATS,
           "grid": {"prior_weight": list(WEIGHTS), "turn_torso_and_side": list(TURNS), "smooth3d": list(SIGMAS)},
           "chosen_settings_key": "(prior_weight, turn_torso, turn_side, smooth3d)",
           "summary": summary, "per_subject_mpjpe_m": per_subject, "folds": folds,

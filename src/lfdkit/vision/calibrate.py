@@ -13,8 +13,11 @@ from lfdkit.vision.suit import JOINTS, PATCHES, SuitModel, SuitSpec
 
 __all__ = ["CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frames"]
 
-#: Frames the suit is calibrated on by default (``video render --calib-out``, the demo, the benches).
-CALIB_FRAMES = 1
+#: Frames the suit is calibrated on by default (``video render --calib-out``, the demo, the benches): "a few
+#: frames of the performer" (paper 002 gives no count). Four, set by the labelling a user is asked to do, not
+#: by the held-out scores; more frames show more views of each part (a performer turning round shows its
+#: colours under other light) and lowered the 2-D detection error on every clip tried (docs/vision.md).
+CALIB_FRAMES = 4
 
 
 def calibrate(
