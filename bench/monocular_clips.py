@@ -1,6 +1,7 @@
 """Paper 002, II, the README's path on every shared CMU clip: ``video render --calib-out`` ->
 ``video calibrate --from`` -> ``video imitate`` (HOAP-2), run through the CLI as a user runs it (defaults:
-320x240, the camera distance chosen to keep the body in view, one calibration frame asked for).
+320x240, the camera distance chosen to keep the body in view, the default calibration frames asked for:
+``lfdkit.vision.calibrate.CALIB_FRAMES``).
 
 Per clip: whether each step succeeded (and the error when not), the calibration frames chosen (clip frame
 numbers), whether the clip's first frame alone (the earlier choice) would have refused to calibrate (a

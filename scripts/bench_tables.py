@@ -302,6 +302,21 @@ def monocular_prior() -> str:
                    "true 2-D joints: current / prior", "fps", "limit violations"], rows)  # fmt: skip
 
 
+def monocular_calib_frames() -> str:
+    """The pose prior's bench with the suit calibrated on 1, 4 (the default) or more frames: its summary per run
+    (docs/bench/monocular_prior.json and every docs/bench/monocular_prior_calib*.json)."""
+    runs = [load("monocular_prior"), *(json.loads(f.read_text()) for f in sorted(BENCH.glob("monocular_prior_calib*.json")))]
+    rows = []
+    for d in sorted(runs, key=lambda d: d.get("calibration_frames", 1)):
+        s = d["summary"]
+        rows.append([str(d.get("calibration_frames", 1)), _f(s["mpjpe_m_held_out_prior"]["mean"], 3),
+                     f"{_f(s['worst_subject']['mpjpe_m'], 3)} ({s['worst_subject']['subject']})", _f(s["wave_141_16"], 3),
+                     _f(s["mpjpe_m_current"]["mean"], 3), _f(s["mpjpe_m_true_2d_held_out_prior"]["mean"], 3),
+                     f"{_f(s['fps_min'], 0)} ({d.get('timing_repeats', 1)})", d["commit"][:7]])  # fmt: skip
+    return _table(["calibration frames", "MPJPE (m), held out, mean", "worst subject", "wave 141_16",
+                   "no prior, mean", "true 2-D joints, prior", "fps, min (detection passes timed)", "commit"], rows)  # fmt: skip
+
+
 _ABLATION = {
     "no_joint_offsets": "no joint offsets",
     "no_smoothing": "no temporal smoothing of the 2-D peaks",
@@ -876,7 +891,7 @@ TABLES: dict[str, Callable[[], str]] = {"threads": threads, "balance": balance, 
                                         "interaction_latency": interaction_latency,
                                         "hyperspace_variants": hyperspace_variants,
                                         "monocular_details": monocular_details, "monocular_clips": monocular_clips,
-                                        "monocular_prior": monocular_prior,
+                                        "monocular_prior": monocular_prior, "monocular_calib_frames": monocular_calib_frames,
                                         "retarget_quality": retarget_quality, "retarget_speed": retarget_speed,
                                         "gplvm_basins": gplvm_basins, "gplvm_starts": gplvm_starts, "hyperspace_real": hyperspace_real,
                                         "hyperspace_decoders": hyperspace_decoders,

@@ -51,7 +51,9 @@ def test_demo_runs_end_to_end(demo_out):
     assert b["naive_fell"] and not b["fell"] and b["tracking_rmse_deg"] < 8
     v = json.loads((out / "monocular/report.json").read_text())["metrics"]
     assert v["frames"] == 90 and v["joint_limit_violations"] == 0 and v["mpjpe_m"] < 0.06  # calibrated body and the procedural prior (issue 27: <= 0.06; average proportions: 0.14)
-    assert len(v["calibration_frames"]) >= 1
+    from lfdkit.vision.calibrate import CALIB_FRAMES
+
+    assert len(v["calibration_frames"]) >= CALIB_FRAMES  # the paper's protocol: a few frames of the performer
 
 
 def _lookup(metrics: dict, key: str):

@@ -241,6 +241,9 @@ def test_cli_render_calibrate_imitate(tmp_path):
     v, tr, cal = tmp_path / "v.mp4", tmp_path / "truth.npz", tmp_path / "calib"
     assert main(["video", "render", "--motion", str(tmp_path / "m.npz"), "--out", str(v), "--truth", str(tr),
                  "--size", "160x120", "--calib-out", str(cal)]) == 0  # fmt: skip
+    from lfdkit.vision.calibrate import CALIB_FRAMES
+
+    assert len(json.loads((cal / "calib.json").read_text())["frames"]) >= CALIB_FRAMES  # the paper's few frames
     assert main(["video", "calibrate", "--from", str(cal), "--out", str(tmp_path / "suit.json")]) == 0
     assert len(json.loads((tmp_path / "suit.json").read_text())["joint_offsets"]) == len(TRACKED)
     # several calibration frames named one by one; a joints file for another number of frames is refused
