@@ -11,7 +11,7 @@ from lfdkit.vision.detect import Detector, fit_joint_offsets
 from lfdkit.vision.lift import BodyProportions
 from lfdkit.vision.suit import JOINTS, PATCHES, SuitModel, SuitSpec
 
-__all__ = ["CALIB_FRAMES", "calibrate", "choose_calibration_frames", "part_pixels", "robust_gaussian"]
+__all__ = ["CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frames"]
 
 #: Frames the suit is calibrated on by default (``video render --calib-out``, the demo, the benches): "a few
 #: frames of the performer" (paper 002 gives no count). Four, set by the labelling a user is asked to do, not
@@ -56,9 +56,8 @@ def calibrate(
                 f"{min_pixels}): add a frame where it is visible (`lfdkit video render --calib-out` chooses "
                 "frames that together show every part)"
             )
-        mu, cov = robust_gaussian(px)
-        means.append(mu)
-        covs.append(cov)
+        means.append(px.mean(0))
+        covs.append(np.cov(px.T) + 1e-4 * np.eye(3))
     suit = SuitModel(list(names), np.array(means), np.array(covs), (rgb.shape[-2], rgb.shape[-3]))
     if joints2d is not None:
         known = ["head", *JOINTS, *PATCHES]
@@ -73,33 +72,6 @@ def calibrate(
         if {"neck", "l_hip", "r_hip"} <= set(joint_names):
             suit.body_ratios = BodyProportions.from_image_joints(J, joint_names).ratios
     return suit
-
-
-def robust_gaussian(
-    px: np.ndarray, keep: float = 0.99, rounds: int = 3, min_pixels: int = 30
-) -> tuple[np.ndarray, np.ndarray]:
-    """Mean (3,) and covariance (3, 3) of labelled RGB pixels (n, 3), refitted without the pixels outside the
-    Gaussian's ``keep`` ellipsoid (chi-square, 3 degrees of freedom) for a few rounds, the covariance
-    rescaled for the cut-off tails. Where a part meets another in the image, blur, sensor noise and a label
-    image one pixel off mix the two colours; those pixels widened a part's Gaussian toward its neighbour's
-    and the detector then confused the two (on the CMU wave, one calibration frame whose raised arm
-    crosses the torso cost the whole clip centimetres: docs/vision.md). Parts with fewer than
-    ``min_pixels`` pixels keep the plain fit."""
-    from scipy.stats import chi2
-
-    px = np.asarray(px, float)
-    mu, cov = px.mean(0), np.cov(px.T) + 1e-4 * np.eye(3)
-    if len(px) < min_pixels:
-        return mu, cov
-    cut = chi2.ppf(keep, 3)
-    shrink = chi2.cdf(cut, 5) / keep  # the variance left inside the ellipsoid of a Gaussian, per axis
-    for _ in range(rounds):
-        d = px - mu
-        inside = np.einsum("ni,ij,nj->n", d, np.linalg.inv(cov), d) < cut
-        if inside.sum() < min_pixels or inside.all():
-            break
-        mu, cov = px[inside].mean(0), np.cov(px[inside].T) / shrink + 1e-4 * np.eye(3)
-    return mu, cov
 
 
 def part_pixels(labels: np.ndarray, n_parts: int) -> np.ndarray:
