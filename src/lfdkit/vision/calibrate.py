@@ -16,7 +16,8 @@ __all__ = ["CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frame
 #: Frames the suit is calibrated on by default (``video render --calib-out``, the demo, the benches): "a few
 #: frames of the performer" (paper 002 gives no count). Four, set by the labelling a user is asked to do, not
 #: by the held-out scores; more frames show more views of each part (a performer turning round shows its
-#: colours under other light) and lowered the 2-D detection error on every clip tried (docs/vision.md).
+#: colours under other light), which lowered the held-out mean and worst-subject error on the shared clips
+#: (docs/vision.md, "How many calibration frames"; a frame that calibrates badly still costs its clip).
 CALIB_FRAMES = 4
 
 
