@@ -58,7 +58,7 @@ def _prepare(label: str, motion: Path, asf: Path | None, calib_frames: int) -> d
     r = framing_renderer(m, size=(320, 240), seed=0)  # as `video render --distance auto`
     truth, dist = r.truth(), r.camera.distance
     frames, _ = r.render()
-    idx, f0, lab = r.calibration_frames(calib_frames, 40)
+    idx, f0, lab = r.calibration_frames(calib_frames)  # among CALIB_CANDIDATES, as `video render --calib-out`
     suit = calibrate(f0, lab, joints2d=truth["joints2d"][idx], joint_names=TRACKED)
     detect_s = np.inf
     for _ in range(TIMING_REPEATS):  # the best of a few passes: the machines are noisy (identical results)

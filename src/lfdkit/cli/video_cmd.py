@@ -17,9 +17,6 @@ from lfdkit.cli.common import (
 )
 from lfdkit.progress import log
 
-#: frames of the clip looked at for calibration frames (label images are rendered for each)
-CALIB_CANDIDATES = 40
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("video", help="paper 002: colour-suit video -> robot motion")
@@ -156,7 +153,7 @@ def _render(args: argparse.Namespace) -> int:
         if not 1 <= n <= m.n_frames:
             raise InvalidArgument(f"--calib-frames must be within 1..{m.n_frames}, got {n}")
         # candidates over the whole clip: a part hidden in one frame (an ankle behind the other leg) is seen in another
-        idx, f0, lab = r.calibration_frames(n, CALIB_CANDIDATES)
+        idx, f0, lab = r.calibration_frames(n)
         names = r.spec.labels
         d = Path(args.calib_out)
         d.mkdir(parents=True, exist_ok=True)

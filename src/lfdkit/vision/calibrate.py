@@ -11,7 +11,7 @@ from lfdkit.vision.detect import Detector, fit_joint_offsets
 from lfdkit.vision.lift import BodyProportions
 from lfdkit.vision.suit import JOINTS, PATCHES, SuitModel, SuitSpec
 
-__all__ = ["CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frames"]
+__all__ = ["CALIB_CANDIDATES", "CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frames"]
 
 #: Frames the suit is calibrated on by default (``video render --calib-out``, the demo, the benches): "a few
 #: frames of the performer" (paper 002 gives no count). Four, set by the labelling a user is asked to do, not
@@ -19,6 +19,8 @@ __all__ = ["CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frame
 #: colours under other light), which lowered the held-out mean and worst-subject error on the shared clips
 #: (docs/vision.md, "How many calibration frames"; a frame that calibrates badly still costs its clip).
 CALIB_FRAMES = 4
+#: Frames of the clip, spread over it, the calibration frames are chosen among (a label image rendered for each).
+CALIB_CANDIDATES = 40
 
 
 def calibrate(

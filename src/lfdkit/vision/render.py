@@ -147,15 +147,16 @@ class SuitRenderer:
         }
 
     def calibration_frames(
-        self, n: int | None = None, candidates: int = 40
+        self, n: int | None = None, candidates: int | None = None
     ) -> tuple[list[int], np.ndarray, np.ndarray]:
         """At least ``n`` frames (default :data:`lfdkit.vision.calibrate.CALIB_FRAMES`) that together show every
-        part of the suit, chosen among ``candidates`` spread over the clip
+        part of the suit, chosen among ``candidates`` (default ``CALIB_CANDIDATES``) spread over the clip
         (:func:`lfdkit.vision.calibrate.choose_calibration_frames`): (clip frame indices, their RGB frames
         (k, H, W, 3) uint8, their label images (k, H, W))."""
-        from lfdkit.vision.calibrate import CALIB_FRAMES, choose_calibration_frames, part_pixels
+        from lfdkit.vision.calibrate import CALIB_CANDIDATES, CALIB_FRAMES, choose_calibration_frames, part_pixels
 
         n = CALIB_FRAMES if n is None else n
+        candidates = CALIB_CANDIDATES if candidates is None else candidates
 
         T = self.motion.n_frames
         cand = np.unique(np.linspace(0, T - 1, max(n, min(T, candidates))).round().astype(int))
