@@ -1,8 +1,9 @@
 """Paper 001's decoders on real people's arms under leave-one-person-out (issue 20).
 
-Three decoders (``Hyperspace(decoder=...)``): ``paper`` (human latent -> RANSAC homography -> robot latent ->
-INV-Tr), ``shared`` (one 3-D latent space of both agents, the GPCCA core) and ``direct`` (GP regression from
-the human arm to the joints, no latent space: the reference). One paper fit per fold serves all three:
+Four decoders (``Hyperspace(decoder=...)``): ``paper`` (human latent -> RANSAC homography -> robot latent ->
+INV-Tr), ``shared`` (one 3-D latent space of both agents, the GPCCA core), ``direct`` (GP regression from
+the human arm to the joints, no latent space: the reference) and ``task`` (GP regression from the human arm to
+the robot's hand position, then the pairing's IK). One paper fit per fold serves all three:
 ``Hyperspace.with_decoder`` fits the other decoders on the same training frames and shares the paper's pieces.
 
 Protocols, per robot (right arm, 30 Hz, kinesthetic pairing by ``arm`` retargeting):
@@ -40,7 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import CMU, emit, machine, need  # noqa: E402
 from hyperspace_real import clip_row, real_clips, summarize  # noqa: E402
 
-DECODERS = ("paper", "shared", "direct")
+DECODERS = ("paper", "shared", "direct", "task")
 
 
 def _views(hs) -> dict:

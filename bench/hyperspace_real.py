@@ -74,7 +74,7 @@ def clip_row(hs, robot, act, vmax: np.ndarray) -> dict:
     """One reproduced clip: ERROR_Traj and the other ``errors``, the share flagged off the manifold, the
     velocity-limit violations of the joints at 30 Hz (``vmax`` rad/s of the arm's joints) and the time scale
     that removes them."""
-    out = hs.reproduce(act.human)
+    out = hs.reproduce(act.human, robot)
     e = hs.errors(out, robot, act.ee_target, act.robot)
     dist = hs.manifold_distance(act.human, out["human_latent"])
     vel = np.abs(np.diff(out["joints"], axis=0)) * 30.0

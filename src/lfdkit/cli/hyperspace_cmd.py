@@ -20,6 +20,10 @@ from lfdkit.cli.common import (
 from lfdkit.errors import DataError, InvalidArgument
 from lfdkit.progress import log
 
+# lfdkit.systems.hyperspace.DECODERS, spelt out so that building the parser does not import the GP and robot
+# stack (tests/test_hyperspace.py checks that they agree)
+DECODER_CHOICES = ("paper", "shared", "direct", "task")
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("hyperspace", help="paper 001: latent hyperspace between a human arm and a robot arm")
@@ -46,10 +50,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--smooth", type=float, default=1.0, metavar="SIGMA",
                    help="Gaussian smoothing (frames) of the mapped latent path and the joints at reproduction "
                    "(default 1; 3 with --back-constraint shortens the jittery end-effector path, docs/hyperspace.md)")
-    q.add_argument("--decoder", choices=("paper", "shared", "direct"), default="paper",
+    q.add_argument("--decoder", choices=DECODER_CHOICES, default="paper",
                    help="paper: human latent -> RANSAC map -> robot latent -> INV-Tr; shared: one latent space of both "
                    "agents (the GPCCA core), human arm -> shared latent -> robot joints; direct: GP regression human arm -> "
-                   "robot joints, no latent space (docs/hyperspace.md)")
+                   "robot joints, no latent space; task: GP regression human arm -> robot hand position, then the "
+                   "pairing's IK (docs/hyperspace.md)")
     q.add_argument("--shared-dim", type=int, default=3, metavar="Q", help="latent dimension of --decoder shared")
     q.add_argument("--ransac-threshold", type=float)
     q.add_argument("--ransac-trials", type=int, default=1000)
@@ -143,7 +148,7 @@ def _imitate(args: argparse.Namespace) -> int:
     hs.check_robot(robot)
     motion = load_motion(args.motion, asf=args.asf, scale=scale_arg(args.scale))
     act = paired_actions([motion], robot, side=hs.side_)[0]
-    out = hs.reproduce(act.human)
+    out = hs.reproduce(act.human, robot)
     dist = hs.manifold_distance(act.human, out["human_latent"])
     if args.max_off_manifold is not None and dist.fraction > args.max_off_manifold:
         first = ", ".join(map(str, dist.metrics()["off_manifold_first_frames"]))

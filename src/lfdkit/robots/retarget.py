@@ -31,7 +31,7 @@ from lfdkit.robots.quality import floor_geoms, robot_geoms, self_contact_pairs
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
-__all__ = ["retarget", "RetargetResult", "ArmFrame", "human_body_axes", "robot_axes"]
+__all__ = ["retarget", "RetargetResult", "ArmFrame", "human_body_axes", "robot_axes", "track_arm_targets"]
 
 _LEG_CHAIN = ("hip", "knee", "ankle")
 _ARM_CHAIN = ("shoulder", "elbow", "wrist")
@@ -460,29 +460,8 @@ def _arm(
         clamped = int(low.sum())
         ee_t[low, 2] = zmin
         el_t[:, 2] = np.maximum(el_t[:, 2], zmin)
-    tasks = [IKTask(arm.end_effector, 1.0, 0.0), IKTask(arm.elbow, arm.elbow_cost, 0.0)]
-    ik = IKSolver(robot, tasks, joints=arm["joints"], iterations=iterations, posture_cost=1e-3, velocity_limits=vlim)
-    # warm-started IK stays on the elbow branch it starts on: an "ik_start" in the arm mapping (its joint
-    # angles) picks the branch for the whole motion (JACO from its folded neutral pose cannot reach from
-    # the top; from JACO's ik_start every procedural kind tracks within 1 cm, tests/test_robots.py)
-    q0 = robot.neutral.copy()
-    if arm.ik_start is not None:  # one angle per arm joint: checked when the mapping was validated
-        q0[[robot.joints.index(j) for j in arm.joints]] = np.asarray(arm.ik_start, float)
-    ik.reset(robot.qpos(q0))
+    Q, resolved = track_arm_targets(robot, side, ee_t, el_t, fps=m.fps, iterations=iterations, velocity_limits=vlim)
     T = m.n_frames
-    Q = np.empty((T, robot.n_joints))
-    dt = 1.0 / m.fps
-    resolved = 0
-    prev = ik.qpos.copy()
-    for t in range(T):
-        tgt = {arm["end_effector"]: ee_t[t], arm["elbow"]: el_t[t]}
-        qpos = ik.solve(tgt, dt if t else 1.0, iterations=iterations if t else max(30, iterations))
-        if t and np.abs(robot.joints_of(qpos) - Q[t - 1]).max() > BRANCH_JUMP_RAD:
-            before = {arm["end_effector"]: ee_t[t - 1], arm["elbow"]: el_t[t - 1]}
-            qpos, better = _resolve_on_branch(ik, robot, prev, before, tgt, qpos, dt, iterations)
-            resolved += better
-        Q[t] = robot.joints_of(qpos)
-        prev = qpos.copy()
     bp, bq = robot.base_of(robot.qpos(robot.neutral))
     BP = None if bp is None else np.tile(bp, (T, 1))
     BQ = None if bq is None else np.tile(bq, (T, 1))
@@ -494,6 +473,103 @@ def _arm(
     if arm.elbow_cost > 0:
         tracked[arm["elbow"]] = el_t
     return traj, tracked
+
+
+def track_arm_targets(
+    robot: Robot,
+    side: str,
+    ee_targets: np.ndarray,
+    elbow_targets: np.ndarray | None,
+    *,
+    fps: float = 30.0,
+    iterations: int | None = None,
+    velocity_limits: bool = False,
+    escape: bool = False,
+) -> tuple[np.ndarray, int]:
+    """Follow end-effector and elbow targets (T, 3) m (world frame) with one arm, frame by frame: the IK of
+    ``arm`` retargeting (kinesthetic pairing). Warm-started from the mapping's ``ik_start`` (the elbow branch
+    for the whole motion), the elbow task weighted by the mapping's ``elbow_cost``, and a frame whose solution
+    jumps by more than ``BRANCH_JUMP_RAD`` re-solved along the branch it came from. ``elbow_targets`` None:
+    the end effector only. ``escape``: a frame left more than ``ESCAPE_ERROR`` from its hand target with an arm
+    joint at a limit is also solved from the start pose, and the better solution kept (a warm-started IK
+    caught in a corner of the joint box stays there while the target moves on). Off in the pairing itself, whose
+    figures were all measured without it; the task decoder of :class:`lfdkit.systems.hyperspace.Hyperspace`
+    turns it on.
+
+    Returns the robot's whole joint vector (T, n) rad and the number of frames re-solved onto the branch."""
+    arms = robot.mapping.get("arms", {})
+    if side not in arms:
+        raise InvalidArgument(f"robot {robot.name!r} has no {side} arm in its mapping; arms: {', '.join(arms)}")
+    arm = arms[side]
+    ee_t = np.asarray(ee_targets, float)
+    el_t = None if elbow_targets is None else np.asarray(elbow_targets, float)
+    if ee_t.ndim != 2 or ee_t.shape[1] != 3 or (el_t is not None and el_t.shape != ee_t.shape):
+        raise InvalidArgument(
+            f"need end-effector (and elbow) targets (T, 3), got {ee_t.shape}{'' if el_t is None else f' and {el_t.shape}'}"
+        )
+    if iterations is None:
+        iterations = max(1, round(60.0 / fps))
+    tasks = [IKTask(arm.end_effector, 1.0, 0.0)] + ([] if el_t is None else [IKTask(arm.elbow, arm.elbow_cost, 0.0)])
+    ik = IKSolver(
+        robot, tasks, joints=arm["joints"], iterations=iterations, posture_cost=1e-3, velocity_limits=velocity_limits
+    )
+    # warm-started IK stays on the elbow branch it starts on: an "ik_start" in the arm mapping (its joint
+    # angles) picks the branch for the whole motion (JACO from its folded neutral pose cannot reach from
+    # the top; from JACO's ik_start every procedural kind tracks within 1 cm, tests/test_robots.py)
+    q0 = robot.neutral.copy()
+    if arm.ik_start is not None:  # one angle per arm joint: checked when the mapping was validated
+        q0[[robot.joints.index(j) for j in arm.joints]] = np.asarray(arm.ik_start, float)
+    ik.reset(robot.qpos(q0))
+    start = ik.qpos.copy()
+    arm_idx = robot.joint_index(arm["joints"])
+    lo, hi = robot.lower[arm_idx], robot.upper[arm_idx]
+    T = len(ee_t)
+    Q = np.empty((T, robot.n_joints))
+    dt = 1.0 / fps
+    resolved = 0
+    prev = ik.qpos.copy()
+    for t in range(T):
+        tgt = {arm["end_effector"]: ee_t[t]} | ({} if el_t is None else {arm["elbow"]: el_t[t]})
+        qpos = ik.solve(tgt, dt if t else 1.0, iterations=iterations if t else max(30, iterations))
+        if escape and t:
+            qpos = _escape_corner(ik, robot, arm, tgt, qpos, start, lo, hi)
+        if t and np.abs(robot.joints_of(qpos) - Q[t - 1]).max() > BRANCH_JUMP_RAD:
+            before = {arm["end_effector"]: ee_t[t - 1]} | ({} if el_t is None else {arm["elbow"]: el_t[t - 1]})
+            qpos, better = _resolve_on_branch(ik, robot, prev, before, tgt, qpos, dt, iterations)
+            resolved += better
+        Q[t] = robot.joints_of(qpos)
+        prev = qpos.copy()
+    return Q, resolved
+
+
+#: a hand this far (m) from its target with an arm joint at a limit is taken for an IK caught in a corner
+ESCAPE_ERROR = 0.05
+
+
+def _hand_error(ik, frame: str, target: np.ndarray) -> float:
+    kind, i = ik.robot.frame_id(frame)
+    d = ik.configuration.data
+    return float(np.linalg.norm((d.site_xpos[i] if kind == "site" else d.xpos[i]) - target))
+
+
+def _escape_corner(ik, robot: Robot, arm, tgt: dict, qpos: np.ndarray, start: np.ndarray, lo: np.ndarray,
+                   hi: np.ndarray) -> np.ndarray:  # fmt: skip
+    """``qpos`` of a warm-started solve, or, when it left the hand more than ``ESCAPE_ERROR`` from its target
+    with an arm joint at a limit, the solve from ``start`` if that is at least 1 cm closer (the IK left there)."""
+    ee = arm["end_effector"]
+    err = _hand_error(ik, ee, tgt[ee])
+    if err <= ESCAPE_ERROR:
+        return qpos
+    qa = robot.joints_of(qpos)[robot.joint_index(arm["joints"])]
+    if not np.any((qa - lo < 1e-3) | (hi - qa < 1e-3)):
+        return qpos  # no joint at a limit: the target is out of reach, not a corner
+    ik.qpos = start.copy()
+    q2 = ik.solve(tgt, 1.0, iterations=60)
+    if _hand_error(ik, ee, tgt[ee]) < err - 0.01:
+        return q2
+    ik.qpos = qpos
+    ik.configuration.update(qpos)  # the kinematics of the kept solution (the branch check reads them)
+    return qpos
 
 
 #: a joint moving more than this between two frames (rad) is taken for an IK branch flip (elbow, wrist)

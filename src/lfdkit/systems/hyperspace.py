@@ -15,6 +15,9 @@ core, :class:`lfdkit.latent.SharedGPLVM`, 3-D by default): the human arm is proj
 joints are its GP mean there, with no map between two 2-D spaces and no INV-Tr grid in between. The paper's
 pieces (both 2-D spaces, T, INV-Tr, the repertoire) are still fitted: the HRC tasks and the plots use them.
 ``decoder="direct"`` is the reference without any latent space: GP regression from the human arm to the joints.
+``decoder="task"`` decodes in task space: GP regression from the human arm to the robot's hand (and elbow)
+positions of the paired frames, then the pairing's own IK (:func:`lfdkit.robots.retarget.track_arm_targets`)
+resolves the arm's redundancy the same way for every person.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from lfdkit.latent.inverse_grid import idw_interpolate, manifold_grid
 from lfdkit.latent.kernels import RBF
 from lfdkit.progress import stage
 from lfdkit.robots.robot import Robot
-from lfdkit.systems.hyperspace_data import Action, normalized_arm, paired_actions  # noqa: F401  (re-exported)
+from lfdkit.systems.hyperspace_data import Action, normalized_arm, paired_actions, task_features  # noqa: F401
 
 __all__ = ["Action", "paired_actions", "Hyperspace", "ManifoldDistance", "VARIANCE_LIMIT", "RESIDUAL_LIMIT",
            "DECODERS"]
@@ -46,8 +49,9 @@ _START_RULE = {"compare_rows": 0, "coarse_tol": 1e-9}
 
 #: how :meth:`Hyperspace.reproduce` turns a human arm into robot joints: "paper" (human latent -> T -> robot
 #: latent -> INV-Tr), "shared" (one latent space of both agents: human arm -> shared latent -> joints) or
-#: "direct" (no latent space: GP regression from the human arm to the joints, the reference for the others)
-DECODERS = ("paper", "shared", "direct")
+#: "direct" (no latent space: GP regression from the human arm to the joints, the reference for the others) or
+#: "task" (GP regression from the human arm to the robot's hand and elbow positions, then the pairing's IK)
+DECODERS = ("paper", "shared", "direct", "task")
 
 # A frame is off the training manifold when its latent point is less than half explained by the training
 # latents (the GP's predictive variance above half its prior variance: beyond about a length scale from every
@@ -143,7 +147,10 @@ class Hyperspace(Model):
         agents' training frames (ML-II kernel), the human arm projected into it (inverse-GP start, refined), the
         robot joints its GP mean (smoothed by ``smooth``, clipped to the limits); or "direct": GP regression
         (ARD RBF) from the normalised human arm to the robot joints on the same frames, no latent space between
-        (smoothed and clipped alike). See docs/hyperspace.md
+        (smoothed and clipped alike); or "task": GP regression (ARD RBF + linear) from the human arm relative to
+        its shoulder (:func:`task_features`) to the robot's end-effector (and, where the mapping weights it, elbow)
+        positions of the paired frames (not smoothed), followed by the kinesthetic pairing's IK with corner
+        escapes (:func:`lfdkit.robots.retarget.track_arm_targets`; :meth:`reproduce` then needs the robot). See docs/hyperspace.md
     """
 
     def __init__(
@@ -212,13 +219,20 @@ class Hyperspace(Model):
         self._forget()  # a refit must not keep the INV-Tr KD-tree of the last fit
         H = np.concatenate([self._human(a.human) for a in actions])
         R = np.concatenate([a.robot for a in actions])
+        F = np.concatenate([task_features(a.human) for a in actions])
         if len(H) > self.max_frames:
             rows = np.linspace(0, len(H) - 1, self.max_frames).round().astype(int)
-            H, R = H[rows], R[rows]
+            H, R, F = H[rows], R[rows], F[rows]
         arm = robot.mapping["arms"][side]
         self.robot_, self.side_, self.joints_ = robot.name, side, list(arm["joints"])
         idx = robot.joint_index(self.joints_)
         self.lower_, self.upper_ = robot.lower[idx], robot.upper[idx]
+        # the task-space decoder's training pairs: the human arm's features and where the paired joints put the
+        # robot's hand (and elbow, if the mapping's IK weights it): kept with the model, so that
+        # :meth:`with_decoder` can fit it without the robot
+        frames = [arm["end_effector"]] + ([arm["elbow"]] if arm.elbow_cost > 0 else [])
+        self.task_x_ = F
+        self.task_y_ = robot.fk(self.full_joints(R, robot), frames).reshape(len(R), -1)
         self.actions_ = [a.name for a in actions]
         self.action_frames_ = np.array([len(a.human) for a in actions])
         # constant columns (a shoulder that never moves in the body frame, a gripper) carry no information
@@ -250,7 +264,7 @@ class Hyperspace(Model):
         new.decoder = decoder
         new.shared_dim = self.shared_dim if shared_dim is None else shared_dim
         _check_decoder(new.decoder, new.shared_dim)
-        for k in ("shared_model_", "direct_model_"):
+        for k in ("shared_model_", "direct_model_", "task_model_"):
             new.__dict__.pop(k, None)
         new._fit_decoder()
         return new
@@ -267,9 +281,16 @@ class Hyperspace(Model):
             with stage(f"shared {self.shared_dim}-D GPLVM of both agents on {len(H)} frames"):
                 self.shared_model_ = SharedGPLVM(self.shared_dim, max_iter=300, seed=self.seed, **_START_RULE).fit([H, R])
                 self.shared_model_.fit_inverse(0)
-        else:
+        elif self.decoder == "direct":
             with stage(f"GP regression human arm -> robot joints on {len(H)} frames"):
                 self.direct_model_ = GPRegression().fit(H, R)
+        else:
+            if not hasattr(self, "task_x_"):
+                raise DataError("this model file has no task-space training pairs (saved before the task decoder): refit it")
+            with stage(f"GP regression human arm -> robot hand positions on {len(self.task_x_)} frames"):
+                # linear + RBF: a mapping's hand target is linear in the shoulder-relative arm (the pairing's
+                # scaling), so the linear part carries it beyond the training poses and the RBF the rest
+                self.task_model_ = GPRegression("rbf+linear").fit(self.task_x_, self.task_y_)
 
     def _fit_maps(self, actions: list[Action], robot: Robot, idx: list[int]) -> None:
         self.human_model_.fit_inverse(0)
@@ -325,27 +346,55 @@ class Hyperspace(Model):
         return np.clip(idw_interpolate(self._tree, self.grid_q_, X, k), self.lower_, self.upper_)
 
     # ------------------------------------------------------------------ reproduction
-    def reproduce(self, human_arm: np.ndarray) -> dict[str, np.ndarray]:
-        """Human arm trajectory (T, 9) -> human latent, mapped robot latent, robot joints (T, k)."""
+    def reproduce(self, human_arm: np.ndarray, robot: Robot | None = None) -> dict[str, np.ndarray]:
+        """Human arm trajectory (T, 9) m at 30 Hz -> human latent, mapped robot latent, robot joints (T, k); the
+        task decoder also returns its hand targets ``ee_targets`` (T, 3) m and needs ``robot`` (the model's)."""
         human_arm = np.atleast_2d(np.asarray(human_arm, float))
         if human_arm.shape[1] != 9:
             raise DataError(f"human arm observations must be (T, 9), got {human_arm.shape}")
+        if self.decoder == "task" and robot is None:
+            raise InvalidArgument("the task decoder follows its hand targets with the robot's IK: pass robot")
+        if robot is not None:
+            self.check_robot(robot)
         Y = self._human(human_arm)[:, self.hcols_]
         xa = self.human_model_.project(Y, 0, max_iter=50)
         if self.decoder == "paper":
             xr, q = self.decode(self.map_.apply(xa))
             return {"human_latent": xa, "robot_latent": xr, "joints": q}
         q = np.tile(self.rconst_, (len(Y), 1))
-        if self.decoder == "shared":
+        extra: dict[str, np.ndarray] = {}
+        if self.decoder == "task":
+            assert robot is not None
+            q, extra = self._follow_task_targets(human_arm, robot)
+        elif self.decoder == "shared":
             xs = self.shared_model_.project(Y, 0, max_iter=50)
             q[:, self.rcols_] = self.shared_model_.predict(xs, 1, return_var=False)
+            extra = {"shared_latent": xs}
         else:
             q[:, self.rcols_] = self.direct_model_.predict(Y)
-        q = np.clip(self._smoothed(q), self.lower_, self.upper_)
+        if self.decoder != "task":
+            q = np.clip(self._smoothed(q), self.lower_, self.upper_)
         # the robot-latent point of the joints the robot runs (ERROR_Latent, the plots)
         xr = self.robot_model_.project(q[:, self.rcols_], 0, max_iter=50)
-        out = {"human_latent": xa, "robot_latent": xr, "joints": q}
-        return out | ({"shared_latent": xs} if self.decoder == "shared" else {})
+        return {"human_latent": xa, "robot_latent": xr, "joints": q} | extra
+
+    def _follow_task_targets(self, human_arm: np.ndarray, robot: Robot) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The task decoder: predicted hand (and elbow) targets, clamped above the mapping's workspace
+        floor as the pairing's are, followed by the pairing's IK -> (arm joints (T, k), {"ee_targets": (T, 3)})."""
+        from lfdkit.robots.retarget import track_arm_targets
+
+        # not smoothed: ``smooth`` is for the latent decoders, whose mapped point hops between neighbouring
+        # demonstrations' tracks; the GP mean of the hand follows the arm, and smoothing it shortens the path
+        P = self.task_model_.predict(task_features(human_arm))
+        ee, el = P[:, :3].copy(), (P[:, 3:6].copy() if P.shape[1] >= 6 else None)
+        zmin = robot.mapping.workspace_min_z
+        if zmin is not None:
+            ee[:, 2] = np.maximum(ee[:, 2], zmin)
+            if el is not None:
+                el[:, 2] = np.maximum(el[:, 2], zmin)
+        Q, _ = track_arm_targets(robot, self.side_, ee, el, escape=True)
+        q = np.clip(Q[:, robot.joint_index(self.joints_)], self.lower_, self.upper_)
+        return q, {"ee_targets": ee}
 
     def manifold_distance(self, human_arm: np.ndarray, human_latent: np.ndarray | None = None) -> ManifoldDistance:
         """How far a human arm trajectory (T, 9) m lies from the training manifold, per frame; ``human_latent``
@@ -444,12 +493,14 @@ class Hyperspace(Model):
             "hconst": self.hconst_,
             "rconst": self.rconst_,
             **{f"repertoire/{k}": v for k, v in self.repertoire_.items()},
+            **({"task_x": self.task_x_, "task_y": self.task_y_} if hasattr(self, "task_x_") else {}),
         }
         meta: dict[str, Any] = {
             "human_model": nest("human", self.human_model_, arrays),
             "robot_model": nest("robot", self.robot_model_, arrays),
             **({"shared_model": nest("shared", self.shared_model_, arrays)} if self.decoder == "shared" else {}),
             **({"direct_model": nest("direct", self.direct_model_, arrays)} if self.decoder == "direct" else {}),
+            **({"task_model": nest("task", self.task_model_, arrays)} if self.decoder == "task" else {}),
             "robot": self.robot_,
             "side": self.side_,
             "joints": self.joints_,
@@ -470,6 +521,10 @@ class Hyperspace(Model):
             h.shared_model_ = unnest(SharedGPLVM, "shared", a, meta["shared_model"])
         if h.decoder == "direct":
             h.direct_model_ = unnest(GPRegression, "direct", a, meta["direct_model"])
+        if h.decoder == "task":
+            h.task_model_ = unnest(GPRegression, "task", a, meta["task_model"])
+        if "task_x" in a:
+            h.task_x_, h.task_y_ = a["task_x"], a["task_y"]
         warp = (a["warp_src"], a["warp_dst"], h.warp_smoothing) if h.map_kind == "warp" else ()
         h.map_ = LatentMap(a["H"], h.map_kind, a["inliers"], *warp)
         h.grid_q_, h.grid_x_, h.lower_, h.upper_ = a["grid_q"], a["grid_x"], a["lower"], a["upper"]

@@ -14,7 +14,7 @@ from lfdkit.progress import bar
 from lfdkit.robots.retarget import retarget
 from lfdkit.robots.robot import Robot
 
-__all__ = ["Action", "paired_actions", "normalized_arm"]
+__all__ = ["Action", "paired_actions", "normalized_arm", "task_features"]
 
 
 def normalized_arm(X: np.ndarray) -> np.ndarray:
@@ -23,6 +23,16 @@ def normalized_arm(X: np.ndarray) -> np.ndarray:
     length = float(np.median(np.linalg.norm(el - sh, axis=1) + np.linalg.norm(wr - el, axis=1)))
     rel = np.concatenate([np.zeros_like(sh), el - sh, wr - sh], axis=1)
     return rel / max(length, 1e-9)
+
+
+def task_features(X: np.ndarray) -> np.ndarray:
+    """(T, 9) shoulder/elbow/wrist -> (T, 12): elbow and wrist relative to the shoulder in metres, then the same
+    in units of the median arm length: the inputs of the task-space decoder. Both, because a robot mapping
+    scales the hand either by a fixed factor (JACO: the human's metres) or by the reach ratio (NAO: arm lengths),
+    and the decoder is not told which."""
+    rel = normalized_arm(X)[:, 3:]
+    metres = X[:, 3:] - np.tile(X[:, :3], 2)
+    return np.concatenate([metres, rel], axis=1)
 
 
 @dataclass
