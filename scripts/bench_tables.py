@@ -574,7 +574,12 @@ def hyperspace_real() -> str:
                    "velocity-limit violations (time scale)"], rows)  # fmt: skip
 
 
-HYPERSPACE_DECODERS = ("paper", "shared", "direct")  # bench/hyperspace_decoders.py's order
+HYPERSPACE_DECODERS = ("paper", "shared", "direct", "task")  # bench/hyperspace_decoders.py's order
+
+
+def _decoders(r: dict) -> list[str]:
+    """The decoders a robot's entry of hyperspace_decoders.json holds, in the bench's order."""
+    return [dec for dec in HYPERSPACE_DECODERS if dec in r]
 
 
 def _clip_mean(summary: dict) -> float:
@@ -589,7 +594,7 @@ def hyperspace_decoders() -> str:
     d = load("hyperspace_decoders")
     rows = []
     for robot, r in d["robots"].items():
-        for dec in HYPERSPACE_DECODERS:
+        for dec in _decoders(r):
             for proto, label in (("procedural_only", "procedural only"), ("leave_one_person_out", "+ other people")):
                 for source, sm in r[dec][proto].items():
                     rows.append([robot, dec, label, source, f"{sm['clips']} ({sm['people']})",
@@ -606,7 +611,7 @@ def hyperspace_decoders() -> str:
                        "one-frame steps > 0.5 rad"], rows))  # fmt: skip
     rows = []
     for robot, r in d["robots"].items():
-        for dec in HYPERSPACE_DECODERS:
+        for dec in _decoders(r):
             a = r[dec]["leave_one_person_out_all"]
             rows.append([robot, dec, _f(a["error_traj_m_mean"], 3), _f(a["error_traj_m_worst"], 3),
                          _f(r[dec]["procedural_worst_kind_m"], 3)]
@@ -617,7 +622,7 @@ def hyperspace_decoders() -> str:
                        "procedural: worst kind (m)"] + [f"{k} mean / worst (m)" for k in kinds], rows))  # fmt: skip
     g = d["goal"]
     for robot, r in d["robots"].items():
-        best = min(HYPERSPACE_DECODERS, key=lambda k: r[k]["leave_one_person_out_all"]["error_traj_m_mean"])
+        best = min(_decoders(r), key=lambda k: r[k]["leave_one_person_out_all"]["error_traj_m_mean"])
         a = r[best]["leave_one_person_out_all"]
         met = a["error_traj_m_mean"] <= g["error_traj_m_mean"] and a["error_traj_m_worst"] <= g["error_traj_m_worst"]
         out.append(f"{robot.upper()}, leave one person out: the best decoder is `{best}`, ERROR_Traj mean "
@@ -813,8 +818,9 @@ def readme() -> str:
         r = d["robots"]
         cell = "; ".join(f"{k.upper()} " + ", ".join(f"{dec} {r[k][dec]['leave_one_person_out_all']['error_traj_m_mean']:.3f}"
                          f" / {r[k][dec]['leave_one_person_out_all']['error_traj_m_worst']:.3f}"
-                         for dec in HYPERSPACE_DECODERS) for k in r)  # fmt: skip
-        rows.append(["hyperspace on real people's arms, leave one person out (decoders paper / shared / direct)",
+                         for dec in _decoders(r[k])) for k in r)  # fmt: skip
+        names = " / ".join(_decoders(next(iter(r.values()))))
+        rows.append([f"hyperspace on real people's arms, leave one person out (decoders {names})",
                      "`python bench/hyperspace_decoders.py`", f"ERROR_Traj mean / worst clip (m): {cell}",
                      "<= 0.05 / 0.08 m", "[hyperspace](docs/hyperspace.md)"])  # fmt: skip
     if d := _maybe("balance"):

@@ -432,3 +432,102 @@ def test_agents_keep_the_start_rule_their_figures_were_measured_with(trained):
     _, _, hs = trained
     for m in (hs.human_model_, hs.robot_model_):
         assert (m.compare_rows, m.coarse_tol) == (0, 1e-9)
+
+
+def test_task_decoder_is_the_hand_gp_then_the_pairing_ik_and_survives_save_load(trained, tmp_path):
+    """``decoder="task"``: GP regression from the shoulder-relative arm (:func:`task_features`) to the hand
+    position the paired joints put the robot at, then the pairing's IK: computed by hand here. A new
+    demonstrator of a trained kind is reproduced within the procedural goal (the hand map is near linear, the IK
+    reaches it), with the path about as long as the wrist's; the model survives save/load, and a loaded paper
+    model can take the task decoder (its training pairs are in the file)."""
+    from lfdkit.latent import GPRegression
+    from lfdkit.robots.retarget import track_arm_targets
+    from lfdkit.systems.hyperspace import task_features
+
+    robot, acts, hs = trained
+    task = hs.with_decoder("task")
+    arm = robot.mapping["arms"]["right"]
+    assert arm.elbow_cost == 0 and task.task_y_.shape == (len(hs.human_model_.X_), 3)  # JACO: the hand only
+    ee_train = robot.fk(hs.full_joints(hs._training_pairs()[1], robot), [arm["end_effector"]])[:, 0]
+    np.testing.assert_allclose(task.task_y_, ee_train, atol=1e-9)  # rcols_ are all of JACO's arm joints here
+    novel = paired_actions([synth("reach_side", 991)], robot)[0]
+    out = task.reproduce(novel.human, robot)
+    ee = GPRegression("rbf+linear").fit(task.task_x_, task.task_y_).predict(task_features(novel.human))
+    ee[:, 2] = np.maximum(ee[:, 2], robot.mapping.workspace_min_z)
+    Q, _ = track_arm_targets(robot, "right", ee, None, escape=True)
+    np.testing.assert_allclose(out["ee_targets"], ee, atol=1e-6)
+    np.testing.assert_allclose(out["joints"], Q[:, robot.joint_index(hs.joints_)], atol=1e-5)
+    e = task.errors(out, robot, novel.ee_target, novel.robot)
+    assert e["error_traj_m"] < 0.03 and 0.9 < e["path_length_ratio"] < 1.1
+    assert e["error_traj_m"] < 0.5 * hs.errors(hs.reproduce(novel.human), robot, novel.ee_target, novel.robot)["error_traj_m"]
+    with pytest.raises(LfdError, match="pass robot"):
+        task.reproduce(novel.human)
+    with pytest.raises(LfdError, match="trained for robot"):
+        task.reproduce(novel.human, load_robot("nao"))
+    task.save(tmp_path / "t.npz")
+    np.testing.assert_allclose(Hyperspace.load(tmp_path / "t.npz").reproduce(novel.human, robot)["joints"], out["joints"])
+    hs.save(tmp_path / "p.npz")
+    again = Hyperspace.load(tmp_path / "p.npz").with_decoder("task")
+    np.testing.assert_allclose(again.reproduce(novel.human, robot)["joints"], out["joints"], atol=1e-6)
+
+
+def test_cli_decoder_choices_are_the_models():
+    from lfdkit.cli.hyperspace_cmd import DECODER_CHOICES
+    from lfdkit.systems.hyperspace import DECODERS
+
+    assert DECODER_CHOICES == DECODERS
+
+
+def test_track_arm_targets_checks_its_targets():
+    from lfdkit.robots.retarget import track_arm_targets
+
+    robot = load_robot("jaco")
+    with pytest.raises(LfdError, match=r"\(T, 3\)"):
+        track_arm_targets(robot, "right", np.zeros((4, 2)), None)
+    with pytest.raises(LfdError, match="no left arm"):
+        track_arm_targets(robot, "left", np.zeros((4, 3)), None)
+
+
+def test_corner_escape_reaches_an_overhead_wave_the_warm_started_ik_loses(interaction_dir):
+    """A real overhead wave (pair 2, user 1, its annotated segment) drives JACO's warm-started pairing IK into a
+    corner of its joint box (a joint at a stop, the hand far from a reachable target) for most of the clip; the
+    escape solves such frames again from the start pose and keeps what is closer. Each escape is a jump: the
+    feasibility layer re-times it."""
+    from lfdkit.motion.io import load_motion
+    from lfdkit.motion.ops import trim
+    from lfdkit.robots.retarget import ESCAPE_ERROR, track_arm_targets
+
+    seg = next(line.split() for line in (interaction_dir / "annotation.txt").read_text().splitlines()
+               if line.split()[:3] == ["w", "2", "0"])  # fmt: skip
+    m = load_motion(interaction_dir / "waving" / "pair_2_rec_0_user_1.txt")
+    robot = load_robot("jaco")
+    arm = robot.mapping["arms"]["right"]
+    act = paired_actions([trim(m, int(seg[3]), min(int(seg[4]), m.n_frames))], robot)[0]
+    err = {}
+    for escape in (False, True):
+        Q, _ = track_arm_targets(robot, "right", act.ee_target, None, escape=escape)
+        err[escape] = np.linalg.norm(robot.fk(Q, [arm["end_effector"]])[:, 0] - act.ee_target, axis=1)
+    assert err[False].mean() > ESCAPE_ERROR and err[True].mean() < 0.02 and err[True].max() < 0.1
+
+
+def test_cli_fit_and_imitate_with_the_task_decoder(tmp_path):
+    """``hyperspace fit --decoder task`` then ``imitate``: the report names the decoder and its ERROR_Traj is the
+    model's on the same motion (the task decoder needs the robot; the CLI passes it)."""
+    import json
+
+    from lfdkit.cli import main
+    from lfdkit.motion.io import load_motion, save_motion
+
+    save_motion(synth("reach_top", 78), tmp_path / "novel.npz")
+    fit = ["hyperspace", "fit", "--robot", "nao", "--builtin-actions", "1", "--grid-steps", "4", "--decoder", "task",
+           "--out", str(tmp_path / "h.npz")]  # fmt: skip
+    assert main(fit) == 0
+    im = ["hyperspace", "imitate", "--model", str(tmp_path / "h.npz"), "--motion", str(tmp_path / "novel.npz"),
+          "--out", str(tmp_path / "t.npz"), "--report", str(tmp_path / "i.json")]  # fmt: skip
+    assert main(im) == 0
+    r = json.loads((tmp_path / "i.json").read_text())["metrics"]
+    hs, robot = Hyperspace.load(tmp_path / "h.npz"), load_robot("nao")
+    act = paired_actions([load_motion(tmp_path / "novel.npz")], robot)[0]
+    e = hs.errors(hs.reproduce(act.human, robot), robot, act.ee_target, act.robot)
+    assert r["decoder"] == "task" and r["error_traj_m"] == pytest.approx(e["error_traj_m"], rel=0.05, abs=1e-3)
+    assert r["error_traj_m"] < 0.1  # five training demonstrations, one per kind: a rough model
