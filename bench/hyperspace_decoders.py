@@ -3,7 +3,7 @@
 Four decoders (``Hyperspace(decoder=...)``): ``paper`` (human latent -> RANSAC homography -> robot latent ->
 INV-Tr), ``shared`` (one 3-D latent space of both agents, the GPCCA core), ``direct`` (GP regression from
 the human arm to the joints, no latent space: the reference) and ``task`` (GP regression from the human arm to
-the robot's hand position, then the pairing's IK). One paper fit per fold serves all three:
+the robot's hand position, then the pairing's IK). One paper fit per fold serves all four:
 ``Hyperspace.with_decoder`` fits the other decoders on the same training frames and shares the paper's pieces.
 
 Protocols, per robot (right arm, 30 Hz, kinesthetic pairing by ``arm`` retargeting):

@@ -31,7 +31,8 @@ from lfdkit.robots.quality import floor_geoms, robot_geoms, self_contact_pairs
 from lfdkit.robots.robot import Robot
 from lfdkit.robots.trajectory import JointTrajectory
 
-__all__ = ["retarget", "RetargetResult", "ArmFrame", "human_body_axes", "robot_axes", "track_arm_targets"]
+__all__ = ["retarget", "RetargetResult", "ArmFrame", "human_body_axes", "robot_axes", "track_arm_targets",
+           "clamp_to_workspace"]
 
 _LEG_CHAIN = ("hip", "knee", "ankle")
 _ARM_CHAIN = ("shoulder", "elbow", "wrist")
@@ -452,14 +453,7 @@ def _arm(
     k, sh_r, Rr = af.scale, af.shoulder, af.axes
     ee_t = af.hand_target(wr_h - sh_h)
     el_t = sh_r + (af.upper_arm * _unit(el_h - sh_h)) @ Rr.T
-    # fixed-base arms cannot reach below their mounting surface: clamp targets to the workspace
-    zmin = robot.mapping.workspace_min_z
-    clamped = 0
-    if zmin is not None:
-        low = ee_t[:, 2] < zmin
-        clamped = int(low.sum())
-        ee_t[low, 2] = zmin
-        el_t[:, 2] = np.maximum(el_t[:, 2], zmin)
+    clamped = clamp_to_workspace(robot, ee_t, el_t)
     Q, resolved = track_arm_targets(robot, side, ee_t, el_t, fps=m.fps, iterations=iterations, velocity_limits=vlim)
     T = m.n_frames
     bp, bq = robot.base_of(robot.qpos(robot.neutral))
@@ -473,6 +467,19 @@ def _arm(
     if arm.elbow_cost > 0:
         tracked[arm["elbow"]] = el_t
     return traj, tracked
+
+
+def clamp_to_workspace(robot: Robot, ee_targets: np.ndarray, elbow_targets: np.ndarray | None = None) -> int:
+    """Raise hand (and elbow) targets (T, 3) m, in place, to the mapping's ``workspace_min_z``: a fixed-base arm
+    cannot reach below its mounting surface. Returns the number of hand targets raised (0 without a floor)."""
+    zmin = robot.mapping.workspace_min_z
+    if zmin is None:
+        return 0
+    low = ee_targets[:, 2] < zmin
+    ee_targets[low, 2] = zmin
+    if elbow_targets is not None:
+        elbow_targets[:, 2] = np.maximum(elbow_targets[:, 2], zmin)
+    return int(low.sum())
 
 
 def track_arm_targets(
@@ -532,7 +539,7 @@ def track_arm_targets(
         tgt = {arm["end_effector"]: ee_t[t]} | ({} if el_t is None else {arm["elbow"]: el_t[t]})
         qpos = ik.solve(tgt, dt if t else 1.0, iterations=iterations if t else max(30, iterations))
         if escape and t:
-            qpos = _escape_corner(ik, robot, arm, tgt, qpos, start, lo, hi)
+            qpos = _escape_corner(ik, robot, arm, tgt, qpos, start, arm_idx, lo, hi)
         if t and np.abs(robot.joints_of(qpos) - Q[t - 1]).max() > BRANCH_JUMP_RAD:
             before = {arm["end_effector"]: ee_t[t - 1]} | ({} if el_t is None else {arm["elbow"]: el_t[t - 1]})
             qpos, better = _resolve_on_branch(ik, robot, prev, before, tgt, qpos, dt, iterations)
@@ -552,15 +559,15 @@ def _hand_error(ik, frame: str, target: np.ndarray) -> float:
     return float(np.linalg.norm((d.site_xpos[i] if kind == "site" else d.xpos[i]) - target))
 
 
-def _escape_corner(ik, robot: Robot, arm, tgt: dict, qpos: np.ndarray, start: np.ndarray, lo: np.ndarray,
-                   hi: np.ndarray) -> np.ndarray:  # fmt: skip
+def _escape_corner(ik, robot: Robot, arm, tgt: dict, qpos: np.ndarray, start: np.ndarray, arm_idx: list[int],
+                   lo: np.ndarray, hi: np.ndarray) -> np.ndarray:  # fmt: skip
     """``qpos`` of a warm-started solve, or, when it left the hand more than ``ESCAPE_ERROR`` from its target
     with an arm joint at a limit, the solve from ``start`` if that is at least 1 cm closer (the IK left there)."""
     ee = arm["end_effector"]
     err = _hand_error(ik, ee, tgt[ee])
     if err <= ESCAPE_ERROR:
         return qpos
-    qa = robot.joints_of(qpos)[robot.joint_index(arm["joints"])]
+    qa = robot.joints_of(qpos)[arm_idx]
     if not np.any((qa - lo < 1e-3) | (hi - qa < 1e-3)):
         return qpos  # no joint at a limit: the target is out of reach, not a corner
     ik.qpos = start.copy()

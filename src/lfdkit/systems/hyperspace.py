@@ -361,18 +361,18 @@ class Hyperspace(Model):
         if self.decoder == "paper":
             xr, q = self.decode(self.map_.apply(xa))
             return {"human_latent": xa, "robot_latent": xr, "joints": q}
-        q = np.tile(self.rconst_, (len(Y), 1))
         extra: dict[str, np.ndarray] = {}
         if self.decoder == "task":
             assert robot is not None
             q, extra = self._follow_task_targets(human_arm, robot)
-        elif self.decoder == "shared":
-            xs = self.shared_model_.project(Y, 0, max_iter=50)
-            q[:, self.rcols_] = self.shared_model_.predict(xs, 1, return_var=False)
-            extra = {"shared_latent": xs}
         else:
-            q[:, self.rcols_] = self.direct_model_.predict(Y)
-        if self.decoder != "task":
+            q = np.tile(self.rconst_, (len(Y), 1))
+            if self.decoder == "shared":
+                xs = self.shared_model_.project(Y, 0, max_iter=50)
+                q[:, self.rcols_] = self.shared_model_.predict(xs, 1, return_var=False)
+                extra = {"shared_latent": xs}
+            else:
+                q[:, self.rcols_] = self.direct_model_.predict(Y)
             q = np.clip(self._smoothed(q), self.lower_, self.upper_)
         # the robot-latent point of the joints the robot runs (ERROR_Latent, the plots)
         xr = self.robot_model_.project(q[:, self.rcols_], 0, max_iter=50)
@@ -381,17 +381,13 @@ class Hyperspace(Model):
     def _follow_task_targets(self, human_arm: np.ndarray, robot: Robot) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """The task decoder: predicted hand (and elbow) targets, clamped above the mapping's workspace
         floor as the pairing's are, followed by the pairing's IK -> (arm joints (T, k), {"ee_targets": (T, 3)})."""
-        from lfdkit.robots.retarget import track_arm_targets
+        from lfdkit.robots.retarget import clamp_to_workspace, track_arm_targets
 
         # not smoothed: ``smooth`` is for the latent decoders, whose mapped point hops between neighbouring
         # demonstrations' tracks; the GP mean of the hand follows the arm, and smoothing it shortens the path
         P = self.task_model_.predict(task_features(human_arm))
         ee, el = P[:, :3].copy(), (P[:, 3:6].copy() if P.shape[1] >= 6 else None)
-        zmin = robot.mapping.workspace_min_z
-        if zmin is not None:
-            ee[:, 2] = np.maximum(ee[:, 2], zmin)
-            if el is not None:
-                el[:, 2] = np.maximum(el[:, 2], zmin)
+        clamp_to_workspace(robot, ee, el)
         Q, _ = track_arm_targets(robot, self.side_, ee, el, escape=True)
         q = np.clip(Q[:, robot.joint_index(self.joints_)], self.lower_, self.upper_)
         return q, {"ee_targets": ee}
