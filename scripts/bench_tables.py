@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import statistics
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -588,6 +589,24 @@ def _clip_mean(summary: dict) -> float:
     return sum(v["error_traj_m_mean"] * v["clips"] for v in summary.values()) / n
 
 
+def _task_decoder_line(robot: str, r: dict) -> str:
+    """The task decoder's per-clip path-length ratios and, on the two-person clips, its velocity figures beside
+    the paper decoder's (leave one person out)."""
+    clips = r["task"]["clips"]
+    ratio = [c["path_length_ratio"] for c in clips]
+    inside = sum(0.9 <= x <= 1.2 for x in ratio)
+
+    def two_person(dec: str, key: str) -> list[float]:
+        return [c[key] for c in r[dec]["clips"] if c["source"] == "interaction"]
+
+    viol = {dec: statistics.median(two_person(dec, "velocity_limit_violations")) for dec in ("task", "paper")}
+    scale = {dec: max(two_person(dec, "required_time_scale")) for dec in ("task", "paper")}
+    return (f"{robot.upper()}, task decoder, leave one person out: path-length ratio within 0.9-1.2 on {inside} of "
+            f"{len(clips)} clips ({min(ratio):.2f}-{max(ratio):.2f}); two-person clips: velocity-violating steps per "
+            f"clip median {viol['task']:.0f} (paper decoder {viol['paper']:.0f}), worst time scale "
+            f"x{scale['task']:.0f} (paper decoder x{scale['paper']:.0f}).")  # fmt: skip
+
+
 def hyperspace_decoders() -> str:
     """Both decoders per robot: trained on the procedural actions only, and with the real motions of every other
     person in training (leave one person out); per source mean, worst clip and worst person; the procedural table."""
@@ -629,6 +648,9 @@ def hyperspace_decoders() -> str:
                    f"{a['error_traj_m_mean']:.3f} m, worst clip {a['error_traj_m_worst']:.3f} m: the goal is "
                    f"{'met' if met else '**missed**'}; the paper decoder {r['paper']['leave_one_person_out_all']['error_traj_m_mean']:.3f} m "
                    f"(trained on the procedural actions only: {_clip_mean(r['paper']['procedural_only']):.3f} m).")  # fmt: skip
+    for robot, r in d["robots"].items():
+        if "task" in r:
+            out.append(_task_decoder_line(robot, r))
     folds = {r["folds"] for r in d["robots"].values()}
     out.append(f"{'/'.join(map(str, sorted(folds)))} folds over {next(iter(d['robots'].values()))['people']} people; "
                f"goals: mean <= {d['goal']['error_traj_m_mean']} m, worst <= {d['goal']['error_traj_m_worst']} m, "
