@@ -12,12 +12,15 @@ as the observed person (8 runs per fold), with JACO and NAO in the loop. Scored 
   choice is right and stays right; 1 = never) and flips; and, with the library's default settings, the
   previous protocol (one pair teaches, the other three are tested: ``one_pair``);
 * partner prediction: the partner's gesture arm relative to its own shoulder at the segment's start (MSE,
-  m^2) and the hand's absolute error (m), for the responder, the nearest training demonstration's partner
-  aligned by DTW (offline) and the mean training partner of the true interaction (oracle label);
+  m^2) and the hand's absolute error (m; per frame, and at contact: the frame where the real hands are
+  closest), for the responder, the nearest training demonstration's partner aligned by DTW (offline) and the
+  mean training partner of the true interaction (oracle label); the responder's prediction (the paper's
+  followed demonstration, or the nearest moments' average with the mesh gated at a reach) is chosen by the
+  inner leave-one-pair-out's partner-arm MSE;
 * the robot: its hand against the IK target, against the real partner's hand (contact interactions),
   joint-position and velocity-limit violations, and the step's latency including IK.
 
-Usage: ``python bench/interaction_lopo.py [--out FILE] [--quick]`` (4-8 minutes; ``--quick``: a
+Usage: ``python bench/interaction_lopo.py [--out FILE] [--quick]`` (12-20 minutes; ``--quick``: a
 one-point grid).
 """
 
@@ -55,6 +58,9 @@ MOMENTS_GRID = {
     "moments_stay": [0.95, 0.99, 0.995],
 }
 SELECTORS = {"ours": "labels", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
+#: the partner prediction's settings, chosen by the inner leave-one-pair-out's partner-arm error: the paper's
+#: followed demonstration (DTW-matched frame), or the nearest moments' average with the mesh gated at each reach
+PREDICTION_GRID = [("demo", 0.4), ("moments", 0.15), ("moments", 0.25), ("moments", 0.4), ("moments", 0.8)]
 
 
 def _annotation() -> dict[tuple[str, int], slice]:
@@ -147,6 +153,26 @@ def _paper_labels(model, O: np.ndarray) -> np.ndarray:
     return np.array([model.choose(model.hmm_.posterior(keys[max(t - H + 1, 0) : t + 1]))[0] for t in range(len(O))])
 
 
+def _prediction_score(data: Data, train: list[int], cfg: dict) -> dict[str, float]:
+    """Inner leave-one-pair-out of the partner prediction with the selection settings ``cfg``: per
+    (prediction, mesh_reach) of PREDICTION_GRID the mean over interactions of the held inner pair's partner-arm
+    MSE (m^2; responder replays without a robot: the prediction does not depend on it)."""
+    from lfdkit.interact.evaluation import partner_arm_mse
+    from lfdkit.systems.interaction import InteractionModel, prepare_observed, replay
+
+    err: dict[tuple, dict[str, list[float]]] = {v: {k_: [] for k_ in REAL} for v in PREDICTION_GRID}
+    for held in train:
+        m = InteractionModel(k=10, features=cfg["features"], phase_len=cfg["phase_len"], phase_floor=cfg["phase_floor"],
+                             moments_k=cfg["moments_k"], moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
+                             ).fit(data.demos([p for p in train if p != held], cfg["both"]))  # fmt: skip
+        for _, kind, _, _, seg, (obs_m, par_m) in data.tests([held]):
+            O, P = prepare_observed(m, obs_m, par_m)
+            for v in PREDICTION_GRID:
+                m.prediction, m.mesh_reach = v
+                err[v][kind].append(partner_arm_mse(replay(m, O).controlled, P, m.markers_, seg))
+    return {f"{a}@{r}": round(float(np.mean([np.mean(e) for e in err[(a, r)].values()])), 4) for a, r in PREDICTION_GRID}
+
+
 def rank(scored: tuple) -> tuple[float, float]:
     """A (score, settings) pair's rank: the inner mean diagonal to 3 places, then the worst interaction."""
     return round(scored[0][0], 3), scored[0][-1]
@@ -171,7 +197,11 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     ks = [10] if quick else K_GRID
     k_scores = {k: _settings_score(data, train, p_best, k)[1] for k in ks}
     k_best = max(k_scores, key=lambda k: (round(k_scores[k], 3), -k))
-    return {**p_best, **{k: m_best[k] for k in MOMENTS_GRID if k not in shared}, "k": k_best,
+    cfg = {**p_best, **{k: m_best[k] for k in MOMENTS_GRID if k not in shared}}
+    pred = {"moments@0.4": None} if quick else _prediction_score(data, train, cfg)
+    pred_best = min(pred, key=lambda v: (pred[v] or 0.0, v))
+    return {**cfg, "k": k_best, "prediction": pred_best.split("@")[0], "mesh_reach": float(pred_best.split("@")[1]),
+            "inner_partner_arm_mse": pred,
             "inner_mean_diagonal_moments": round(m_mean, 3), "inner_worst_moments": round(m_worst, 3),
             "inner_mean_diagonal_phase": round(p_mean, 3), "inner_worst_phase": round(p_worst, 3),
             "inner_mean_diagonal_phase_any_markers": round(any_mean, 3),
@@ -181,7 +211,14 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
 
 def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
     from lfdkit.interact.demos import posture_features
-    from lfdkit.interact.evaluation import decision, hand_error, mean_partner, nearest_demo_partner, partner_arm_mse
+    from lfdkit.interact.evaluation import (
+        contact_hand_error,
+        decision,
+        hand_error,
+        mean_partner,
+        nearest_demo_partner,
+        partner_arm_mse,
+    )
     from lfdkit.robots.feasibility import Limits, measure
     from lfdkit.systems.interaction import InteractionModel, prepare_observed, replay
 
@@ -192,6 +229,7 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
     model = InteractionModel(k=cfg["k"], features=cfg["features"], phase_len=cfg["phase_len"],
                              phase_floor=cfg["phase_floor"], selector="moments", moments_k=cfg["moments_k"],
                              moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
+                             prediction=cfg["prediction"], mesh_reach=cfg["mesh_reach"],
                              ).fit(data.demos(train, cfg["both"]))  # fmt: skip
     mk = model.markers_
     train_segs = [(r[3].observed[r[4]], r[3].controlled[r[4]], r[1]) for r in data.tests(train)]
@@ -220,6 +258,8 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
                 for name, pred in preds.items():
                     row[f"arm_mse_m2_{name}"] = partner_arm_mse(pred, P, mk, seg)
                     row[f"hand_error_m_{name}"] = hand_error(pred, P, mk, seg)
+                    if kind in CONTACT:
+                        row[f"hand_error_at_contact_m_{name}"] = contact_hand_error(pred, P, O, mk, seg)
             lim = Limits.of(robot)
             meas = measure(rep["q"], 30.0, lim)
             lat = rep["latency_ms"][5:]
@@ -300,6 +340,9 @@ def summarise(folds: list[dict]) -> dict:
                              for k in REAL},
             "contact_hand_error_m": round(float(np.mean([r[f"hand_error_m_{name}"] for r in runs
                                                          if r["interaction"] in CONTACT])), 3),
+            "hand_error_at_contact_m": round(float(np.mean([r[f"hand_error_at_contact_m_{name}"] for r in runs
+                                                            if r["interaction"] in CONTACT])), 3),
+            "worst_run_arm_mse_m2": round(float(max(r[f"arm_mse_m2_{name}"] for r in runs)), 4),
         }  # fmt: skip
     for rname in ("jaco", "nao"):
         rr = [r[rname] for r in runs if rname in r]
@@ -331,7 +374,7 @@ def main() -> None:
     folds = [_fold(data, h, a.quick, robots) for h in a.folds]
     out = {"machine": machine(), "protocol": "leave one pair out; settings by inner leave-one-pair-out on the training pairs",
            "grid": {k: [list(x) if isinstance(x, tuple) else x for x in v] for k, v in (GRID | MOMENTS_GRID).items()}
-           | {"k": K_GRID},
+           | {"k": K_GRID, "prediction": [list(v) for v in PREDICTION_GRID]},
            "quick": a.quick, "summary": summarise(folds), "one_pair": one_pair(data), "folds": folds,
            "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
     emit(out, a.out)

@@ -31,6 +31,9 @@ from _common import INTERACTION, emit, machine  # noqa: E402
 #: the selector these tables were first measured with (and that the docs' prose describes): the phase HMM. The
 #: default nearest moments on people it has not seen: bench/interaction_lopo.py (leave one pair out, one pair).
 SELECTOR = "phase"
+#: ... and the paper's answer: the followed demonstration's DTW-matched frame through the mesh (the default,
+#: the nearest moments' average, is measured in bench/interaction_lopo.py)
+PREDICTION = "demo"
 REAL = ("waving", "shaking", "rocket", "parachute")
 PROC = ("handover", "handshake", "high_five")
 
@@ -95,7 +98,7 @@ def _identifiability(pair) -> dict:
     val = [(i, d(k, s).observed, None) for i, k in enumerate(PROC) for s in range(1, 6)]  # in the pair frame
     per = {}
     for people in ([0], [0, 6], [0, 6, 7], [0, 6, 7, 8, 9]):
-        model = InteractionModel(selector=SELECTOR).fit([d(k, s) for s in people for k in PROC])
+        model = InteractionModel(selector=SELECTOR, prediction=PREDICTION).fit([d(k, s) for s in people for k in PROC])
         diag = _diagonal(model, val)
         per[str(len(people))] = {"diagonal": diag, "mean": round(float(np.mean(diag)), 3)}
     out["procedural_people_per_interaction"] = per
@@ -139,7 +142,7 @@ def _identifiability(pair) -> dict:
         for tr, va in ((1, 2), (2, 1)):
             demos = [demo_from_pair(*pair(k, tr), k) for k in REAL]
             demos += [demo_from_pair(*pair(k, tr)[::-1], k) for k in REAL]  # each partner as the observed agent
-            model = InteractionModel(selector=SELECTOR).fit(demos)
+            model = InteractionModel(selector=SELECTOR, prediction=PREDICTION).fit(demos)
             runs = []
             for i, k in enumerate(REAL):
                 s, e = ann[(k[0], va)]
@@ -186,7 +189,7 @@ def main() -> None:
 
         real = {}
         for train, val in ((1, 2), (2, 1)):
-            model = InteractionModel(selector=SELECTOR).fit([demo_from_pair(*pair(k, train), k) for k in REAL])
+            model = InteractionModel(selector=SELECTOR, prediction=PREDICTION).fit([demo_from_pair(*pair(k, train), k) for k in REAL])
             hmm, paper_hmm, euc, runs = np.zeros((4, 4)), np.zeros((4, 4)), np.zeros((4, 4)), {}
             for i, k in enumerate(REAL):
                 s, e = ann[(k[0], val)]
@@ -218,7 +221,7 @@ def main() -> None:
         out["real"] = {"skipped": f"no recordings at {INTERACTION}"}
 
     # ------------------------------------------------------------ procedural selection
-    model = InteractionModel(selector=SELECTOR).fit([demo_from_pair(*synth(k, 0), k) for k in PROC])
+    model = InteractionModel(selector=SELECTOR, prediction=PREDICTION).fit([demo_from_pair(*synth(k, 0), k) for k in PROC])
     hmm, paper_hmm, euc = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3))
     for i, k in enumerate(PROC):
         for seed in range(1, 6):
@@ -238,7 +241,7 @@ def main() -> None:
     out["identifiability"] = _identifiability(pair if INTERACTION.exists() else None)
 
     # ------------------------------------------------------------ spatial generalisation
-    ho = InteractionModel(selector=SELECTOR).fit([demo_from_pair(*synth("handover", 0), "handover")])
+    ho = InteractionModel(selector=SELECTOR, prediction=PREDICTION).fit([demo_from_pair(*synth("handover", 0), "handover")])
     offsets = [round(float(x), 2) for x in np.arange(-0.40, 0.401, 0.05)]
     spatial = {}
     for topo in ("correlation", "delaunay", "full"):
@@ -265,7 +268,7 @@ def main() -> None:
         r = evaluate_run(ho, obs, robots["jaco"], partner=par, speed=speed)
         row = {"handover_hand_error_m": round(r["metrics"]["hand_error_m"], 4)}
         if INTERACTION.exists():
-            model_real = InteractionModel(selector=SELECTOR).fit([demo_from_pair(*pair(k, 1), k) for k in REAL])
+            model_real = InteractionModel(selector=SELECTOR, prediction=PREDICTION).fit([demo_from_pair(*pair(k, 1), k) for k in REAL])
             obs, par = pair("shaking", 2)
             rr = evaluate_run(model_real, obs, robots["jaco"], partner=par, truth_label="shaking", speed=speed)
             row.update(real_shaking_selection=round(rr["metrics"]["selection_accuracy"], 3),
@@ -277,7 +280,7 @@ def main() -> None:
         from lfdkit.viz.interaction_plots import plot_hand_heights, plot_meshes, plot_posture_space
 
         fig = Path(a.figures)
-        model_real = InteractionModel(selector=SELECTOR).fit([demo_from_pair(*pair(k, 1), k) for k in REAL])
+        model_real = InteractionModel(selector=SELECTOR, prediction=PREDICTION).fit([demo_from_pair(*pair(k, 1), k) for k in REAL])
         plot_posture_space(model_real, fig / "interaction_posture_space.png")
         plot_meshes(model_real, fig / "interaction_meshes.png", demo=REAL.index("shaking"))
         obs, par = pair("shaking", 2)

@@ -21,7 +21,7 @@ from lfdkit.errors import DataError
 from lfdkit.splits import leave_one_group_out  # re-exported: the folds every interaction bench uses
 
 __all__ = ["ARM", "leave_one_group_out", "Decision", "decision", "confusion", "relative_arm", "partner_arm_mse",
-           "hand_error", "nearest_demo_partner", "mean_partner", "select_labels"]  # fmt: skip
+           "hand_error", "contact_hand_error", "nearest_demo_partner", "mean_partner", "select_labels"]  # fmt: skip
 
 #: the gesture arm's markers that partner prediction is scored on
 ARM = ("r_shoulder", "r_elbow", "r_hand")
@@ -90,6 +90,17 @@ def hand_error(pred: np.ndarray, true: np.ndarray, markers: Sequence[str], segme
     """Mean per-frame distance (m) of the gesture hands over the segment, in the shared (pair) frame."""
     h = list(markers).index(ARM[2])
     return float(np.mean(np.linalg.norm(np.asarray(pred)[segment, h] - np.asarray(true)[segment, h], axis=1)))
+
+
+def contact_hand_error(
+    pred: np.ndarray, true: np.ndarray, observed: np.ndarray, markers: Sequence[str], segment: slice
+) -> float:
+    """The gesture hands' distance (m, pair frame) at contact: the segment's frame where the real partner's
+    hand is closest to the observed person's (the shake, the bump, the hand-over)."""
+    h = list(markers).index(ARM[2])
+    a = segment.start or 0
+    f = a + int(np.argmin(np.linalg.norm(np.asarray(true)[segment, h] - np.asarray(observed)[segment, h], axis=1)))
+    return float(np.linalg.norm(np.asarray(pred)[f, h] - np.asarray(true)[f, h]))
 
 
 def nearest_demo_partner(

@@ -337,6 +337,7 @@ class MomentsSelector(Model):
         self.scale_ = np.where(E.std(0) > 1e-12, E.std(0), 1.0)
         self.moments_ = (E - self.mean_) / self.scale_
         self.moment_labels_ = np.concatenate([np.full(len(x), c) for x, c in zip(seqs, labels, strict=True)])
+        self.lengths_ = np.array([len(x) for x in seqs], dtype=int)
         self.n_interactions_ = int(labels.max()) + 1
         self.n_demos_ = len(seqs)
         self._prep()
@@ -344,6 +345,7 @@ class MomentsSelector(Model):
 
     def _prep(self) -> None:
         self._sq = np.einsum("nd,nd->n", self.moments_, self.moments_)
+        self._starts = np.concatenate([[0], np.cumsum(self.lengths_)[:-1]]).astype(int)
         self._kk = min(self.k * self.n_demos_, len(self.moments_))
         count = np.bincount(self.moment_labels_, minlength=self.n_interactions_).astype(float)
         self._per_moment = 1.0 / np.maximum(count, 1.0)
@@ -353,14 +355,30 @@ class MomentsSelector(Model):
         """Forget the history (a new interaction session)."""
         self._belief: np.ndarray | None = None
         self._recent: deque[np.ndarray] = deque(maxlen=max(self.lags) + 1)
+        self._last_d2: np.ndarray | None = None
 
-    def proba(self, moments: np.ndarray) -> np.ndarray:
-        """Moments (T, D) (unstandardised, from :func:`delay_embed`) -> P(interaction | moment) (T, S), unfiltered."""
+    def nearest_frames(self, demos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """After :meth:`step`: for each demonstration index in ``demos`` (n,), its moment nearest to the
+        last frame's, as (frame within that demonstration (n,), squared standardised distance (n,))."""
+        if self._last_d2 is None:
+            raise InvalidArgument("nearest_frames needs a step() first")
+        frames, d2 = np.empty(len(demos), dtype=int), np.empty(len(demos))
+        for n, j in enumerate(np.asarray(demos, int)):
+            a = self._starts[j]
+            f = int(np.argmin(self._last_d2[a : a + self.lengths_[j]]))
+            frames[n], d2[n] = f, self._last_d2[a + f]
+        return frames, d2
+
+    def proba(self, moments: np.ndarray, *, keep: bool = False) -> np.ndarray:
+        """Moments (T, D) (unstandardised, from :func:`delay_embed`) -> P(interaction | moment) (T, S), unfiltered
+        (``keep``: remember the last row's squared distances to every moment, for :meth:`nearest_frames`)."""
         Q = (np.atleast_2d(moments) - self.mean_) / self.scale_
         S, k = self.n_interactions_, self._kk
         P = np.empty((len(Q), S))
         for a in range(0, len(Q), 1024):  # squared distances less |q|^2 (the same order), a block at a time
             D = self._sq[None] - 2.0 * (Q[a : a + 1024] @ self.moments_.T)
+            if keep:
+                self._last_d2 = np.maximum(D[-1] + Q[-1] @ Q[-1], 0.0)
             near = np.argpartition(D, k - 1, axis=1)[:, :k] if k < D.shape[1] else np.argsort(D, axis=1)
             lab = self.moment_labels_[near] + S * np.arange(len(D))[:, None]
             P[a : a + 1024] = np.bincount(lab.ravel(), minlength=S * len(D)).reshape(len(D), S)
@@ -379,7 +397,7 @@ class MomentsSelector(Model):
         self._recent.append(np.asarray(f, float))
         cur, n = self._recent[-1], len(self._recent)
         m = np.concatenate([cur] + [cur - self._recent[max(n - 1 - lag, 0)] for lag in self.lags])
-        return self._update(self.proba(m)[0]).copy()
+        return self._update(self.proba(m, keep=True)[0]).copy()
 
     def filter(self, F: np.ndarray) -> np.ndarray:
         """Posture features (T, d) -> filtered P(interaction) per frame (T, S), from a fresh history (the
@@ -399,6 +417,7 @@ class MomentsSelector(Model):
             "scale": self.scale_,
             "params": np.array([self.k, self.stay, self.n_interactions_, self.n_demos_], float),
             "lags": np.array(self.lags, int),
+            "lengths": self.lengths_,
         }, {}
 
     @classmethod
@@ -406,6 +425,7 @@ class MomentsSelector(Model):
         p = s["params"]
         h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]))
         h.moments_, h.moment_labels_ = s["moments"], s["labels"].astype(int)
+        h.lengths_ = s["lengths"].astype(int)
         h.mean_, h.scale_, h.n_interactions_, h.n_demos_ = s["mean"], s["scale"], int(p[2]), int(p[3])
         h._prep()
         return h

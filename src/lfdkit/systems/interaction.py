@@ -57,6 +57,8 @@ __all__ = [
 
 MODEL_KIND = "InteractionModel"
 SELECTORS = ("moments", "phase", "paper")
+#: how the controlled agent's pose is predicted before the interaction mesh adapts it (``prediction``)
+PREDICTIONS = ("moments", "demo")
 
 class InteractionModel(Model):
     """The interaction model of paper 003 (section IV).
@@ -81,6 +83,14 @@ class InteractionModel(Model):
     phase_len, phase_floor : the phase HMM's phase length (frames) and variance floor (x global variance)
     moments_k, moments_lags, moments_stay : the nearest moments' neighbours per demonstration, the lags (frames) of the
         features' change, and the filter's probability of keeping its belief per frame
+    prediction : the demonstration frame the mesh adapts to the live pose: ``moments`` (default: both agents'
+        markers averaged over the chosen interaction's demonstrations, each at its moment nearest to the live
+        one: a k-nearest-neighbour regression of the partner, which on people it has not seen halves the
+        partner-arm error of following one demonstration: docs/interaction.md) or ``demo`` (the paper: the
+        followed demonstration's frame matched by subsequence DTW in its local posture space)
+    mesh_reach : with ``moments``, how far (m) the averaged frame's gesture hands may be apart for the mesh to
+        adapt it to the live pose: in full where they meet, fading as exp(-(distance / mesh_reach)^2); apart
+        (a wave), the partner keeps its demonstrated motion instead of copying the live person's
     """
 
     def __init__(
@@ -100,8 +110,14 @@ class InteractionModel(Model):
         moments_k: int = 1,
         moments_lags: tuple[int, ...] = (5, 15, 30),
         moments_stay: float = 0.995,
+        prediction: str = "moments",
+        mesh_reach: float = 0.4,
         seed: int = 0,
     ) -> None:
+        if not mesh_reach > 0:
+            raise InvalidArgument(f"mesh_reach must be > 0 metres, got {mesh_reach}")
+        if prediction not in PREDICTIONS:
+            raise InvalidArgument(f"prediction must be one of {', '.join(PREDICTIONS)}, got {prediction!r}")
         if selector not in SELECTORS:
             raise InvalidArgument(f"selector must be one of {', '.join(SELECTORS)}, got {selector!r}")
         if topology not in TOPOLOGIES:
@@ -112,6 +128,7 @@ class InteractionModel(Model):
         self.topology, self.weight_scale, self.min_segment, self.seed = topology, weight_scale, min_segment, seed
         self.features = features
         self.selector, self.phase_len, self.phase_floor = selector, phase_len, phase_floor
+        self.prediction, self.mesh_reach = prediction, float(mesh_reach)
         MomentsSelector(moments_k, moments_lags, moments_stay)  # refuses bad settings now, not at fit
         self.moments_k, self.moments_lags, self.moments_stay = moments_k, tuple(moments_lags), moments_stay
 
@@ -298,7 +315,10 @@ class InteractionModel(Model):
         m.phase_hmm_ = PhaseHMMSelector.from_state(get("phase_hmm"))
         if "moments/params" not in a:
             raise ModelFileError("an interaction model from an older lfdkit (no nearest-moments selector); fit it again")
-        m.moments_selector_ = MomentsSelector.from_state(get("moments"))
+        moments = get("moments")
+        if "lengths" not in moments:  # files before the partner prediction: one run of moments per demonstration
+            moments["lengths"] = np.array([len(a[f"demo{i}/observed"]) for i in range(len(m.labels_))])
+        m.moments_selector_ = MomentsSelector.from_state(moments)
         m.euclid_ = EuclideanSelector().fit(a["euclid/Z"], a["euclid/labels"])
         m.demos_, m.local_, m.seg_starts_, m.seg_w_, m.seg_corr_, m.demo_L_ = [], [], [], [], [], []
         for i, lab in enumerate(m.labels_):

@@ -93,6 +93,8 @@ class Responder:
         if self.topology not in TOPOLOGIES:
             raise InvalidArgument(f"topology must be one of {', '.join(TOPOLOGIES)}, got {self.topology!r}")
         self.arm = RobotArm(robot, model, side, fps) if robot is not None else None
+        self._demos_of = [np.flatnonzero(model.demo_class_ == c) for c in range(model.n_interactions)]
+        self._hand = model.markers_.index(f"{side[0]}_hand")
         self.dt = 1.0 / fps
         self.reset()
 
@@ -142,6 +144,20 @@ class Responder:
             return a + 1 + _match_end(WL, ZLv[a : b - 1])
         return a + _match_end(WL, ZL[a:b])
 
+    def _nearest_moments(self, c: int) -> tuple[int, int, np.ndarray, np.ndarray]:
+        """The demonstration frame the mesh adapts, predicted from the nearest moments: each of interaction
+        ``c``'s demonstrations at its moment nearest to the live one, both agents' markers averaged over them
+        (the k-nearest-neighbour regression of the partner; a mean over several people, which the partner
+        error rewards over following one of them). Returns (the nearest demonstration, its frame: the mesh's
+        edges and weights come from there, the averaged observed (No, 3) and controlled (Nc, 3) markers)."""
+        m = self.model
+        js = self._demos_of[c]
+        frames, d2 = self._moments.nearest_frames(js)
+        n = int(np.argmin(d2))
+        ref_o = np.mean([m.demos_[j].observed[f] for j, f in zip(js, frames, strict=True)], axis=0)
+        ref_c = np.mean([m.demos_[j].controlled[f] for j, f in zip(js, frames, strict=True)], axis=0)
+        return int(js[n]), int(frames[n]), ref_o, ref_c
+
     def paper_label(self) -> str:
         """The paper's HMM's choice for the current window of key poses (for comparisons; with
         the other selectors the step itself does not compute it: a sizeable part of the step's budget)."""
@@ -177,15 +193,18 @@ class Responder:
             post_paper = self._paper_posterior()
             c, i = m.choose(post_paper)
             posterior = m.by_interaction(post_paper)
-        t = self._match_frame(i)
+        if m.prediction == "moments":
+            i, t, ref_o, ref_c = self._nearest_moments(c)
+        else:
+            t = self._match_frame(i)
+            ref_o, ref_c = m.demos_[i].observed[t], m.demos_[i].controlled[t]
         self._last = (i, t)
-        demo = m.demos_[i]
-        starts = m.seg_starts_[i]
-        seg = int(np.searchsorted(starts, t, side="right") - 1)
+        seg = int(np.searchsorted(m.seg_starts_[i], t, side="right") - 1)
         edges = m.frame_edges(i, t, self.topology)
-        X, e0, e1 = deform(
-            demo.observed[t], demo.controlled[t], pose, edges, m.seg_w_[i][seg], weight_scale=m.weight_scale
-        )
+        X, e0, e1 = deform(ref_o, ref_c, pose, edges, m.seg_w_[i][seg], weight_scale=m.weight_scale)
+        if m.prediction == "moments":  # the mesh carries the live pose over where the hands meet
+            h = self._hand
+            X = ref_c + np.exp(-((np.linalg.norm(ref_o[h] - ref_c[h]) / m.mesh_reach) ** 2)) * (X - ref_c)
         q = tgt = err = None
         if self.arm is not None:
             tgt = self.arm.target(X)
