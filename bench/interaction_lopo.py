@@ -20,7 +20,7 @@ as the observed person (8 runs per fold), with JACO and NAO in the loop. Scored 
 * the robot: its hand against the IK target, against the real partner's hand (contact interactions),
   joint-position and velocity-limit violations, and the step's latency including IK.
 
-Usage: ``python bench/interaction_lopo.py [--out FILE] [--quick]`` (12-20 minutes; ``--quick``: a
+Usage: ``python bench/interaction_lopo.py [--out FILE] [--quick]`` (6-20 minutes; ``--quick``: a
 one-point grid).
 """
 

@@ -88,11 +88,16 @@ def interaction_lopo() -> str:
                   "time to decision", "never settled (of 32)", "flips"], rows)  # fmt: skip
     pn = {"responder": "responder (online)", "nearest_demo_dtw": "nearest demonstration, DTW (offline)",
           "mean_partner_oracle": "mean training partner (true label)"}  # fmt: skip
+    at_contact = all("hand_error_at_contact_m" in sm[f"partner_{k}"] for k in pn)
     rows = [[pn[k], *(_f(sm[f"partner_{k}"]["arm_mse_m2"][i], 3) for i in inter),
-             _f(sm[f"partner_{k}"]["arm_mse_m2_mean"], 3), _f(sm[f"partner_{k}"]["contact_hand_error_m"], 3)]
+             _f(sm[f"partner_{k}"]["arm_mse_m2_mean"], 3),
+             *([_f(sm[f"partner_{k}"]["worst_run_arm_mse_m2"], 3)] if at_contact else []),
+             _f(sm[f"partner_{k}"]["contact_hand_error_m"], 3),
+             *([_f(sm[f"partner_{k}"]["hand_error_at_contact_m"], 3)] if at_contact else [])]
             for k in pn]  # fmt: skip
     part = _table(["partner prediction", *(f"arm MSE {i} (m^2)" for i in inter), "mean (m^2)",
-                   "hand error, contact (m)"], rows)  # fmt: skip
+                   *(["worst recording (m^2)"] if at_contact else []), "hand error, contact interactions, per frame (m)",
+                   *(["hand error at contact (m)"] if at_contact else [])], rows)  # fmt: skip
     rows = [[r.upper(), _f(sm[r]["robot_hand_vs_target_m"], 3), _f(sm[r]["robot_hand_vs_partner_contact_m"], 3),
              str(sm[r]["joint_limit_violations"]), str(sm[r]["velocity_limit_violations"]),
              _f(sm[r]["latency_ms_p50_median"], 2), _f(sm[r]["latency_ms_p99_max"], 2)]
@@ -103,9 +108,15 @@ def interaction_lopo() -> str:
         s = f["settings"]
         return (f"pair {f['held_out_pair']}: moments k {s['moments_k']} per demonstration, lags "
                 f"{'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}, features {'+'.join(s['features'])}, "
-                f"both ways {s['both']}, phase {s['phase_len']}, floor {s['phase_floor']}, K {s['k']} (inner mean "
-                f"diagonal: moments {_f(s['inner_mean_diagonal_moments'], 3)}, phase HMM with their markers "
-                f"{_f(s['inner_mean_diagonal_phase'], 3)}, with any {_f(s['inner_mean_diagonal_phase_any_markers'], 3)})")
+                f"both ways {s['both']}, phase {s['phase_len']}, floor {s['phase_floor']}, K {s['k']}"
+                + (f", prediction {s['prediction']}" + (f" (mesh reach {s['mesh_reach']} m)" if s["prediction"] == "moments"
+                                                        else "") if "prediction" in s else "")
+                + f" (inner mean diagonal: moments {_f(s['inner_mean_diagonal_moments'], 3)}, phase HMM with their markers "
+                f"{_f(s['inner_mean_diagonal_phase'], 3)}, with any {_f(s['inner_mean_diagonal_phase_any_markers'], 3)}"
+                + ("; inner partner-arm MSE " + ", ".join(f"{k.replace('@', ' ')} {_f(v, 4)}"
+                                                          for k, v in s["inner_partner_arm_mse"].items())
+                   if s.get("inner_partner_arm_mse") and None not in s["inner_partner_arm_mse"].values() else "")
+                + ")")
 
     chosen = "; ".join(chosen_in(f) for f in d["folds"])
     one = ""
@@ -891,8 +902,11 @@ def readme() -> str:
                      + f"), worst interaction {min(o['per_interaction'].values()):.2f}, time to decision "
                      f"{o['time_to_decision_mean']:.2f}; "
                      f"partner arm {sm['partner_responder']['arm_mse_m2_mean']:.3f} m^2 (nearest demonstration "
-                     f"{sm['partner_nearest_demo_dtw']['arm_mse_m2_mean']:.3f})",
-                     ">= 0.93, none < 0.85; decision <= 0.40; <= 0.03 m^2", "[interaction](docs/interaction.md)"])  # fmt: skip
+                     f"{sm['partner_nearest_demo_dtw']['arm_mse_m2_mean']:.3f}), hand "
+                     f"{sm['partner_responder']['contact_hand_error_m']:.2f} m per frame"
+                     + (f", {sm['partner_responder']['hand_error_at_contact_m']:.2f} m at contact"
+                        if "hand_error_at_contact_m" in sm["partner_responder"] else ""),
+                     ">= 0.93, none < 0.85; decision <= 0.40; <= 0.03 m^2; hand <= 0.15 m per frame, <= 0.10 m at contact", "[interaction](docs/interaction.md)"])  # fmt: skip
     if d := _maybe("live_load"):
         m = d["load"]
         rows.append([f"live responder server, {d['clients']} clients at 30 Hz + garbage + flaky client ({d['robot'].upper()})",

@@ -155,18 +155,21 @@ def test_responder_adapts_to_a_higher_hand_over(handover_model):
     from lfdkit.robots import load_robot
 
     jaco = load_robot("jaco")
-    ho = InteractionModel().fit([handover_model.demos_[0]])
-    errs = {}
-    for topo in ("correlation", "delaunay"):
-        obs, par = synth("handover", 5, offset=[0, 0, 0.3])
-        tc = int(round(obs.source["synth"]["t_contact_s"] * 30))
-        r = evaluate_run(ho, obs, jaco, partner=par, topology=topo)
-        errs[topo] = abs(r["replay"]["controlled"][tc, 6, 2] - r["partner"][tc, 6, 2])
-        m = r["metrics"]
-        assert m["joint_limit_violations"] == 0 and m["deformation_energy_after"] < m["deformation_energy_before"]
-    demo_h = ho.demos_[0].controlled[:, 6, 2].max()
-    assert r["partner"][tc, 6, 2] > demo_h + 0.2  # the truth really is far from the demonstration
-    assert errs["correlation"] < 0.12 and errs["correlation"] < 0.5 * errs["delaunay"]
+    obs, par = synth("handover", 5, offset=[0, 0, 0.3])
+    tc = int(round(obs.source["synth"]["t_contact_s"] * 30))
+    # the paper's followed demonstration, and the nearest moments' (whose mesh gate gives up some of the lift
+    # where the demonstration's hands are still apart on the approach)
+    for prediction, within in (("demo", 0.12), ("moments", 0.15)):
+        ho = InteractionModel(prediction=prediction).fit([handover_model.demos_[0]])
+        errs = {}
+        for topo in ("correlation", "delaunay"):
+            r = evaluate_run(ho, obs, jaco, partner=par, topology=topo)
+            errs[topo] = abs(r["replay"]["controlled"][tc, 6, 2] - r["partner"][tc, 6, 2])
+            m = r["metrics"]
+            assert m["joint_limit_violations"] == 0 and m["deformation_energy_after"] < m["deformation_energy_before"]
+        demo_h = ho.demos_[0].controlled[:, 6, 2].max()
+        assert r["partner"][tc, 6, 2] > demo_h + 0.2  # the truth really is far from the demonstration
+        assert errs["correlation"] < within and errs["correlation"] < 0.5 * errs["delaunay"], prediction
 
 
 def test_model_round_trip_and_bad_input(handover_model, tmp_path):
@@ -237,6 +240,53 @@ def test_several_demonstrations_per_interaction(handover_model, tmp_path):
     back = InteractionModel.load(tmp_path / "m2.npz")
     assert back.interactions_ == model.interactions_ and back.labels_ == model.labels_
     np.testing.assert_array_equal(replay(back, O)["labels"], rp["labels"])
+
+
+def test_moments_prediction_on_a_hand_computation(handover_model):
+    """The partner the mesh adapts is the mean of both agents over the chosen interaction's demonstrations, each at
+    its moment nearest to the live one; the mesh's change is gated by how far apart that mean's hands are."""
+    from lfdkit.interact.demos import posture_features
+    from lfdkit.interact.mesh import deform
+    from lfdkit.interact.selection import delay_embed
+    from lfdkit.systems.interaction import prepare_observed, replay
+
+    model = InteractionModel().fit(handover_model.demos_ + [demo_from_pair(*synth(k, 6), k) for k in ("handover", "handshake")])
+    sel, mk, use = model.moments_selector_, model.markers_, model._use
+    O, _ = prepare_observed(model, *synth("handover", 3))
+    rp = replay(model, O)
+    ha = mk.index("r_hand")
+    for t in (20, 45, 70):
+        q = (delay_embed(posture_features(O[: t + 1], mk, use), sel.lags)[-1] - sel.mean_) / sel.scale_
+        js = np.flatnonzero(model.demo_class_ == rp["labels"][t])
+        near = []
+        for j in js:
+            E = (delay_embed(posture_features(model.demos_[j].observed, mk, use), sel.lags) - sel.mean_) / sel.scale_
+            d2 = np.sum((E - q) ** 2, axis=1)
+            near.append((float(d2.min()), int(j), int(np.argmin(d2))))
+        ref_o = np.mean([model.demos_[j].observed[f] for _, j, f in near], axis=0)
+        ref_c = np.mean([model.demos_[j].controlled[f] for _, j, f in near], axis=0)
+        _, j, f = min(near)
+        assert (rp["demos"][t], rp["frames"][t]) == (j, f)
+        seg = int(np.searchsorted(model.seg_starts_[j], f, side="right") - 1)
+        X, _, _ = deform(ref_o, ref_c, O[t], model.frame_edges(j, f, "correlation"), model.seg_w_[j][seg])
+        gate = np.exp(-((np.linalg.norm(ref_o[ha] - ref_c[ha]) / model.mesh_reach) ** 2))
+        np.testing.assert_allclose(rp["controlled"][t], ref_c + gate * (X - ref_c), atol=1e-9)
+    with pytest.raises(InvalidArgument, match="prediction"):
+        InteractionModel(prediction="mean")
+    with pytest.raises(InvalidArgument, match="mesh_reach"):
+        InteractionModel(mesh_reach=0.0)
+    # a model file from before the prediction (no per-demonstration moment counts) still runs the same
+    from lfdkit.interact.selection import MomentsSelector
+
+    state = model.moments_selector_.to_state()[0]
+    np.testing.assert_array_equal(state["lengths"], [len(d.observed) for d in model.demos_])
+    a, meta = model.to_state()
+    del a["moments/lengths"]
+    back = InteractionModel.from_state(a, meta)
+    np.testing.assert_array_equal(back.moments_selector_.lengths_, state["lengths"])
+    np.testing.assert_allclose(replay(back, O[:80])["controlled"], rp["controlled"][:80])
+    with pytest.raises(InvalidArgument, match="step"):
+        MomentsSelector().fit([np.zeros((5, 2))], np.array([0])).nearest_frames(np.array([0]))
 
 
 def test_real_pairs_cross_validate(interaction_dir):

@@ -12,6 +12,7 @@ from lfdkit.errors import DataError
 from lfdkit.interact.demos import MARKERS
 from lfdkit.interact.evaluation import (
     confusion,
+    contact_hand_error,
     decision,
     hand_error,
     leave_one_group_out,
@@ -79,6 +80,17 @@ def test_partner_metrics_on_a_hand_computation():
         partner_arm_mse(true[:, :2], true[:, :2], ["torso", "head"], seg)
 
 
+def test_contact_hand_error_is_taken_where_the_real_hands_meet():
+    rng = np.random.default_rng(1)
+    observed, true = _person(12, rng), _person(12, rng)
+    ha = MARKERS.index("r_hand")
+    true[6, ha] = observed[6, ha] + [0.01, 0.0, 0.0]  # the real hands meet at frame 6
+    pred = true.copy()
+    pred[6, ha] += [0.0, 0.3, 0.4]  # 0.5 m off there, and right everywhere else
+    assert contact_hand_error(pred, true, observed, MARKERS, slice(2, 10)) == pytest.approx(0.5)
+    assert contact_hand_error(pred, true, observed, MARKERS, slice(7, 12)) == 0.0  # frame 6 outside the segment
+
+
 def test_hold_metrics_on_a_hand_computation():
     from lfdkit.systems.interaction_scoring import hold_metrics
 
@@ -140,7 +152,8 @@ def test_cli_fit_with_several_people(interaction_dir, tmp_path):
     """Two pairs of people, two interactions, both directions: eight demonstrations named by their folders."""
     from lfdkit.cli import main
 
-    args = ["interact", "fit", "--both-ways", "--k", "6", "--phase-floor", "0.1", "--features", "r_elbow,r_hand,l_hand"]
+    args = ["interact", "fit", "--both-ways", "--k", "6", "--phase-floor", "0.1", "--features", "r_elbow,r_hand,l_hand",
+            "--mesh-reach", "0.3"]
     for p in (1, 2):
         for kind in ("shaking", "waving"):
             args += ["--pair", *_pair(interaction_dir, kind, p)]
@@ -153,6 +166,7 @@ def test_cli_fit_with_several_people(interaction_dir, tmp_path):
 
     model = InteractionModel.load(out)
     assert model.phase_hmm_.floor == 0.1 and model.keys_.k == 6
+    assert model.prediction == "moments" and model.mesh_reach == 0.3
     # another pair's hand-shake is run and scored
     run = tmp_path / "run.json"
     o, c = _pair(interaction_dir, "shaking", 4)

@@ -56,6 +56,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="nearest moments: frames over which the features' change is taken, comma-separated")  # fmt: skip
     q.add_argument("--moments-stay", type=float, default=0.995,
                    help="nearest moments: the filter's probability of keeping its belief per frame, in [0, 1)")  # fmt: skip
+    q.add_argument("--prediction", choices=("moments", "demo"), default="moments",
+                   help="the partner's pose the mesh adapts: the average over the chosen interaction's demonstrations "
+                   "at their nearest moments (default) or the paper's followed demonstration (DTW-matched frame)")  # fmt: skip
+    q.add_argument("--mesh-reach", type=float, default=0.4,
+                   help="with --prediction moments: how far (m) the demonstrated hands may be apart for the mesh to "
+                   "carry the live pose over in full")  # fmt: skip
     q.add_argument("--features", help="observed markers the posture spaces use, comma-separated "
                    "(default r_elbow,r_hand; 'all': the eight markers)")  # fmt: skip
     q.add_argument("--fps", type=float, default=30.0)
@@ -119,7 +125,7 @@ def _fit(args: argparse.Namespace) -> int:
     model = InteractionModel(g_dim=g, l_dim=args.l_dim, k=args.k, window=args.window, topology=args.topology,
                              selector=args.selector, phase_len=args.phase_len, phase_floor=args.phase_floor,
                              moments_k=args.moments_k, moments_lags=lags, moments_stay=args.moments_stay,
-                             **extra)  # fmt: skip
+                             prediction=args.prediction, mesh_reach=args.mesh_reach, **extra)  # fmt: skip
     model.fit(demos)
     model.save(args.out)
     metrics = {

@@ -1,5 +1,5 @@
 """Paper 003, runtime (section V): the online :class:`Responder` (one ``step`` per observed pose: selection,
-the demonstration frame, the interaction mesh deformed to the live pose, robot IK) and :func:`replay` over a
+the partner's predicted frame, the interaction mesh deformed to the live pose, robot IK) and :func:`replay` over a
 recording (scored by :mod:`lfdkit.systems.interaction_scoring`). The model it runs is
 :class:`lfdkit.systems.interaction.InteractionModel`."""
 
@@ -51,8 +51,10 @@ class ResponseStep(Result):
         moments_label : the nearest moments' choice;
         baseline_label : the Euclidean baseline's (the paper's HMM: :meth:`Responder.paper_label`)
     posterior : (n_interactions,) the selector's P(interaction)
-    demo, frame : the demonstration followed (the chosen interaction's most probable one) and its matched frame
-    controlled : (Nc, 3) m, the controlled agent's markers adapted to the live pose (pair frame)
+    demo, frame : the demonstration frame the mesh's edges and weights come from: with the model's
+        ``prediction="moments"`` the chosen interaction's demonstration nearest to the live moment and its nearest
+        frame; with ``"demo"`` its most probable demonstration and the DTW-matched frame
+    controlled : (Nc, 3) m, the controlled agent's markers predicted and adapted to the live pose (pair frame)
     energy_before, energy_after : the interaction mesh's deformation energy before / after adaptation
     q : (n,) rad robot joint command; ee_target : (3,) m its end-effector target (robot world frame);
         ik_error_m : the IK's remaining position error (None without a robot)
@@ -220,7 +222,7 @@ class Replay(Result):
 
     labels, moments, phase, paper, baseline : (T,) interaction indices into ``model.interactions_`` chosen by
         the model's selector, the nearest moments, the phase HMM, the paper's HMM and the Euclidean baseline
-    demos, frames : (T,) the demonstration followed and its matched frame
+    demos, frames : (T,) each step's ``demo`` and ``frame`` (:class:`ResponseStep`)
     controlled : (T, Nc, 3) m adapted controlled markers (pair frame)
     energy_before, energy_after : (T,) deformation energies; latency_ms : (T,) the step's wall time
     q : (T, n) rad; ee, ee_target : (T, 3) m robot end effector and its target (robot world frame); ee_pair :
