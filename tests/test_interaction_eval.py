@@ -174,6 +174,13 @@ def test_cli_fit_with_several_people(interaction_dir, tmp_path):
                  "--truth-label", "shaking", "--segment", "40:275", "--out", str(tmp_path / "q.npz"),
                  "--report", str(run)]) == 0  # fmt: skip
     assert json.loads(run.read_text())["metrics"]["selection_accuracy"] > 0.5
+    # the paper's followed demonstration instead of the model's prediction: same selection, another answer
+    run_demo = tmp_path / "run_demo.json"
+    assert main(["interact", "run", "--model", str(out), "--observed", o, "--partner", c, "--robot", "nao",
+                 "--truth-label", "shaking", "--segment", "40:275", "--prediction", "demo",
+                 "--out", str(tmp_path / "q2.npz"), "--report", str(run_demo)]) == 0  # fmt: skip
+    a, b = (json.loads(f.read_text())["metrics"] for f in (run, run_demo))
+    assert a["selection_accuracy"] == b["selection_accuracy"] and a["hand_error_m"] != b["hand_error_m"]
 
 
 def test_cli_fit_bad_recordings(interaction_dir, tmp_path, capsys):

@@ -79,6 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--mapping")
     q.add_argument("--side", choices=("right", "left"), default="right")
     q.add_argument("--topology", choices=("correlation", "delaunay", "full"), help="override the model's")
+    q.add_argument("--prediction", choices=("moments", "demo"), help="override the model's partner prediction")
     q.add_argument("--offset", help="DX,DY,DZ metres added to the observed agent in the pair frame")
     q.add_argument("--speed", type=float, default=1.0, help="play the observed agent this many times faster")
     q.add_argument("--asf")
@@ -190,6 +191,8 @@ def _run(args: argparse.Namespace) -> int:
     from lfdkit.systems.interaction import InteractionModel, evaluate_run
 
     model = InteractionModel.load(args.model)
+    if args.prediction:
+        model.prediction = args.prediction
     robot = load_robot(args.robot, args.mapping)
     observed = load_motion(args.observed, asf=args.asf)
     partner = load_motion(args.partner, asf=args.asf) if args.partner else None

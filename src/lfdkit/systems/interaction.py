@@ -85,8 +85,8 @@ class InteractionModel(Model):
         features' change, and the filter's probability of keeping its belief per frame
     prediction : the demonstration frame the mesh adapts to the live pose: ``moments`` (default: both agents'
         markers averaged over the chosen interaction's demonstrations, each at its moment nearest to the live
-        one: a k-nearest-neighbour regression of the partner, which on people it has not seen halves the
-        partner-arm error of following one demonstration: docs/interaction.md) or ``demo`` (the paper: the
+        one: a k-nearest-neighbour regression of the partner, which on people it has not seen predicts the
+        partner's arm better than following one of them: docs/interaction.md) or ``demo`` (the paper: the
         followed demonstration's frame matched by subsequence DTW in its local posture space)
     mesh_reach : with ``moments``, how far (m) the averaged frame's gesture hands may be apart for the mesh to
         adapt it to the live pose: in full where they meet, fading as exp(-(distance / mesh_reach)^2); apart
