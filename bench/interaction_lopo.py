@@ -56,6 +56,8 @@ MOMENTS_GRID = {
     # the top, 0.995, keeps a belief about 200 frames (7 s): stickier would fit recordings of one interaction
     # each and slow a live session that goes from one interaction to the next
     "moments_stay": [0.95, 0.99, 0.995],
+    # the evidence's Laplace smoothing (neighbours' share per frame); 12 of 24 neighbours caps a frame's odds at 3:1
+    "moments_floor": [0.5, 2.0, 5.0, 12.0],
 }
 SELECTORS = {"ours": "labels", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
 #: the partner prediction's settings, chosen by the inner leave-one-pair-out's partner-arm error: the paper's
@@ -135,7 +137,7 @@ def _moments_score(data: Data, train: list[int], cfg: dict) -> tuple[float, floa
     acc: dict[str, list[float]] = {k_: [] for k_ in REAL}
     for held in train:
         demos = data.demos([p for p in train if p != held], cfg["both"])
-        sel = MomentsSelector(cfg["moments_k"], cfg["moments_lags"], cfg["moments_stay"])
+        sel = MomentsSelector(cfg["moments_k"], cfg["moments_lags"], cfg["moments_stay"], cfg["moments_floor"])
         sel.fit([feats(d) for d in demos], [REAL.index(d.label) for d in demos])
         for _, kind, _, d, seg, _ in data.tests([held]):
             acc[kind].append(float(np.mean(sel.filter(feats(d)).argmax(1)[seg] == REAL.index(kind))))
@@ -164,6 +166,7 @@ def _prediction_score(data: Data, train: list[int], cfg: dict) -> dict[str, floa
     for held in train:
         m = InteractionModel(k=10, features=cfg["features"], phase_len=cfg["phase_len"], phase_floor=cfg["phase_floor"],
                              moments_k=cfg["moments_k"], moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
+                             moments_floor=cfg["moments_floor"],
                              ).fit(data.demos([p for p in train if p != held], cfg["both"]))  # fmt: skip
         for _, kind, _, _, seg, (obs_m, par_m) in data.tests([held]):
             O, P = prepare_observed(m, obs_m, par_m)
@@ -188,7 +191,7 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     if quick:
         grid = [{"features": ("r_elbow", "r_hand"), "phase_len": 15, "phase_floor": 0.05, "both": True}]
         mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 1, "moments_lags": (5, 15, 30),
-                  "moments_stay": 0.995}]  # fmt: skip
+                  "moments_stay": 0.995, "moments_floor": 0.5}]  # fmt: skip
     shared = ("features", "both")
     (m_mean, m_worst), m_best = max(((_moments_score(data, train, cfg), cfg) for cfg in mgrid), key=rank)
     phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]
@@ -229,7 +232,7 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
     model = InteractionModel(k=cfg["k"], features=cfg["features"], phase_len=cfg["phase_len"],
                              phase_floor=cfg["phase_floor"], selector="moments", moments_k=cfg["moments_k"],
                              moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
-                             prediction=cfg["prediction"], mesh_reach=cfg["mesh_reach"],
+                             moments_floor=cfg["moments_floor"], prediction=cfg["prediction"], mesh_reach=cfg["mesh_reach"],
                              ).fit(data.demos(train, cfg["both"]))  # fmt: skip
     mk = model.markers_
     train_segs = [(r[3].observed[r[4]], r[3].controlled[r[4]], r[1]) for r in data.tests(train)]

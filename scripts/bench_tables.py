@@ -107,7 +107,9 @@ def interaction_lopo() -> str:
     def chosen_in(f: dict) -> str:
         s = f["settings"]
         return (f"pair {f['held_out_pair']}: moments k {s['moments_k']} per demonstration, lags "
-                f"{'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}, features {'+'.join(s['features'])}, "
+                f"{'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}"
+                + (f", evidence floor {s['moments_floor']}" if "moments_floor" in s else "")
+                + f", features {'+'.join(s['features'])}, "
                 f"both ways {s['both']}, phase {s['phase_len']}, floor {s['phase_floor']}, K {s['k']}"
                 + (f", prediction {s['prediction']}" + (f" (mesh reach {s['mesh_reach']} m)" if s["prediction"] == "moments"
                                                         else "") if "prediction" in s else "")

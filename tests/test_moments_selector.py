@@ -61,18 +61,39 @@ def test_online_steps_are_the_batch_filter_and_the_filter_commits():
     assert np.sum(np.diff(batch.argmax(1)) != 0) <= np.sum(np.diff(raw) != 0)
 
 
+def test_the_evidence_floor_on_a_hand_computation():
+    """Each frame multiplies the sticky prior by the neighbours' shares plus floor / (k x demonstrations)."""
+    seqs, labels = _sequences()
+    F = seqs[1][5:25] + 0.1
+    for floor in (0.5, 12.0):
+        sel = MomentsSelector(k=2, lags=(3, 10), stay=0.9, floor=floor).fit(seqs, labels)
+        P = sel.proba(delay_embed(F, (3, 10)))
+        S, kk = P.shape[1], 2 * len(seqs)
+        b = np.full(S, 1.0 / S) * (P[0] + floor / kk)
+        b /= b.sum()
+        for p in P[1:]:
+            b = (0.9 * b + 0.1 / S) * (p + floor / kk)
+            b /= b.sum()
+        np.testing.assert_allclose(sel.filter(F)[-1], b, atol=1e-12)
+
+
 def test_state_round_trip():
     seqs, labels = _sequences()
-    sel = MomentsSelector(k=2).fit(seqs, labels)
+    sel = MomentsSelector(k=2, floor=3.0).fit(seqs, labels)
     back = MomentsSelector.from_state(sel.to_state()[0])
-    assert (back.k, back.lags, back.stay) == (sel.k, sel.lags, sel.stay)
+    assert (back.k, back.lags, back.stay, back.floor) == (sel.k, sel.lags, sel.stay, 3.0)
     F = seqs[2] + 0.2
     np.testing.assert_allclose(back.filter(F), sel.filter(F))
+    # a file from before the floor was a setting: the floor it used
+    state = sel.to_state()[0]
+    state["params"] = state["params"][:4]
+    assert MomentsSelector.from_state(state).floor == 0.5
 
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"k": 0}, "neighbours"), ({"lags": ()}, "lags"), ({"lags": (0, 5)}, "lags"), ({"stay": 1.0}, "stay")],
+    [({"k": 0}, "neighbours"), ({"lags": ()}, "lags"), ({"lags": (0, 5)}, "lags"), ({"stay": 1.0}, "stay"),
+     ({"floor": 0.0}, "floor"), ({"floor": float("nan")}, "floor")],
 )
 def test_bad_settings_are_refused(kwargs, match):
     with pytest.raises(InvalidArgument, match=match):

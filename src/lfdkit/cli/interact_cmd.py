@@ -56,6 +56,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="nearest moments: frames over which the features' change is taken, comma-separated")  # fmt: skip
     q.add_argument("--moments-stay", type=float, default=0.995,
                    help="nearest moments: the filter's probability of keeping its belief per frame, in [0, 1)")  # fmt: skip
+    q.add_argument("--moments-floor", type=float, default=0.5,
+                   help="nearest moments: the neighbours' share every interaction gets per frame (> 0; larger: "
+                   "steadier, slower to change its mind)")  # fmt: skip
     q.add_argument("--prediction", choices=("moments", "demo"), default="moments",
                    help="the partner's pose the mesh adapts: the average over the chosen interaction's demonstrations "
                    "at their nearest moments (default) or the paper's followed demonstration (DTW-matched frame)")  # fmt: skip
@@ -126,7 +129,8 @@ def _fit(args: argparse.Namespace) -> int:
     model = InteractionModel(g_dim=g, l_dim=args.l_dim, k=args.k, window=args.window, topology=args.topology,
                              selector=args.selector, phase_len=args.phase_len, phase_floor=args.phase_floor,
                              moments_k=args.moments_k, moments_lags=lags, moments_stay=args.moments_stay,
-                             prediction=args.prediction, mesh_reach=args.mesh_reach, **extra)  # fmt: skip
+                             moments_floor=args.moments_floor, prediction=args.prediction, mesh_reach=args.mesh_reach,
+                             **extra)  # fmt: skip
     model.fit(demos)
     model.save(args.out)
     metrics = {

@@ -302,8 +302,10 @@ class MomentsSelector(Model):
     (the k-nearest-neighbour density ratio with equal priors: a longer or more often demonstrated
     interaction does not win by its frame count; scikit-learn's ``predict_proba`` reweighted so, tested).
     A sticky forward filter then keeps the choice from flipping frame by frame: the belief stays with
-    probability ``stay`` (else restarts uniformly) and is multiplied by each frame's probabilities (plus
-    half of one neighbour's share, so no interaction is ever ruled out for good).
+    probability ``stay`` (else restarts uniformly) and is multiplied by each frame's probabilities plus
+    ``floor`` neighbours' share (``floor / (k x demonstrations)``: Laplace smoothing of the neighbour counts,
+    so no interaction is ever ruled out for good and a few frames whose neighbours are another interaction's,
+    the hand coming down after a wave, do not overturn a belief built over many).
 
     Why not only the phase HMM: it scores a new person by how close they pass each demonstration's phase
     means in that demonstration's order, so a person who pumps a hand-shake three times where the
@@ -312,15 +314,19 @@ class MomentsSelector(Model):
     (leave-one-pair-out on the real recordings: docs/interaction.md).
     """
 
-    def __init__(self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.995) -> None:
+    def __init__(
+        self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.995, floor: float = 0.5
+    ) -> None:
         lags = tuple(int(x) for x in lags)
+        if not (np.isfinite(floor) and floor > 0):
+            raise InvalidArgument(f"floor must be > 0 neighbours, got {floor}")
         if k < 1:
             raise InvalidArgument(f"k must be >= 1 neighbours per demonstration, got {k}")
         if not lags or min(lags) < 1:
             raise InvalidArgument(f"lags must be one or more positive frame counts, got {lags}")
         if not 0 <= stay < 1:
             raise InvalidArgument(f"stay must be in [0, 1), got {stay}")
-        self.k, self.lags, self.stay = int(k), lags, float(stay)
+        self.k, self.lags, self.stay, self.floor = int(k), lags, float(stay), float(floor)
 
     def fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> MomentsSelector:
         """``sequences``: per demonstration its posture features (T_i, d); ``labels`` (n_demos,): each
@@ -388,7 +394,7 @@ class MomentsSelector(Model):
     def _update(self, p: np.ndarray) -> np.ndarray:
         S = self.n_interactions_
         prior = np.full(S, 1.0 / S) if self._belief is None else self.stay * self._belief + (1 - self.stay) / S
-        b = prior * (p + 0.5 / self._kk)
+        b = prior * (p + self.floor / self._kk)
         self._belief = b / b.sum()
         return self._belief
 
@@ -415,7 +421,7 @@ class MomentsSelector(Model):
             "labels": self.moment_labels_,
             "mean": self.mean_,
             "scale": self.scale_,
-            "params": np.array([self.k, self.stay, self.n_interactions_, self.n_demos_], float),
+            "params": np.array([self.k, self.stay, self.n_interactions_, self.n_demos_, self.floor], float),
             "lags": np.array(self.lags, int),
             "lengths": self.lengths_,
         }, {}
@@ -423,7 +429,7 @@ class MomentsSelector(Model):
     @classmethod
     def from_state(cls, s: dict[str, np.ndarray], meta: dict | None = None) -> MomentsSelector:
         p = s["params"]
-        h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]))
+        h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]), float(p[4]) if len(p) > 4 else 0.5)
         h.moments_, h.moment_labels_ = s["moments"], s["labels"].astype(int)
         h.lengths_ = s["lengths"].astype(int)
         h.mean_, h.scale_, h.n_interactions_, h.n_demos_ = s["mean"], s["scale"], int(p[2]), int(p[3])

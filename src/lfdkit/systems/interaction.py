@@ -81,8 +81,9 @@ class InteractionModel(Model):
         (one state per interaction over the window's key poses); all three are fitted and reported, and the
         phase HMM always tells where in the demonstration the person is (it bounds the DTW search)
     phase_len, phase_floor : the phase HMM's phase length (frames) and variance floor (x global variance)
-    moments_k, moments_lags, moments_stay : the nearest moments' neighbours per demonstration, the lags (frames) of the
-        features' change, and the filter's probability of keeping its belief per frame
+    moments_k, moments_lags, moments_stay, moments_floor : the nearest moments' neighbours per demonstration, the
+        lags (frames) of the features' change, the filter's probability of keeping its belief per frame, and the
+        neighbours' share every interaction gets each frame (the evidence's Laplace smoothing)
     prediction : the demonstration frame the mesh adapts to the live pose: ``moments`` (default: both agents'
         markers averaged over the chosen interaction's demonstrations, each at its moment nearest to the live
         one: a k-nearest-neighbour regression of the partner, which on people it has not seen predicts the
@@ -110,6 +111,7 @@ class InteractionModel(Model):
         moments_k: int = 1,
         moments_lags: tuple[int, ...] = (5, 15, 30),
         moments_stay: float = 0.995,
+        moments_floor: float = 0.5,
         prediction: str = "moments",
         mesh_reach: float = 0.4,
         seed: int = 0,
@@ -129,8 +131,9 @@ class InteractionModel(Model):
         self.features = features
         self.selector, self.phase_len, self.phase_floor = selector, phase_len, phase_floor
         self.prediction, self.mesh_reach = prediction, float(mesh_reach)
-        MomentsSelector(moments_k, moments_lags, moments_stay)  # refuses bad settings now, not at fit
+        MomentsSelector(moments_k, moments_lags, moments_stay, moments_floor)  # refuses bad settings now, not at fit
         self.moments_k, self.moments_lags, self.moments_stay = moments_k, tuple(moments_lags), moments_stay
+        self.moments_floor = moments_floor
 
     MODEL_KIND = "InteractionModel"
 
@@ -158,7 +161,9 @@ class InteractionModel(Model):
         self.keys_ = fit_key_poses(np.concatenate(Zs), self.k, seed=self.seed)
         self.hmm_ = HMMSelector().fit([self.keys_.assign(z) for z in Zs], self.keys_.k)
         self.phase_hmm_ = PhaseHMMSelector(self.phase_len, self.phase_floor).fit([phase_features(z) for z in Zs])
-        self.moments_selector_ = MomentsSelector(self.moments_k, self.moments_lags, self.moments_stay).fit(flat, self.demo_class_)
+        self.moments_selector_ = MomentsSelector(
+            self.moments_k, self.moments_lags, self.moments_stay, self.moments_floor
+        ).fit(flat, self.demo_class_)
         self.euclid_ = EuclideanSelector().fit(
             np.concatenate(Zs), np.concatenate([np.full(len(z), i) for i, z in enumerate(Zs)])
         )
