@@ -56,8 +56,9 @@ MOMENTS_GRID = {
     # the top, 0.995, keeps a belief about 200 frames (7 s): stickier would fit recordings of one interaction
     # each and slow a live session that goes from one interaction to the next
     "moments_stay": [0.95, 0.99, 0.995],
-    # the evidence's Laplace smoothing (neighbours' share per frame); 12 of 24 neighbours caps a frame's odds at 3:1
-    "moments_floor": [0.5, 2.0, 5.0, 12.0],
+    # the evidence's smoothing: one frame's odds at most (1 + floor) / floor (0.02: about the earlier fixed
+    # half-neighbour share with 24 demonstrations; 0.5: 3 to 1)
+    "moments_floor": [0.02, 0.1, 0.2, 0.5],
 }
 SELECTORS = {"ours": "labels", "phase_hmm": "phase", "paper_hmm": "paper", "euclidean": "baseline"}
 #: the partner prediction's settings, chosen by the inner leave-one-pair-out's partner-arm error: the paper's
@@ -191,7 +192,7 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     if quick:
         grid = [{"features": ("r_elbow", "r_hand"), "phase_len": 15, "phase_floor": 0.05, "both": True}]
         mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 1, "moments_lags": (5, 15, 30),
-                  "moments_stay": 0.995, "moments_floor": 0.5}]  # fmt: skip
+                  "moments_stay": 0.99, "moments_floor": 0.5}]  # fmt: skip
     shared = ("features", "both")
     (m_mean, m_worst), m_best = max(((_moments_score(data, train, cfg), cfg) for cfg in mgrid), key=rank)
     phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]

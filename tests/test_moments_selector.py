@@ -62,32 +62,32 @@ def test_online_steps_are_the_batch_filter_and_the_filter_commits():
 
 
 def test_the_evidence_floor_on_a_hand_computation():
-    """Each frame multiplies the sticky prior by the neighbours' shares plus floor / (k x demonstrations)."""
+    """Each frame multiplies the sticky prior by the neighbours' shares plus the floor."""
     seqs, labels = _sequences()
     F = seqs[1][5:25] + 0.1
-    for floor in (0.5, 12.0):
+    for floor in (0.02, 0.5):
         sel = MomentsSelector(k=2, lags=(3, 10), stay=0.9, floor=floor).fit(seqs, labels)
         P = sel.proba(delay_embed(F, (3, 10)))
-        S, kk = P.shape[1], 2 * len(seqs)
-        b = np.full(S, 1.0 / S) * (P[0] + floor / kk)
+        S = P.shape[1]
+        b = np.full(S, 1.0 / S) * (P[0] + floor)
         b /= b.sum()
         for p in P[1:]:
-            b = (0.9 * b + 0.1 / S) * (p + floor / kk)
+            b = (0.9 * b + 0.1 / S) * (p + floor)
             b /= b.sum()
         np.testing.assert_allclose(sel.filter(F)[-1], b, atol=1e-12)
 
 
 def test_state_round_trip():
     seqs, labels = _sequences()
-    sel = MomentsSelector(k=2, floor=3.0).fit(seqs, labels)
+    sel = MomentsSelector(k=2, floor=0.3).fit(seqs, labels)
     back = MomentsSelector.from_state(sel.to_state()[0])
-    assert (back.k, back.lags, back.stay, back.floor) == (sel.k, sel.lags, sel.stay, 3.0)
+    assert (back.k, back.lags, back.stay, back.floor) == (sel.k, sel.lags, sel.stay, 0.3)
     F = seqs[2] + 0.2
     np.testing.assert_allclose(back.filter(F), sel.filter(F))
-    # a file from before the floor was a setting: the floor it used
+    # a file from before the floor was a setting: the floor it used, half of one of the k x demonstrations' share
     state = sel.to_state()[0]
     state["params"] = state["params"][:4]
-    assert MomentsSelector.from_state(state).floor == 0.5
+    assert MomentsSelector.from_state(state).floor == pytest.approx(0.5 / (2 * len(seqs)))
 
 
 @pytest.mark.parametrize(

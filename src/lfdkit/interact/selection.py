@@ -303,8 +303,8 @@ class MomentsSelector(Model):
     interaction does not win by its frame count; scikit-learn's ``predict_proba`` reweighted so, tested).
     A sticky forward filter then keeps the choice from flipping frame by frame: the belief stays with
     probability ``stay`` (else restarts uniformly) and is multiplied by each frame's probabilities plus
-    ``floor`` neighbours' share (``floor / (k x demonstrations)``: Laplace smoothing of the neighbour counts,
-    so no interaction is ever ruled out for good and a few frames whose neighbours are another interaction's,
+    ``floor`` (the same share for every interaction, so no interaction is ever ruled out for good, and one
+    frame's odds are at most (1 + floor) / floor: a few frames whose neighbours are another interaction's,
     the hand coming down after a wave, do not overturn a belief built over many).
 
     Why not only the phase HMM: it scores a new person by how close they pass each demonstration's phase
@@ -315,11 +315,11 @@ class MomentsSelector(Model):
     """
 
     def __init__(
-        self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.995, floor: float = 0.5
+        self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.99, floor: float = 0.5
     ) -> None:
         lags = tuple(int(x) for x in lags)
         if not (np.isfinite(floor) and floor > 0):
-            raise InvalidArgument(f"floor must be > 0 neighbours, got {floor}")
+            raise InvalidArgument(f"floor must be a positive share of the evidence, got {floor}")
         if k < 1:
             raise InvalidArgument(f"k must be >= 1 neighbours per demonstration, got {k}")
         if not lags or min(lags) < 1:
@@ -394,7 +394,7 @@ class MomentsSelector(Model):
     def _update(self, p: np.ndarray) -> np.ndarray:
         S = self.n_interactions_
         prior = np.full(S, 1.0 / S) if self._belief is None else self.stay * self._belief + (1 - self.stay) / S
-        b = prior * (p + self.floor / self._kk)
+        b = prior * (p + self.floor)
         self._belief = b / b.sum()
         return self._belief
 
@@ -430,6 +430,8 @@ class MomentsSelector(Model):
     def from_state(cls, s: dict[str, np.ndarray], meta: dict | None = None) -> MomentsSelector:
         p = s["params"]
         h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]), float(p[4]) if len(p) > 4 else 0.5)
+        if len(p) <= 4:  # a file from before the floor was a setting: half of one neighbour's share
+            h.floor = 0.5 / min(int(p[0]) * int(p[3]), len(s["moments"]))
         h.moments_, h.moment_labels_ = s["moments"], s["labels"].astype(int)
         h.lengths_ = s["lengths"].astype(int)
         h.mean_, h.scale_, h.n_interactions_, h.n_demos_ = s["mean"], s["scale"], int(p[2]), int(p[3])

@@ -83,7 +83,8 @@ class InteractionModel(Model):
     phase_len, phase_floor : the phase HMM's phase length (frames) and variance floor (x global variance)
     moments_k, moments_lags, moments_stay, moments_floor : the nearest moments' neighbours per demonstration, the
         lags (frames) of the features' change, the filter's probability of keeping its belief per frame, and the
-        neighbours' share every interaction gets each frame (the evidence's Laplace smoothing)
+        share of the evidence every interaction gets each frame (its smoothing: one frame's odds are at most
+        (1 + floor) / floor); the defaults are what the inner leave-one-pair-out chose (docs/interaction.md)
     prediction : the demonstration frame the mesh adapts to the live pose: ``moments`` (default: both agents'
         markers averaged over the chosen interaction's demonstrations, each at its moment nearest to the live
         one: a k-nearest-neighbour regression of the partner, which on people it has not seen predicts the
@@ -110,7 +111,7 @@ class InteractionModel(Model):
         phase_floor: float = 0.05,
         moments_k: int = 1,
         moments_lags: tuple[int, ...] = (5, 15, 30),
-        moments_stay: float = 0.995,
+        moments_stay: float = 0.99,
         moments_floor: float = 0.5,
         prediction: str = "moments",
         mesh_reach: float = 0.4,
