@@ -192,7 +192,7 @@ def _choose_settings(data: Data, train: list[int], quick: bool) -> dict:
     if quick:
         grid = [{"features": ("r_elbow", "r_hand"), "phase_len": 15, "phase_floor": 0.05, "both": True}]
         mgrid = [{"features": ("r_elbow", "r_hand"), "both": True, "moments_k": 1, "moments_lags": (5, 15, 30),
-                  "moments_stay": 0.99, "moments_floor": 0.5}]  # fmt: skip
+                  "moments_stay": 0.995, "moments_floor": 0.5}]  # fmt: skip
     shared = ("features", "both")
     (m_mean, m_worst), m_best = max(((_moments_score(data, train, cfg), cfg) for cfg in mgrid), key=rank)
     phase = [(_settings_score(data, train, cfg, 10), cfg) for cfg in grid]

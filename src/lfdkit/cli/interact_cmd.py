@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--moments-k", type=int, default=1, help="nearest moments: neighbours per demonstration")
     q.add_argument("--moments-lags", default="5,15,30",
                    help="nearest moments: frames over which the features' change is taken, comma-separated")  # fmt: skip
-    q.add_argument("--moments-stay", type=float, default=0.99,
+    q.add_argument("--moments-stay", type=float, default=0.995,
                    help="nearest moments: the filter's probability of keeping its belief per frame, in [0, 1)")  # fmt: skip
     q.add_argument("--moments-floor", type=float, default=0.5,
                    help="nearest moments: the share of the evidence every interaction gets per frame (> 0; larger: "

@@ -315,7 +315,7 @@ class MomentsSelector(Model):
     """
 
     def __init__(
-        self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.99, floor: float = 0.5
+        self, k: int = 1, lags: tuple[int, ...] = (5, 15, 30), stay: float = 0.995, floor: float = 0.5
     ) -> None:
         lags = tuple(int(x) for x in lags)
         if not (np.isfinite(floor) and floor > 0):

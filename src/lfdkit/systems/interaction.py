@@ -111,7 +111,7 @@ class InteractionModel(Model):
         phase_floor: float = 0.05,
         moments_k: int = 1,
         moments_lags: tuple[int, ...] = (5, 15, 30),
-        moments_stay: float = 0.99,
+        moments_stay: float = 0.995,
         moments_floor: float = 0.5,
         prediction: str = "moments",
         mesh_reach: float = 0.4,
