@@ -86,6 +86,11 @@ def interaction_lopo() -> str:
             for k in names]  # fmt: skip
     sel = _table(["selector", "mean diagonal", "per held-out pair", *inter, "worst recording",
                   "time to decision", "never settled (of 32)", "flips"], rows)  # fmt: skip
+    conf = sm["ours"]["confusion"]
+    sel += ("\n\nConfusion of the nearest moments over the 32 runs (row: the true interaction, the mean over its "
+            "recordings of the share of the segment's frames given to each; per run: `folds[].runs[].ours.labels` "
+            "in the JSON):\n\n"
+            + _table(["true \\ chosen", *inter], [[t, *(_f(x, 2) for x in row)] for t, row in zip(inter, conf, strict=True)]))
     pn = {"responder": "responder (online)", "nearest_demo_dtw": "nearest demonstration, DTW (offline)",
           "mean_partner_oracle": "mean training partner (true label)"}  # fmt: skip
     at_contact = all("hand_error_at_contact_m" in sm[f"partner_{k}"] for k in pn)
