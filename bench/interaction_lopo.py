@@ -156,19 +156,26 @@ def _paper_labels(model, O: np.ndarray) -> np.ndarray:
     return np.array([model.choose(model.hmm_.posterior(keys[max(t - H + 1, 0) : t + 1]))[0] for t in range(len(O))])
 
 
+def _model(cfg: dict, k: int):
+    """The unfitted model that ``cfg``'s settings describe (with the prediction where it is chosen already)."""
+    from lfdkit.systems.interaction import InteractionModel
+
+    pred = {n: cfg[n] for n in ("prediction", "mesh_reach") if n in cfg}
+    return InteractionModel(k=k, features=cfg["features"], phase_len=cfg["phase_len"], phase_floor=cfg["phase_floor"],
+                            moments_k=cfg["moments_k"], moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
+                            moments_floor=cfg["moments_floor"], **pred)  # fmt: skip
+
+
 def _prediction_score(data: Data, train: list[int], cfg: dict) -> dict[str, float]:
     """Inner leave-one-pair-out of the partner prediction with the selection settings ``cfg``: per
     (prediction, mesh_reach) of PREDICTION_GRID the mean over interactions of the held inner pair's partner-arm
     MSE (m^2; responder replays without a robot: the prediction does not depend on it)."""
     from lfdkit.interact.evaluation import partner_arm_mse
-    from lfdkit.systems.interaction import InteractionModel, prepare_observed, replay
+    from lfdkit.systems.interaction import prepare_observed, replay
 
     err: dict[tuple, dict[str, list[float]]] = {v: {k_: [] for k_ in REAL} for v in PREDICTION_GRID}
     for held in train:
-        m = InteractionModel(k=10, features=cfg["features"], phase_len=cfg["phase_len"], phase_floor=cfg["phase_floor"],
-                             moments_k=cfg["moments_k"], moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
-                             moments_floor=cfg["moments_floor"],
-                             ).fit(data.demos([p for p in train if p != held], cfg["both"]))  # fmt: skip
+        m = _model(cfg, 10).fit(data.demos([p for p in train if p != held], cfg["both"]))
         for _, kind, _, _, seg, (obs_m, par_m) in data.tests([held]):
             O, P = prepare_observed(m, obs_m, par_m)
             for v in PREDICTION_GRID:
@@ -224,17 +231,13 @@ def _fold(data: Data, held: int, quick: bool, robots: dict) -> dict:
         partner_arm_mse,
     )
     from lfdkit.robots.feasibility import Limits, measure
-    from lfdkit.systems.interaction import InteractionModel, prepare_observed, replay
+    from lfdkit.systems.interaction import prepare_observed, replay
 
     train = [p for p in PAIRS if p != held]
     t0 = time.perf_counter()
     cfg = _choose_settings(data, train, quick)
     tune_s = time.perf_counter() - t0
-    model = InteractionModel(k=cfg["k"], features=cfg["features"], phase_len=cfg["phase_len"],
-                             phase_floor=cfg["phase_floor"], selector="moments", moments_k=cfg["moments_k"],
-                             moments_lags=cfg["moments_lags"], moments_stay=cfg["moments_stay"],
-                             moments_floor=cfg["moments_floor"], prediction=cfg["prediction"], mesh_reach=cfg["mesh_reach"],
-                             ).fit(data.demos(train, cfg["both"]))  # fmt: skip
+    model = _model(cfg, cfg["k"]).fit(data.demos(train, cfg["both"]))  # the default selector: the nearest moments
     mk = model.markers_
     train_segs = [(r[3].observed[r[4]], r[3].controlled[r[4]], r[1]) for r in data.tests(train)]
 

@@ -93,16 +93,19 @@ def interaction_lopo() -> str:
             + _table(["true \\ chosen", *inter], [[t, *(_f(x, 2) for x in row)] for t, row in zip(inter, conf, strict=True)]))
     pn = {"responder": "responder (online)", "nearest_demo_dtw": "nearest demonstration, DTW (offline)",
           "mean_partner_oracle": "mean training partner (true label)"}  # fmt: skip
-    at_contact = all("hand_error_at_contact_m" in sm[f"partner_{k}"] for k in pn)
+    contact = [r for f in d["folds"] for r in f["runs"] if "hand_error_at_contact_m_responder" in r]
+
+    def worst(name: str, key: str) -> float:  # a predictor's worst recording of the contact interactions
+        return max(r[f"{key}_{name}"] for r in contact)
+
     rows = [[pn[k], *(_f(sm[f"partner_{k}"]["arm_mse_m2"][i], 3) for i in inter),
-             _f(sm[f"partner_{k}"]["arm_mse_m2_mean"], 3),
-             *([_f(sm[f"partner_{k}"]["worst_run_arm_mse_m2"], 3)] if at_contact else []),
-             _f(sm[f"partner_{k}"]["contact_hand_error_m"], 3),
-             *([_f(sm[f"partner_{k}"]["hand_error_at_contact_m"], 3)] if at_contact else [])]
+             _f(sm[f"partner_{k}"]["arm_mse_m2_mean"], 3), _f(sm[f"partner_{k}"]["worst_run_arm_mse_m2"], 3),
+             f"{_f(sm[f'partner_{k}']['contact_hand_error_m'], 3)} ({_f(worst(k, 'hand_error_m'), 3)})",
+             f"{_f(sm[f'partner_{k}']['hand_error_at_contact_m'], 3)} ({_f(worst(k, 'hand_error_at_contact_m'), 3)})"]
             for k in pn]  # fmt: skip
-    part = _table(["partner prediction", *(f"arm MSE {i} (m^2)" for i in inter), "mean (m^2)",
-                   *(["worst recording (m^2)"] if at_contact else []), "hand error, contact interactions, per frame (m)",
-                   *(["hand error at contact (m)"] if at_contact else [])], rows)  # fmt: skip
+    part = _table(["partner prediction", *(f"arm MSE {i} (m^2)" for i in inter), "mean (m^2)", "worst recording (m^2)",
+                   "hand error, contact interactions, per frame (m; worst recording)",
+                   "hand error at contact (m; worst recording)"], rows)  # fmt: skip
     rows = [[r.upper(), _f(sm[r]["robot_hand_vs_target_m"], 3), _f(sm[r]["robot_hand_vs_partner_contact_m"], 3),
              str(sm[r]["joint_limit_violations"]), str(sm[r]["velocity_limit_violations"]),
              _f(sm[r]["latency_ms_p50_median"], 2), _f(sm[r]["latency_ms_p99_max"], 2)]
@@ -111,19 +114,18 @@ def interaction_lopo() -> str:
                   "velocity-limit violations", "step p50 (ms)", "step p99, worst recording (ms)"], rows)  # fmt: skip
     def chosen_in(f: dict) -> str:
         s = f["settings"]
+        reach = f" (mesh reach {s['mesh_reach']} m)" if s["prediction"] == "moments" else ""
+        inner = [f"moments {_f(s['inner_mean_diagonal_moments'], 3)}",
+                 f"phase HMM with their markers {_f(s['inner_mean_diagonal_phase'], 3)}",
+                 f"with any {_f(s['inner_mean_diagonal_phase_any_markers'], 3)}"]  # fmt: skip
+        mse = s["inner_partner_arm_mse"]
+        tail = "" if None in mse.values() else "; inner partner-arm MSE " + ", ".join(
+            f"{k.replace('@', ' ')} {_f(v, 4)}" for k, v in mse.items())  # --quick scores no predictions
         return (f"pair {f['held_out_pair']}: moments k {s['moments_k']} per demonstration, lags "
-                f"{'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}"
-                + (f", evidence floor {s['moments_floor']}" if "moments_floor" in s else "")
-                + f", features {'+'.join(s['features'])}, "
-                f"both ways {s['both']}, phase {s['phase_len']}, floor {s['phase_floor']}, K {s['k']}"
-                + (f", prediction {s['prediction']}" + (f" (mesh reach {s['mesh_reach']} m)" if s["prediction"] == "moments"
-                                                        else "") if "prediction" in s else "")
-                + f" (inner mean diagonal: moments {_f(s['inner_mean_diagonal_moments'], 3)}, phase HMM with their markers "
-                f"{_f(s['inner_mean_diagonal_phase'], 3)}, with any {_f(s['inner_mean_diagonal_phase_any_markers'], 3)}"
-                + ("; inner partner-arm MSE " + ", ".join(f"{k.replace('@', ' ')} {_f(v, 4)}"
-                                                          for k, v in s["inner_partner_arm_mse"].items())
-                   if s.get("inner_partner_arm_mse") and None not in s["inner_partner_arm_mse"].values() else "")
-                + ")")
+                f"{'/'.join(map(str, s['moments_lags']))}, stay {s['moments_stay']}, evidence floor {s['moments_floor']}, "
+                f"features {'+'.join(s['features'])}, both ways {s['both']}, phase {s['phase_len']}, floor "
+                f"{s['phase_floor']}, K {s['k']}, prediction {s['prediction']}{reach} (inner mean diagonal: "
+                f"{', '.join(inner)}{tail})")
 
     chosen = "; ".join(chosen_in(f) for f in d["folds"])
     one = ""
@@ -910,9 +912,8 @@ def readme() -> str:
                      f"{o['time_to_decision_mean']:.2f}; "
                      f"partner arm {sm['partner_responder']['arm_mse_m2_mean']:.3f} m^2 (nearest demonstration "
                      f"{sm['partner_nearest_demo_dtw']['arm_mse_m2_mean']:.3f}), hand "
-                     f"{sm['partner_responder']['contact_hand_error_m']:.2f} m per frame"
-                     + (f", {sm['partner_responder']['hand_error_at_contact_m']:.2f} m at contact"
-                        if "hand_error_at_contact_m" in sm["partner_responder"] else ""),
+                     f"{sm['partner_responder']['contact_hand_error_m']:.2f} m per frame, "
+                     f"{sm['partner_responder']['hand_error_at_contact_m']:.2f} m at contact",
                      ">= 0.93, none < 0.85; decision <= 0.40; <= 0.03 m^2; hand <= 0.15 m per frame, <= 0.10 m at contact", "[interaction](docs/interaction.md)"])  # fmt: skip
     if d := _maybe("live_load"):
         m = d["load"]

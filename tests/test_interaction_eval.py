@@ -183,6 +183,13 @@ def test_cli_fit_with_several_people(interaction_dir, tmp_path):
     assert a["selection_accuracy"] == b["selection_accuracy"] and a["hand_error_m"] != b["hand_error_m"]
 
 
+def test_cli_prediction_choices_are_the_models():
+    from lfdkit.cli.interact_cmd import PREDICTION_CHOICES
+    from lfdkit.systems.interaction import PREDICTIONS
+
+    assert PREDICTION_CHOICES == PREDICTIONS
+
+
 def test_cli_fit_bad_recordings(interaction_dir, tmp_path, capsys):
     from lfdkit.cli import main
 

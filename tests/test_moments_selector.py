@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfdkit.errors import DataError, InvalidArgument
+from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 from lfdkit.interact.selection import MomentsSelector, delay_embed
 
 
@@ -88,6 +88,9 @@ def test_state_round_trip():
     state = sel.to_state()[0]
     state["params"] = state["params"][:4]
     assert MomentsSelector.from_state(state).floor == pytest.approx(0.5 / (2 * len(seqs)))
+    del state["lengths"]  # a selector state from before the partner prediction, read alone
+    with pytest.raises(ModelFileError, match="fit it again"):
+        MomentsSelector.from_state(state)
 
 
 @pytest.mark.parametrize(

@@ -19,6 +19,8 @@ from lfdkit.cli.common import (
 from lfdkit.progress import log
 
 PROCEDURAL = ("handover", "handshake", "high_five")
+#: lfdkit.systems.interaction.PREDICTIONS, without importing the model at parse time (a test checks they agree)
+PREDICTION_CHOICES = ("moments", "demo")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -59,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--moments-floor", type=float, default=0.5,
                    help="nearest moments: the share of the evidence every interaction gets per frame (> 0; larger: "
                    "steadier, slower to change its mind)")  # fmt: skip
-    q.add_argument("--prediction", choices=("moments", "demo"), default="moments",
+    q.add_argument("--prediction", choices=PREDICTION_CHOICES, default="moments",
                    help="the partner's pose the mesh adapts: the average over the chosen interaction's demonstrations "
                    "at their nearest moments (default) or the paper's followed demonstration (DTW-matched frame)")  # fmt: skip
     q.add_argument("--mesh-reach", type=float, default=0.4,
@@ -82,7 +84,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--mapping")
     q.add_argument("--side", choices=("right", "left"), default="right")
     q.add_argument("--topology", choices=("correlation", "delaunay", "full"), help="override the model's")
-    q.add_argument("--prediction", choices=("moments", "demo"), help="override the model's partner prediction")
+    q.add_argument("--prediction", choices=PREDICTION_CHOICES, help="override the model's partner prediction")
     q.add_argument("--offset", help="DX,DY,DZ metres added to the observed agent in the pair frame")
     q.add_argument("--speed", type=float, default=1.0, help="play the observed agent this many times faster")
     q.add_argument("--asf")

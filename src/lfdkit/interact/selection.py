@@ -10,7 +10,7 @@ from collections import deque
 import numpy as np
 
 from lfdkit.base import Model
-from lfdkit.errors import DataError, InvalidArgument
+from lfdkit.errors import DataError, InvalidArgument, ModelFileError
 
 __all__ = ["collapse", "causal_velocity", "delay_embed", "HMMSelector", "PhaseHMMSelector", "MomentsSelector",
            "EuclideanSelector"]  # fmt: skip
@@ -429,9 +429,12 @@ class MomentsSelector(Model):
     @classmethod
     def from_state(cls, s: dict[str, np.ndarray], meta: dict | None = None) -> MomentsSelector:
         p = s["params"]
-        h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]), float(p[4]) if len(p) > 4 else 0.5)
-        if len(p) <= 4:  # a file from before the floor was a setting: half of one neighbour's share
-            h.floor = 0.5 / min(int(p[0]) * int(p[3]), len(s["moments"]))
+        # a file from before the floor was a setting: half of one of the k x demonstrations neighbours' share
+        floor = float(p[4]) if len(p) > 4 else 0.5 / min(int(p[0]) * int(p[3]), len(s["moments"]))
+        h = cls(int(p[0]), tuple(int(x) for x in s["lags"]), float(p[1]), floor)
+        if "lengths" not in s:
+            raise ModelFileError("a nearest-moments state from an older lfdkit has no per-demonstration moment counts; "
+                                 "fit it again")
         h.moments_, h.moment_labels_ = s["moments"], s["labels"].astype(int)
         h.lengths_ = s["lengths"].astype(int)
         h.mean_, h.scale_, h.n_interactions_, h.n_demos_ = s["mean"], s["scale"], int(p[2]), int(p[3])
