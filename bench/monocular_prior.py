@@ -11,7 +11,14 @@ detected once, then lifted (HOAP-2 arm commands, the path over them) with
   (each inner prior fitted without the inner subject either): the held-out subject tunes nothing. The
   settings also choose whether the torso turns from the image plane (``TrackerConfig.turn_torso``: off or
   the cosine below which it turns, with ``turn_side``, the near side's strength it needs), and the held-out
-  figure is also given with the torso kept in the plane.
+  figure is also given with the torso kept in the plane. Then, with those settings, the same inner folds
+  choose (a second stage, jointly) how little evidence marks an arm joint hidden behind the body
+  (``TrackerConfig.hidden_evidence``: off or one of :data:`HIDDEN`; bridged over time,
+  ``lfdkit.vision.lift.bridge_hidden``) and how strongly the suit's joint offsets, measured on the
+  performer's calibration frames, are shrunk toward the offsets of the other subjects (``video calibrate
+  --offset-prior``; :data:`STRENGTHS` frames; the prior is every frame of the training subjects' clips,
+  ``lfdkit.vision.offset_prior.clip_offsets``, never the tested subject's); the held-out figure is also
+  given with the hidden joints left at their map peaks and with the performer's own offsets only.
 MPJPE (m) with the body from the truth (as ``--truth``) and with the body a user calibrates (ratios from
 the clicked joints, scale from the height: span / 0.9, as ``bench/monocular_clips.py``), end-to-end fps
 (detection, the fastest of ``TIMING_REPEATS`` passes, + lift, one process), joint-limit violations of the commands, the settings chosen per fold.
@@ -39,6 +46,11 @@ WEIGHTS = (None, 0.0, 0.1, 0.3, 1.0, 3.0)  # None: no prior; else the prior with
 # None: the torso in the image plane; else (TrackerConfig.turn_torso, turn_side)
 TURNS = (None, *((c, s) for c in (0.7, 0.8, 0.9) for s in (0.0, 0.1, 0.15)))
 SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
+#: None: every joint at its map peak; else the evidence below which an arm joint is hidden and bridged (the
+#: second stage of the inner selection, with the first stage's settings)
+HIDDEN = (None, 0.005, 0.01, 0.02, 0.04)
+#: the offset prior's strength (calibration frames; 0: the performer's own offsets only)
+STRENGTHS = (0.0, 2.0, 4.0, 8.0, 16.0)
 TIMING_REPEATS = 3  # detection passes per clip; its fps is the fastest
 NAMES: list[str] = []
 
@@ -47,9 +59,10 @@ def _prepare(label: str, motion: Path, asf: Path | None, calib_frames: int) -> d
     """Render, calibrate and detect one clip once; its truth, bodies and 30 Hz joints for the priors."""
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import at_rate
-    from lfdkit.systems.monocular import detect_sequence, truth_in_camera
+    from lfdkit.systems.monocular import detect_frames, truth_in_camera
     from lfdkit.vision import calibrate
     from lfdkit.vision.lift import BodyProportions, torso_from_stature
+    from lfdkit.vision.offset_prior import clip_offsets
     from lfdkit.vision.pose_prior import motion_joints
     from lfdkit.vision.render import TRACKED, framing_renderer
 
@@ -63,30 +76,35 @@ def _prepare(label: str, motion: Path, asf: Path | None, calib_frames: int) -> d
     detect_s = np.inf
     for _ in range(TIMING_REPEATS):  # the best of a few passes: the machines are noisy (identical results)
         t0 = time.perf_counter()
-        samples, lost, side = detect_sequence(frames, suit)
+        det = detect_frames(frames, suit)
+        samples = det.placed(suit.offsets)  # as detect_sequence
         detect_s = min(detect_s, time.perf_counter() - t0)
     cam = truth_in_camera(truth)
     height = head_ankle_span(truth["joints3d"], TRACKED) / HEAD_ANKLE_PER_STATURE
     user = BodyProportions(torso_from_stature(height), suit.body_ratios)
     true2d = [truth["joints2d"][t][None].astype(float) for t in range(len(frames))]
-    return {"label": label, "samples": samples, "true2d": true2d, "lost": lost, "near_side": side, "detect_s": detect_s, "frames": len(frames),
+    return {"label": label, "samples": samples, "true2d": true2d, "lost": det.lost, "near_side": det.near_side,
+            "evidence": det.evidence, "detections": det, "own_offsets": suit.offsets, "offset_frames": suit.offset_frames,
+            "clip_offsets": clip_offsets(det.peaks, truth["joints2d"], TRACKED), "detect_s": detect_s, "frames": len(frames),
             "cam": cam, "fovy": float(truth["fovy"]), "truth_body": BodyProportions.from_points(cam, names),
             "user_body": user, "joints": motion_joints(m, names), "distance": dist}  # fmt: skip
 
 
 def _lift(
-    clip: dict, prior, weight: float | None, body_key: str = "truth_body", samples: str = "samples",
-    turn: tuple[float, float] | None = None,
+    clip: dict, prior, weight: float | None, body_key: str = "truth_body", samples: str | list = "samples",
+    turn: tuple[float, float] | None = None, hidden: float | None = None,
 ) -> tuple[dict, float]:
     from lfdkit.robots import load_robot
     from lfdkit.systems.monocular import lift_sequence
     from lfdkit.vision.render import focal_px
 
     t0 = time.perf_counter()
-    res = lift_sequence([None if c is None else c.copy() for c in clip[samples]], clip[body_key],
+    cands = clip[samples] if isinstance(samples, str) else samples
+    res = lift_sequence([None if c is None else c.copy() for c in cands], clip[body_key],
                         focal_px(clip["fovy"], 240), (160.0, 120.0), robot=load_robot("hoap2"),
                         prior=prior if weight is not None else None, prior_weight=weight or 0.0, smooth3d=0.0,
                         near_side=clip["near_side"],  # the image's cue, also beside the true 2-D joints
+                        evidence=clip["evidence"], hidden_evidence=None if samples == "true2d" else hidden,  # fmt: skip
                         turn_torso=None if turn is None else turn[0], turn_side=0.0 if turn is None else turn[1])  # fmt: skip
     return res, time.perf_counter() - t0
 
@@ -130,9 +148,36 @@ def _inner_job(args: tuple) -> tuple[str, str, np.ndarray]:
     return outer, inner, g / n
 
 
+def _placed(clip: dict, clips: dict, exclude: set[str], strength: float) -> list:
+    """A clip's 2-D candidates with its own joint offsets shrunk by ``strength`` frames toward the offsets of
+    every clip of the subjects not in ``exclude`` (as ``video calibrate --offset-prior``)."""
+    from lfdkit.vision.offset_prior import mean_offsets, shrink_offsets
+
+    prior = mean_offsets([c["clip_offsets"] for c in clips.values() if c["subject"] not in exclude])
+    return clip["detections"].placed(shrink_offsets(clip["own_offsets"], clip["offset_frames"], prior, strength))
+
+
+def _stage2_job(args: tuple) -> tuple[str, str, np.ndarray]:
+    """The second stage of an inner fold: MPJPE (len(STRENGTHS), len(HIDDEN)) of the inner subject with the
+    first stage's settings (prior weight, turn, smoothing), each offset strength and hidden-joint threshold."""
+    from lfdkit.metrics import mpjpe
+
+    clips, outer, inner, (w, turn, sigma) = args
+    prior = _fit(clips, {outer, inner})
+    mine = [c for c in clips.values() if c["subject"] == inner]
+    g = np.zeros((len(STRENGTHS), len(HIDDEN)))
+    for c in mine:
+        for a, k in enumerate(STRENGTHS):
+            cands = _placed(c, clips, {outer, inner}, k)
+            for b, h in enumerate(HIDDEN):
+                g[a, b] += mpjpe(_smoothed(_lift(c, prior, w, samples=cands, turn=turn, hidden=h)[0], sigma)[0], c["cam"])
+    return outer, inner, g / len(mine)
+
+
 def _chosen(fold: dict) -> tuple:
-    """A fold's settings as (prior_weight, turn_torso, turn_side, smooth3d)."""
-    return fold["prior_weight"], fold["turn_torso"], fold["turn_side"], fold["smooth3d"]
+    """A fold's settings as (prior_weight, turn_torso, turn_side, smooth3d, hidden_evidence, offset_strength)."""
+    return (fold["prior_weight"], fold["turn_torso"], fold["turn_side"], fold["smooth3d"], fold["hidden_evidence"],
+            fold["offset_strength"])  # fmt: skip
 
 
 def _violations(q: np.ndarray | None, robot) -> int:
@@ -176,28 +221,43 @@ def main() -> None:
     with ProcessPoolExecutor(a.workers) as ex:
         for s, _u, g in ex.map(_inner_job, jobs):
             inner[s].append(g)
-    builtin = procedural_prior()
-    rows, folds = {}, {}
+    first = {}
     for s in subjects:
         g = np.mean(inner[s], axis=0)  # the mean over the training subjects (each subject one vote)
         wa, tc, sb = np.unravel_index(int(np.argmin(g)), g.shape)
-        w, turn, sigma = WEIGHTS[wa], TURNS[tc], SIGMAS[sb]
+        first[s] = (g, (wa, tc, sb), (WEIGHTS[wa], TURNS[tc], SIGMAS[sb]))
+    stage2: dict[str, list[np.ndarray]] = {s: [] for s in subjects}
+    with ProcessPoolExecutor(a.workers) as ex:  # the second stage: hidden joints and offsets, the first's settings
+        for s, _u, g in ex.map(_stage2_job, [(clips, s, u, first[s][2]) for s, u in ((j[1], j[2]) for j in jobs)]):
+            stage2[s].append(g)
+    builtin = procedural_prior()
+    rows, folds = {}, {}
+    for s in subjects:
+        g, (wa, tc, sb), (w, turn, sigma) = first[s]
+        g2 = np.mean(stage2[s], axis=0)
+        ka, hb = np.unravel_index(int(np.argmin(g2)), g2.shape)
+        k, hid = STRENGTHS[ka], HIDDEN[hb]
         folds[s] = {"prior": w is not None, "prior_weight": w, "turn_torso": None if turn is None else turn[0],
-                    "turn_side": None if turn is None else turn[1], "smooth3d": sigma,
-                    "inner_mpjpe_m": round(float(g[wa, tc, sb]), 4), "inner_current_m": round(float(g[0, 0, 0]), 4),
-                    "inner_no_turn_m": round(float(g[wa, 0, sb]), 4)}  # fmt: skip
+                    "turn_side": None if turn is None else turn[1], "smooth3d": sigma, "hidden_evidence": hid,
+                    "offset_strength": k, "inner_mpjpe_m": round(float(g2[ka, hb]), 4),
+                    "inner_current_m": round(float(g[0, 0, 0]), 4), "inner_no_turn_m": round(float(g[wa, 0, sb]), 4),
+                    "inner_no_hidden_m": round(float(g2[ka, 0]), 4),
+                    "inner_own_offsets_m": round(float(g2[0, hb]), 4)}  # fmt: skip
         prior = _fit(clips, {s})
         for label, c in clips.items():
             if c["subject"] != s:
                 continue
+            cands = _placed(c, clips, {s}, k)  # the offsets shrunk toward the other subjects'
             cur, _ = _lift(c, None, None)
-            res, lift_s = _lift(c, prior, w, turn=turn)
+            res, lift_s = _lift(c, prior, w, samples=cands, turn=turn, hidden=hid)
             P, q = _smoothed(res, sigma)
-            nres, _ = _lift(c, prior, w)  # the fold's settings with the torso in the image plane
-            ures, _ = _lift(c, prior, w, "user_body", turn=turn)
+            nres, _ = _lift(c, prior, w, samples=cands, hidden=hid)  # the fold's settings, the torso in the image plane
+            hres, _ = _lift(c, prior, w, samples=cands, turn=turn)  # ... the hidden joints at their peaks
+            ores, _ = _lift(c, prior, w, turn=turn, hidden=hid)  # ... the performer's own offsets only
+            ures, _ = _lift(c, prior, w, "user_body", samples=cands, turn=turn, hidden=hid)
             uP, _ = _smoothed(ures, sigma)
             cres, _ = _lift(c, None, None, "user_body")
-            bres, _ = _lift(c, builtin, w if w is not None else 3.0, turn=turn)
+            bres, _ = _lift(c, builtin, w if w is not None else 3.0, samples=cands, turn=turn, hidden=hid)
             t0res, _ = _lift(c, None, None, samples="true2d")
             tres, _ = _lift(c, prior, w, samples="true2d", turn=turn)
             rows[label] = {
@@ -206,6 +266,9 @@ def main() -> None:
                 "mpjpe_m_held_out_prior": round(mpjpe(P, c["cam"]), 4),
                 "mpjpe_m_no_prior_fold_smoothing": round(mpjpe(_smoothed(cur, sigma)[0], c["cam"]), 4),
                 "mpjpe_m_held_out_prior_no_turn": round(mpjpe(_smoothed(nres, sigma)[0], c["cam"]), 4),
+                "mpjpe_m_held_out_prior_no_hidden": round(mpjpe(_smoothed(hres, sigma)[0], c["cam"]), 4),
+                "mpjpe_m_held_out_prior_own_offsets": round(mpjpe(_smoothed(ores, sigma)[0], c["cam"]), 4),
+                "hidden_joint_frames": int(res["hidden"].sum()),
                 "mpjpe_m_current_user_body": round(mpjpe(cres["poses3d"], c["cam"]), 4),
                 "mpjpe_m_held_out_prior_user_body": round(mpjpe(uP, c["cam"]), 4),
                 "mpjpe_m_procedural_prior": round(mpjpe(_smoothed(bres, sigma)[0], c["cam"]), 4),
@@ -233,7 +296,8 @@ def main() -> None:
     summary = {
         "clips": len(rows), "subjects": len(subjects),
         **{k: stat(k) for k in ("mpjpe_m_current", "mpjpe_m_held_out_prior", "mpjpe_m_no_prior_fold_smoothing",
-                                "mpjpe_m_held_out_prior_no_turn",
+                                "mpjpe_m_held_out_prior_no_turn", "mpjpe_m_held_out_prior_no_hidden",
+                                "mpjpe_m_held_out_prior_own_offsets",
                                 "mpjpe_m_current_user_body",
                                 "mpjpe_m_held_out_prior_user_body", "mpjpe_m_procedural_prior",
                                 "mpjpe_m_true_2d_current", "mpjpe_m_true_2d_held_out_prior")},
@@ -248,8 +312,9 @@ def main() -> None:
           "protocol": "leave one subject out over the shared CMU clips; settings by an inner leave-one-subject-out "
                       "over the training subjects; HOAP-2 arm commands; 320 x 240",
           "calibration_frames": calib_frames, "timing_repeats": TIMING_REPEATS,
-          "grid": {"prior_weight": list(WEIGHTS), "turn_torso_and_side": list(TURNS), "smooth3d": list(SIGMAS)},
-          "chosen_settings_key": "(prior_weight, turn_torso, turn_side, smooth3d)",
+          "grid": {"prior_weight": list(WEIGHTS), "turn_torso_and_side": list(TURNS), "smooth3d": list(SIGMAS),
+                   "hidden_evidence": list(HIDDEN), "offset_strength": list(STRENGTHS)},
+          "chosen_settings_key": "(prior_weight, turn_torso, turn_side, smooth3d, hidden_evidence, offset_strength)",
           "summary": summary, "per_subject_mpjpe_m": per_subject, "folds": folds,
           "goal": {"mpjpe_m_mean": 0.05, "mpjpe_m_worst_subject": 0.07, "wave_m": 0.05, "fps": 60},
           "clips": rows}, a.out)  # fmt: skip

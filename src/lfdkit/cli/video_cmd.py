@@ -48,8 +48,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--labels", action="append", default=[],
                    help="label image (.png, value k = part k, 0 = background), one per --frame")  # fmt: skip
     q.add_argument("--joints", help="joints.json: the joints clicked in those frames (calibrates the joint offsets)")
+    q.add_argument("--offset-prior", metavar="FILE", help="other performers' joint offsets (`video offsets`): the "
+                   "offsets measured on the clicked joints are shrunk toward them (a few frames measure them noisily)")  # fmt: skip
+    q.add_argument("--offset-strength", type=float, default=None, metavar="K",
+                   help="the offset prior's weight in clicked frames (default: lfdkit.vision.offset_prior.OFFSET_STRENGTH)")  # fmt: skip
     q.add_argument("--out", required=True, help="suit.json")
     q.set_defaults(func=_calibrate)
+    q = s.add_parser("offsets", help="measure the suit's joint offsets on mocap of other people (for `video calibrate "
+                     "--offset-prior`)")  # fmt: skip
+    q.add_argument("motions", nargs="+", help="mocap files (BVH, AMC with its ASF beside it, C3D), each filmed in the suit")
+    q.add_argument("--asf", help="the skeleton of every AMC given (default: the ASF beside each)")
+    q.add_argument("--size", default="320x240", help="the frame size the performer's video will have (default 320x240)")
+    q.add_argument("--calib-frames", type=int, metavar="N", help="frames each clip's colours are calibrated on "
+                   "(default: lfdkit.vision.calibrate.CALIB_FRAMES)")  # fmt: skip
+    q.add_argument("--out", required=True, help="offsets.json")
+    q.set_defaults(func=_offsets)
     q = s.add_parser("prior", help="fit a 3-D body pose prior on mocap files (for `video imitate --prior`)")
     q.add_argument("motions", nargs="+", help="mocap files with the tracked joints (BVH, AMC with its ASF beside it, C3D)")
     q.add_argument("--asf", help="the skeleton of every AMC given (default: the ASF beside each)")
@@ -274,10 +287,38 @@ def _calibrate(args: argparse.Namespace) -> int:
     if args.joints:
         names, J = _read_joints(args.joints, len(frames))
         kw = {"joints2d": J, "joint_names": names}
+    if args.offset_prior or args.offset_strength is not None:
+        from lfdkit.vision.offset_prior import OffsetPrior
+
+        if not args.joints:
+            raise InvalidArgument("--offset-prior/--offset-strength shrink the joint offsets: give the clicked joints "
+                                  "(--joints, or a --from DIR that lists them)")  # fmt: skip
+        if args.offset_strength is not None:
+            if not args.offset_strength >= 0:
+                raise InvalidArgument(f"--offset-strength is a number of frames >= 0, got {args.offset_strength}")
+            kw["offset_strength"] = args.offset_strength
+        if args.offset_prior:
+            kw["offset_prior"] = OffsetPrior.load(args.offset_prior)
     suit = calibrate(np.array(frames), np.array(labels), **kw)
     suit.save(args.out)
     extra = f" and {len(suit.offsets)} joint offsets" if suit.offsets else ""
     log.info(f"calibrated {len(suit.labels)} suit colours{extra} from {len(frames)} frame(s); wrote {args.out}")
+    return 0
+
+
+def _offsets(args: argparse.Namespace) -> int:
+    from lfdkit.cli.common import size_arg
+    from lfdkit.errors import InvalidArgument
+    from lfdkit.vision.offset_prior import fit_offset_prior
+
+    if args.calib_frames is not None and args.calib_frames < 1:
+        raise InvalidArgument(f"--calib-frames must be >= 1, got {args.calib_frames}")
+    for m in args.motions:
+        if not Path(m).exists():
+            raise InvalidArgument(f"{m}: no such motion file")
+    prior = fit_offset_prior(args.motions, asf=args.asf, size=size_arg(args.size), calib_frames=args.calib_frames)
+    prior.save(args.out)
+    log.info(f"measured {len(prior.offsets)} joint offsets on {prior.clips} clip(s); wrote {args.out}")
     return 0
 
 

@@ -32,11 +32,12 @@ from lfdkit.robots.arm_commands import (
 )
 from lfdkit.robots.robot import Robot
 from lfdkit.systems.monocular_config import TrackerConfig, _config  # noqa: F401  (re-exported)
-from lfdkit.vision.detect import Detector, apply_offsets, body_axes
+from lfdkit.vision.detect import HIDEABLE, Detector, apply_offsets, body_axes
 from lfdkit.vision.lift import (
     ARM_JOINTS,
     BodyProportions,
     Floor,
+    bridge_hidden,
     fill_missing,
     forearm_cost,
     lift,
@@ -52,6 +53,8 @@ __all__ = [
     "TrackerConfig",
     "TrackResult",
     "track",
+    "Detections",
+    "detect_frames",
     "detect_sequence",
     "lift_sequence",
     "smooth_chosen",
@@ -73,7 +76,8 @@ class TrackResult(Result):
     poses3d : (T, J+1, 3) m, camera coordinates of the joints + pelvis along the smoothest path
     best3d : (T, J+1, 3) m, each frame's best candidate alone (with a robot: the lowest prior cost within its limits)
     poses2d : (T, J, 2) px, the smoothed map peaks (NaN out of view); missing : (T, J) joints out of view
-        (a stand-in in ``poses3d``); lost : frame indices without a body; candidates_per_frame; wall_s : s
+        (a stand-in in ``poses3d``); hidden : (T, J) joints hidden behind the body, bridged over time
+        (``TrackerConfig.hidden_evidence``); lost : frame indices without a body; candidates_per_frame; wall_s : s
     turn : (T,) sin of the torso's turn from the image plane, > 0 the left side nearer (0: in the plane)
     arm_joints, arm_commands (T, A) rad along the path, best_arm_commands (T, A), commands_per_frame,
         pruned_fraction, frames_beyond_limits : with a robot (see :func:`lift_sequence`), else None
@@ -85,6 +89,7 @@ class TrackResult(Result):
     missing: np.ndarray
     candidates_per_frame: float
     turn: np.ndarray
+    hidden: np.ndarray
     lost: list[int]
     wall_s: float
     arm_joints: list[str] | None = None
@@ -121,28 +126,61 @@ def track(
     """
     cfg = _config(config, settings)
     t0 = time.perf_counter()
-    samples, lost, side = detect_sequence(frames, suit, config=cfg)
+    samples, lost, side, evidence = detect_sequence(frames, suit, config=cfg)
     w, h = suit.size
     out = lift_sequence(samples, body or BodyProportions(), focal_px(fovy, h), (w / 2, h / 2), config=cfg,
-                        robot=robot, floor=floor, prior=prior, near_side=side)  # fmt: skip
+                        robot=robot, floor=floor, prior=prior, near_side=side, evidence=evidence)  # fmt: skip
     return TrackResult(**out, lost=lost, wall_s=time.perf_counter() - t0)
 
 
-def detect_sequence(
-    frames, suit: SuitModel, *, config: TrackerConfig | None = None, **settings: Any
-) -> tuple[list[np.ndarray | None], list[int], np.ndarray]:
-    """The first half of :func:`track`: per frame (an iterable of (H, W, 3) images) the part and joint maps
-    -> ``candidates`` 2-D poses (N, J, 2) px of :data:`TRACKED` (the peaks first), moved by the suit's
-    calibrated joint offsets (bent elbows at their limbs' crossing); None where the body is lost. Returns
-    (the candidates per frame, the lost frames' indices, the near side per frame (T,):
-    :meth:`lfdkit.vision.detect.Detector.near_side`, NaN where lost); :func:`lift_sequence` takes the
-    candidates and the near side."""
+@dataclass(frozen=True)
+class Detections:
+    """A video's 2-D detections before the suit's joint offsets (:func:`detect_frames`), T frames, J =
+    :data:`TRACKED`.
+
+    peaks : per frame the candidates (N, J, 2) px, the map peaks first (NaN: out of view), or None = lost
+    elbows : per frame, elbow -> its limbs' axes' crossing (2,) px where the arm is bent (the joint itself:
+        no offset applies; :meth:`lfdkit.vision.detect.Detector.bent_elbows`)
+    lost : the lost frames' indices; near_side : (T,) :meth:`lfdkit.vision.detect.Detector.near_side`, NaN
+        where lost; evidence : (T, J) :attr:`lfdkit.vision.detect.JointMaps.evidence`, NaN where lost or for
+        joints without one (the head, the patches)
+    """
+
+    peaks: list[np.ndarray | None]
+    elbows: list[dict[str, np.ndarray]]
+    lost: list[int]
+    near_side: np.ndarray
+    evidence: np.ndarray
+
+    def placed(self, offsets: dict[str, tuple[float, float]]) -> list[np.ndarray | None]:
+        """The candidates per frame moved by joint ``offsets`` (a suit's, :func:`lfdkit.vision.detect.apply_offsets`),
+        bent elbows at their limbs' crossing (sampled candidates keep their spread around it); new arrays."""
+        out: list[np.ndarray | None] = []
+        for c, elbows in zip(self.peaks, self.elbows, strict=True):
+            if c is None:
+                out.append(None)
+                continue
+            c2 = apply_offsets(np.where(np.isnan(c), c[0:1], c), offsets, TRACKED)
+            for name, x in elbows.items():
+                e = TRACKED.index(name)
+                c2[:, e] += x - c2[0, e]
+            out.append(c2)
+        return out
+
+
+def detect_frames(frames, suit: SuitModel, *, config: TrackerConfig | None = None, **settings: Any) -> Detections:
+    """Per frame (an iterable of (H, W, 3) images) the part and joint maps -> ``candidates`` 2-D poses of
+    :data:`TRACKED` (the peaks first) before the joint offsets, the bent elbows' crossings, the near side and
+    the joints' evidence (:class:`Detections`). :func:`detect_sequence` places them with the suit's offsets."""
     cfg = _config(config, settings)
     det = Detector(suit, elbow_axes=cfg.elbow_axes, downsample=int(cfg.downsample))
     rng = np.random.default_rng(cfg.seed)
-    samples: list[np.ndarray | None] = []
+    peaks: list[np.ndarray | None] = []
+    elbows: list[dict[str, np.ndarray]] = []
     lost: list[int] = []
     side: list[float] = []
+    evidence: list[np.ndarray] = []
+    none = np.full(len(TRACKED), np.nan)
     idx = [TRACKED.index(n) for n in _NEED]
     n = len(frames) if hasattr(frames, "__len__") else None
     for t, frame in enumerate(bar(frames, total=n, desc="tracking", unit="frame")):
@@ -151,16 +189,27 @@ def detect_sequence(
         c2 = sample_candidates(maps, TRACKED, cfg.candidates, rng)
         if np.isnan(c2[0, idx]).any():
             lost.append(t)
-            samples.append(None)
+            peaks.append(None)
+            elbows.append({})
             side.append(float("nan"))
+            evidence.append(none)
             continue
+        peaks.append(c2)
+        elbows.append(det.bent_elbows(parts, maps))
         side.append(det.near_side(parts))
-        c2 = apply_offsets(np.where(np.isnan(c2), c2[0:1], c2), suit.offsets, TRACKED)
-        for name, x in det.bent_elbows(parts, maps).items():  # the crossing is the joint: no offset
-            e = TRACKED.index(name)
-            c2[:, e] += x - c2[0, e]  # sampled candidates keep their spread around it
-        samples.append(c2)
-    return samples, lost, np.array(side, float)
+        evidence.append(np.array([maps.evidence.get(n, np.nan) for n in TRACKED]))
+    return Detections(peaks, elbows, lost, np.array(side, float), np.array(evidence, float).reshape(-1, len(TRACKED)))
+
+
+def detect_sequence(
+    frames, suit: SuitModel, *, config: TrackerConfig | None = None, **settings: Any
+) -> tuple[list[np.ndarray | None], list[int], np.ndarray, np.ndarray]:
+    """The first half of :func:`track`: :func:`detect_frames` placed with the suit's calibrated joint offsets
+    -> (the candidates per frame, (N, J, 2) px of :data:`TRACKED`, the peaks first, None where the body is
+    lost; the lost frames' indices; the near side per frame (T,); the joints' evidence (T, J): see
+    :class:`Detections`); :func:`lift_sequence` takes the candidates, the near side and the evidence."""
+    d = detect_frames(frames, suit, config=config, **settings)
+    return d.placed(suit.offsets), d.lost, d.near_side, d.evidence
 
 
 def lift_sequence(
@@ -174,11 +223,15 @@ def lift_sequence(
     floor: Floor | None = None,
     prior: PosePrior | None = None,
     near_side: np.ndarray | None = None,
+    evidence: np.ndarray | None = None,
     **settings: Any,
 ) -> dict[str, Any]:
     """2-D pose candidates per frame (list of (N, J, 2) pixels of :data:`TRACKED`, the peaks first; None =
     lost) -> the peaks smoothed over time -> 3-D ambiguity sets -> the smoothest path. The second half of
     :func:`track`, also usable on 2-D joints from elsewhere (e.g. the true ones, to measure the lifting).
+    With ``evidence`` ((T, J), from :func:`detect_sequence`) the arm joints (:data:`lfdkit.vision.detect.HIDEABLE`)
+    whose evidence is below ``hidden_evidence`` are hidden behind the body and bridged over time first
+    (:func:`lfdkit.vision.lift.bridge_hidden`; returned as ``hidden`` (T, J)).
 
     Returns ``poses3d``, ``best3d`` (T, J+1, 3), ``poses2d`` (T, J, 2) the smoothed peaks (NaN where out of
     view), ``missing`` (T, J) joints out of view (their 3-D position is a stand-in: see
@@ -208,6 +261,13 @@ def lift_sequence(
 
     samples = [None if c is None else np.array(c, float) for c in samples]
     ok = [t for t, c in enumerate(samples) if c is not None]
+    hidden = np.zeros((len(samples), len(TRACKED)), bool)
+    if evidence is not None and cfg.hidden_evidence is not None:
+        ev = np.asarray(evidence, float)
+        if ev.shape != hidden.shape:
+            raise InvalidArgument(f"evidence must be (frames, joints) = {hidden.shape}, got {ev.shape}")
+        arm = np.isin(TRACKED, HIDEABLE)
+        hidden = bridge_hidden(samples, arm & (np.nan_to_num(ev, nan=np.inf) < cfg.hidden_evidence))
     peaks = smooth_peaks(samples, len(TRACKED), smooth)
     turn = _turns(samples, near_side, ok, cfg.turn_torso, cfg.turn_side)
     cands = [None if c is None else np.concatenate([lift(p, TRACKED, body, focal, centre, leg_depth=leg_depth,
@@ -256,6 +316,7 @@ def lift_sequence(
         "missing": missing,
         "candidates_per_frame": float(np.mean([len(cands[t]) for t in ok])) if ok else 0.0,
         "turn": turn,
+        "hidden": hidden,
         **extra,
     }
 

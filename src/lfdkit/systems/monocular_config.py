@@ -34,6 +34,10 @@ class TrackerConfig:
         visible area minus the right's over their sum)
     prior_weight : with a pose prior (:class:`lfdkit.vision.pose_prior.PosePrior`), the weight of each arm
         candidate's prior cost in its path's cost (the legs are chosen by the prior alone)
+    hidden_evidence : an arm joint whose two parts' blurred maps meet with at most this product
+        (:attr:`lfdkit.vision.detect.JointMaps.evidence`; about 0.25 where they are seen to meet) is hidden
+        behind the body and bridged over time from the frames where it is seen
+        (:func:`lfdkit.vision.lift.bridge_hidden`; None: its map's peak, wherever the noise puts it: the paper's)
     smooth3d : Gaussian smoothing of the chosen 3-D poses (relative to the pelvis) and the arm commands over
         time, frames (0 = off)
     (``prior_weight``, ``turn_torso``, ``turn_side`` and ``smooth3d``: what the inner leave-one-subject-out
@@ -58,6 +62,7 @@ class TrackerConfig:
     turn_side: float = 0.1
     prior_weight: float = 3.0
     smooth3d: float = 3.0
+    hidden_evidence: float | None = 0.01
     downsample: int = 2
     seed: int = 0
 
@@ -76,6 +81,8 @@ class TrackerConfig:
             raise InvalidArgument(f"elbow_axes is a bend in degrees (0-180) or None, got {c.elbow_axes}")
         if c.level_ankles is not None and not c.level_ankles >= 0:
             raise InvalidArgument(f"level_ankles is a height tolerance in metres (>= 0) or None, got {c.level_ankles}")
+        if c.hidden_evidence is not None and not 0 <= c.hidden_evidence < 1:
+            raise InvalidArgument(f"hidden_evidence is a map product in [0, 1) or None, got {c.hidden_evidence}")
         if c.turn_torso is not None and not 0 < c.turn_torso <= 1:
             raise InvalidArgument(f"turn_torso is a cosine in (0, 1] or None, got {c.turn_torso}")
         if not 0 <= c.turn_side < 1:
@@ -87,9 +94,9 @@ class TrackerConfig:
     @classmethod
     def paper(cls, **changes: Any) -> TrackerConfig:
         """The paper's choices: elbows at their map peaks, one path over both arms, no ankle levelling, no 3-D
-        smoothing, the torso parallel to the image plane."""
+        smoothing, the torso parallel to the image plane, hidden joints at their map peaks."""
         return cls(elbow_axes=None, separate_arms=False, level_ankles=None, smooth3d=0.0,
-                   turn_torso=None).with_(**changes)  # fmt: skip
+                   turn_torso=None, hidden_evidence=None).with_(**changes)  # fmt: skip
 
     def with_(self, **changes: Any) -> TrackerConfig:
         """A copy with some settings changed (unknown names raise, listing the valid ones)."""

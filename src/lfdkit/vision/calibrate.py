@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 
 from lfdkit.errors import DataError
-from lfdkit.vision.detect import Detector, fit_joint_offsets
+from lfdkit.vision.detect import Detector, joint_positions, offsets_from_peaks
 from lfdkit.vision.lift import BodyProportions
+from lfdkit.vision.offset_prior import OFFSET_STRENGTH, OffsetPrior, shrink_offsets
 from lfdkit.vision.suit import JOINTS, PATCHES, SuitModel, SuitSpec
 
 __all__ = ["CALIB_CANDIDATES", "CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frames"]
@@ -31,6 +32,8 @@ def calibrate(
     *,
     joints2d: np.ndarray | None = None,
     joint_names: list[str] | None = None,
+    offset_prior: OffsetPrior | None = None,
+    offset_strength: float = OFFSET_STRENGTH,
 ) -> SuitModel:
     """Fit one RGB Gaussian per label from a frame (H, W, 3) and its label image (H, W) (0 = background,
     k = names[k-1]), or from several: frames (N, H, W, 3) and labels (N, H, W), pixels pooled. Every part
@@ -38,7 +41,8 @@ def calibrate(
 
     With ``joints2d`` ((J, 2) or (N, J, 2) pixels of ``joint_names``, default the tracked joints; NaN =
     not labelled) the joints clicked in the same frames also calibrate the joint offsets (peak -> joint) and
-    the performer's bone ratios (``body_ratios``)."""
+    the performer's bone ratios (``body_ratios``); with an ``offset_prior`` (other performers' offsets,
+    :mod:`lfdkit.vision.offset_prior`) the offsets are shrunk toward it by ``offset_strength`` frames."""
     names = names or SuitSpec().labels
     frame = np.asarray(frame)
     rgb = frame[..., :3].astype(float) / (255.0 if frame.dtype == np.uint8 else 1.0)
@@ -71,7 +75,10 @@ def calibrate(
         frames = frame if frame.ndim == 4 else frame[None]
         J = np.asarray(joints2d, float)
         J = J if J.ndim == 3 else J[None]
-        suit.offsets = fit_joint_offsets(Detector(suit), frames, J, joint_names)
+        det = Detector(suit)
+        peaks = np.array([joint_positions(det.joint_maps(det.part_maps(f)), joint_names) for f in frames])
+        own, suit.offset_frames = offsets_from_peaks(peaks, J, joint_names)
+        suit.offsets = shrink_offsets(own, suit.offset_frames, offset_prior, offset_strength)
         if {"neck", "l_hip", "r_hip"} <= set(joint_names):
             suit.body_ratios = BodyProportions.from_image_joints(J, joint_names).ratios
     return suit

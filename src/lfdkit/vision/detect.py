@@ -4,7 +4,7 @@ frequency domain (FFT) as the paper; the lower-body joints from their colour pat
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,10 +37,15 @@ PATCH_NEIGHBOURS = {
     "r_ankle": ("r_shin", "r_foot"),
 }
 
+#: the joints that can be hidden behind the body and bridged over time (:func:`lfdkit.systems.monocular.bridge_hidden`):
+#: the arm joints (the torso's own, neck and hips, define the frame; the lower-body joints are patches)
+HIDEABLE = ("l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist")
+
 #: the limbs whose visible area tells which side of the body is nearer the camera (:meth:`Detector.near_side`)
 SIDE_LIMBS = ("upper_arm", "forearm", "thigh", "shin")
 
-__all__ = ["Detector", "JointMaps", "ELBOW_LIMBS", "map_peak", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets"]
+__all__ = ["Detector", "JointMaps", "ELBOW_LIMBS", "HIDEABLE", "map_peak", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets",
+           "offsets_from_peaks"]
 
 
 @dataclass(frozen=True)
@@ -50,11 +55,15 @@ class JointMaps:
     maps : joint -> (H/k, W/k) probability map summing to 1 (all zeros where the joint is not visible)
     scale : k, the maps' downsampling from the frame (map pixel (x, y) is frame pixel ((x + .5) k - .5, ...))
     out_of_view : the joints judged past the frame's edge (their maps are not to be trusted)
+    evidence : upper-body joint (:data:`lfdkit.vision.suit.JOINTS`) -> the largest value of the product of
+        its two parts' blurred maps before normalising (0..1): about 0.25 where two parts are seen to
+        meet, near 0 where one is hidden (the far arm of a body turned side on) and the map's peak is noise
     """
 
     maps: dict[str, np.ndarray]
     scale: int = 1
     out_of_view: tuple[str, ...] = ()
+    evidence: dict[str, float] = field(default_factory=dict)
 
     def __getitem__(self, joint: str) -> np.ndarray:
         return self.maps[joint]
@@ -166,9 +175,11 @@ class Detector:
         """The joint maps of one frame's part maps (:meth:`part_maps`): see :class:`JointMaps`."""
         B = np.empty_like(parts)
         B[1:] = self.blur(parts[1:])  # the background map is not needed: one FFT pair fewer
-        out = {}
+        out, evidence = {}, {}
         for j, (a, b) in JOINTS.items():
-            out[j] = _normalised(np.maximum(B[self.index[a]], 0) * np.maximum(B[self.index[b]], 0))
+            m = np.maximum(B[self.index[a]], 0) * np.maximum(B[self.index[b]], 0)
+            evidence[j] = float(m.max())
+            out[j] = _normalised(m)
         torso = _torso(out)  # neck and hips: read by the priors below, which do not change them
         if self.shoulder_prior > 0 and torso is not None:
             self._near_neck(out, torso)
@@ -186,7 +197,7 @@ class Detector:
         if self.reach > 0 and torso is not None:
             self._within_reach(out, torso[1])
         gone = self._out_of_view(B, out, torso[1]) if torso is not None else []
-        return JointMaps(out, self.k, tuple(gone))
+        return JointMaps(out, self.k, tuple(gone), evidence)
 
     def near_side(self, parts: np.ndarray) -> float:
         """Which side of the body is nearer the camera, from one frame's part maps (:meth:`part_maps`): the
@@ -398,12 +409,27 @@ def fit_joint_offsets(
     A joint map peaks where its two parts meet *in the image*, which is not the joint: the torso's
     silhouette ends above the neck and inside the shoulders (measured 8 px and 4-8 px at 320x240). The
     offsets are a property of the suit and the detector, so they are fitted once at calibration."""
-    peaks = np.array([joint_positions(det.joint_maps(det.part_maps(f)), names) for f in frames])
-    J = np.asarray(joints2d, float)
-    if J.shape != peaks.shape:
-        raise DataError(f"labelled joints {J.shape} do not match {len(frames)} frames x {len(names)} joints")
+    return offsets_from_peaks(np.array([joint_positions(det.joint_maps(det.part_maps(f)), names) for f in frames]),
+                              joints2d, names)[0]  # fmt: skip
+
+
+def offsets_from_peaks(
+    peaks: np.ndarray, joints2d: np.ndarray, names: list[str]
+) -> tuple[dict[str, tuple[float, float]], dict[str, int]]:
+    """The joint offsets (:func:`fit_joint_offsets`) from map peaks (N, J, 2) and the true or labelled joints
+    (N, J, 2) pixels of ``names`` (NaN: not labelled / not detected): (joint -> the mean (a, b) in torso
+    lengths along :func:`body_axes`, joint -> the frames it is the mean of)."""
+    peaks, J = np.asarray(peaks, float), np.asarray(joints2d, float)
+    if J.shape != peaks.shape or J.ndim != 3:
+        raise DataError(f"labelled joints {J.shape} do not match the peaks {peaks.shape} (frames x joints x 2)")
     u, v, s = body_axes(peaks, names)
     d = (J - peaks) / s[:, None, None]
-    a = np.nanmean(np.einsum("tjk,tk->tj", d, u), axis=0)
-    b = np.nanmean(np.einsum("tjk,tk->tj", d, v), axis=0)
-    return {n: (float(a[k]), float(b[k])) for k, n in enumerate(names) if np.isfinite(a[k]) and np.isfinite(b[k])}
+    a, b = np.einsum("tjk,tk->tj", d, u), np.einsum("tjk,tk->tj", d, v)
+    seen = np.isfinite(a) & np.isfinite(b)
+    n = seen.sum(0)
+    out, counts = {}, {}
+    for k, name in enumerate(names):
+        if n[k]:
+            out[name] = (float(a[seen[:, k], k].mean()), float(b[seen[:, k], k].mean()))
+            counts[name] = int(n[k])
+    return out, counts

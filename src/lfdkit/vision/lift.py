@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "smooth_peaks",
+    "bridge_hidden",
     "BodyProportions",
     "Floor",
     "BONES",
@@ -486,6 +487,41 @@ def fill_missing(
             else:  # seen in 2-D, lost in 3-D with its parent
                 two = _on_ray(P[t, ja], camera_rays(peaks[t, jb], focal, centre), body.length(a, b))
                 P[t, jb] = min(two, key=lambda q: float(np.linalg.norm(q - P[t, ja] - v)))
+
+
+def bridge_hidden(samples: list[np.ndarray | None], hidden: np.ndarray) -> np.ndarray:
+    """Joints hidden behind the body (``hidden`` (T, J) bool, from the joint maps' evidence: the far arm of a
+    performer turned side on) bridged over time, in place: in each hidden frame every candidate of
+    ``samples`` (each (N, J, 2) pixels or None = lost) moves so that its first (the map peaks) sits where the
+    joint's position relative to the mid-hips, in torso image lengths (:func:`lfdkit.vision.detect.body_axes`),
+    interpolates linearly between the nearest frames where it is seen (held beyond the first and the last).
+    A hidden joint's map peaks on noise: measured on the shared CMU walks that turn round, 20-35 px from the
+    joint, where a seen one is 1-3 px. A joint never seen keeps its peaks. Returns the bridged (T, J) mask."""
+    from lfdkit.vision.detect import body_axes
+    from lfdkit.vision.render import TRACKED
+
+    hidden = np.asarray(hidden, bool)
+    ok = [t for t, c in enumerate(samples) if c is not None]
+    done = np.zeros_like(hidden)
+    if len(ok) < 2 or not hidden[ok].any():
+        return done
+    P = np.array([samples[t][0] for t in ok])  # (K, J, 2)
+    i = {n: k for k, n in enumerate(TRACKED)}
+    pel = 0.5 * (P[:, i["l_hip"]] + P[:, i["r_hip"]])
+    s = body_axes(P, TRACKED)[2][:, None]
+    x = np.asarray(ok, float)
+    for j in range(P.shape[1]):
+        hid = hidden[ok, j]
+        seen = ~hid & np.isfinite(P[:, j]).all(axis=1) & (s[:, 0] > 0)
+        if not hid.any() or not seen.any():
+            continue
+        rel = (P[:, j] - pel) / np.maximum(s, 1e-9)
+        for k in np.flatnonzero(hid & np.isfinite(P[:, j]).all(axis=1)):  # out of view stays so
+            new = pel[k] + s[k] * np.array([np.interp(x[k], x[seen], rel[seen, c]) for c in range(2)])
+            c = samples[ok[k]]
+            c[:, j] += new - c[0, j]
+            done[ok[k], j] = True
+    return done
 
 
 def smooth_peaks(samples: list[np.ndarray | None], n_joints: int, sigma: float) -> np.ndarray:

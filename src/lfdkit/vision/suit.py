@@ -72,7 +72,9 @@ class SuitModel:
     ``offsets``: joint -> (a, b), the calibrated move from its map peak to the joint in torso lengths along
     the body's image axes (:func:`lfdkit.vision.detect.apply_offsets`; empty without labelled joints);
     ``body_ratios``: the performer's bone ratios measured from the same clicked joints
-    (:meth:`lfdkit.vision.lift.BodyProportions.from_image_joints`; empty without them)."""
+    (:meth:`lfdkit.vision.lift.BodyProportions.from_image_joints`; empty without them); ``offset_frames``:
+    joint -> the clicked frames its offset was measured on (shrunk toward an offset prior by
+    :func:`lfdkit.vision.calibrate`, when one was given)."""
 
     labels: list[str]
     means: np.ndarray
@@ -80,11 +82,12 @@ class SuitModel:
     size: tuple[int, int]  # (width, height) of the calibration frame
     offsets: dict[str, tuple[float, float]] = field(default_factory=dict)
     body_ratios: dict[str, float] = field(default_factory=dict)
+    offset_frames: dict[str, int] = field(default_factory=dict)
 
     def save(self, path) -> None:
         d = {"format": "lfdkit-suit", "version": 1, "labels": self.labels, "size": list(self.size),
              "means": self.means.tolist(), "covs": self.covs.tolist(),
-             "joint_offsets": {k: list(v) for k, v in self.offsets.items()}, "body_ratios": self.body_ratios}  # fmt: skip
+             "joint_offsets": {k: list(v) for k, v in self.offsets.items()}, "body_ratios": self.body_ratios, "offset_frames": self.offset_frames}  # fmt: skip
         Path(path).write_text(json.dumps(d, indent=1) + "\n")
 
     @classmethod
@@ -108,8 +111,12 @@ class SuitModel:
             ratios = {str(k): float(v) for k, v in d.get("body_ratios", {}).items()}
         except (TypeError, ValueError, AttributeError):
             raise FormatError(f"{path}: body_ratios must map bones ('neck-head', ...) to numbers") from None
+        try:
+            counts = {str(k): int(v) for k, v in d.get("offset_frames", {}).items()}
+        except (TypeError, ValueError, AttributeError):
+            raise FormatError(f"{path}: offset_frames must map joint names to frame counts") from None
         m = cls(list(d["labels"]), np.array(d["means"], float), np.array(d["covs"], float), tuple(d["size"]), offsets,
-                ratios)  # fmt: skip
+                ratios, counts)  # fmt: skip
         if m.means.shape != (len(m.labels) + 1, 3) or m.covs.shape != (len(m.labels) + 1, 3, 3):
             raise FormatError(f"{path}: means/covs do not match {len(m.labels)} labels + background")
         return m
