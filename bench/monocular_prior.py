@@ -16,7 +16,7 @@ detected once, then lifted (HOAP-2 arm commands, the path over them) with
   (``TrackerConfig.hidden_evidence``: off or one of :data:`HIDDEN`; bridged over time,
   ``lfdkit.vision.lift.bridge_hidden``) and how strongly the suit's joint offsets, measured on the
   performer's calibration frames, are shrunk toward the offsets of the other subjects (``video calibrate
-  --offset-prior``; :data:`STRENGTHS` frames; the prior is every frame of the training subjects' clips,
+  --offset-prior``, with :data:`SCALES`; the prior is every frame of the training subjects' clips,
   ``lfdkit.vision.offset_prior.clip_offsets``, never the tested subject's); the held-out figure is also
   given with the hidden joints left at their map peaks and with the performer's own offsets only.
 MPJPE (m) with the body from the truth (as ``--truth``) and with the body a user calibrates (ratios from
@@ -49,8 +49,8 @@ SIGMAS = (0.0, 1.0, 2.0, 3.0, 4.0)
 #: None: every joint at its map peak; else the evidence below which an arm joint is hidden and bridged (the
 #: second stage of the inner selection, with the first stage's settings)
 HIDDEN = (None, 0.005, 0.01, 0.02, 0.04)
-#: the offset prior's strength (calibration frames; 0: the performer's own offsets only)
-STRENGTHS = (0.0, 2.0, 4.0, 8.0, 16.0)
+#: the offset prior's scale (``lfdkit.vision.offset_prior.shrink_offsets``; 0: the performer's own offsets only)
+SCALES = (0.0, 0.25, 0.5, 1.0, 2.0)
 TIMING_REPEATS = 3  # detection passes per clip; its fps is the fastest
 NAMES: list[str] = []
 
@@ -148,26 +148,26 @@ def _inner_job(args: tuple) -> tuple[str, str, np.ndarray]:
     return outer, inner, g / n
 
 
-def _placed(clip: dict, clips: dict, exclude: set[str], strength: float) -> list:
-    """A clip's 2-D candidates with its own joint offsets shrunk by ``strength`` frames toward the offsets of
-    every clip of the subjects not in ``exclude`` (as ``video calibrate --offset-prior``)."""
+def _placed(clip: dict, clips: dict, exclude: set[str], scale: float) -> list:
+    """A clip's 2-D candidates with its own joint offsets shrunk (``scale``) toward the offsets of every clip of
+    the subjects not in ``exclude`` (as ``video calibrate --offset-prior``)."""
     from lfdkit.vision.offset_prior import mean_offsets, shrink_offsets
 
     prior = mean_offsets([c["clip_offsets"] for c in clips.values() if c["subject"] not in exclude])
-    return clip["detections"].placed(shrink_offsets(clip["own_offsets"], clip["offset_frames"], prior, strength))
+    return clip["detections"].placed(shrink_offsets(clip["own_offsets"], clip["offset_frames"], prior, scale))
 
 
 def _stage2_job(args: tuple) -> tuple[str, str, np.ndarray]:
-    """The second stage of an inner fold: MPJPE (len(STRENGTHS), len(HIDDEN)) of the inner subject with the
-    first stage's settings (prior weight, turn, smoothing), each offset strength and hidden-joint threshold."""
+    """The second stage of an inner fold: MPJPE (len(SCALES), len(HIDDEN)) of the inner subject with the
+    first stage's settings (prior weight, turn, smoothing), each offset scale and hidden-joint threshold."""
     from lfdkit.metrics import mpjpe
 
     clips, outer, inner, (w, turn, sigma) = args
     prior = _fit(clips, {outer, inner})
     mine = [c for c in clips.values() if c["subject"] == inner]
-    g = np.zeros((len(STRENGTHS), len(HIDDEN)))
+    g = np.zeros((len(SCALES), len(HIDDEN)))
     for c in mine:
-        for a, k in enumerate(STRENGTHS):
+        for a, k in enumerate(SCALES):
             cands = _placed(c, clips, {outer, inner}, k)
             for b, h in enumerate(HIDDEN):
                 g[a, b] += mpjpe(_smoothed(_lift(c, prior, w, samples=cands, turn=turn, hidden=h)[0], sigma)[0], c["cam"])
@@ -175,9 +175,9 @@ def _stage2_job(args: tuple) -> tuple[str, str, np.ndarray]:
 
 
 def _chosen(fold: dict) -> tuple:
-    """A fold's settings as (prior_weight, turn_torso, turn_side, smooth3d, hidden_evidence, offset_strength)."""
+    """A fold's settings as (prior_weight, turn_torso, turn_side, smooth3d, hidden_evidence, offset_scale)."""
     return (fold["prior_weight"], fold["turn_torso"], fold["turn_side"], fold["smooth3d"], fold["hidden_evidence"],
-            fold["offset_strength"])  # fmt: skip
+            fold["offset_scale"])  # fmt: skip
 
 
 def _violations(q: np.ndarray | None, robot) -> int:
@@ -236,10 +236,10 @@ def main() -> None:
         g, (wa, tc, sb), (w, turn, sigma) = first[s]
         g2 = np.mean(stage2[s], axis=0)
         ka, hb = np.unravel_index(int(np.argmin(g2)), g2.shape)
-        k, hid = STRENGTHS[ka], HIDDEN[hb]
+        k, hid = SCALES[ka], HIDDEN[hb]
         folds[s] = {"prior": w is not None, "prior_weight": w, "turn_torso": None if turn is None else turn[0],
                     "turn_side": None if turn is None else turn[1], "smooth3d": sigma, "hidden_evidence": hid,
-                    "offset_strength": k, "inner_mpjpe_m": round(float(g2[ka, hb]), 4),
+                    "offset_scale": k, "inner_mpjpe_m": round(float(g2[ka, hb]), 4),
                     "inner_current_m": round(float(g[0, 0, 0]), 4), "inner_no_turn_m": round(float(g[wa, 0, sb]), 4),
                     "inner_no_hidden_m": round(float(g2[ka, 0]), 4),
                     "inner_own_offsets_m": round(float(g2[0, hb]), 4)}  # fmt: skip
@@ -313,8 +313,8 @@ def main() -> None:
                       "over the training subjects; HOAP-2 arm commands; 320 x 240",
           "calibration_frames": calib_frames, "timing_repeats": TIMING_REPEATS,
           "grid": {"prior_weight": list(WEIGHTS), "turn_torso_and_side": list(TURNS), "smooth3d": list(SIGMAS),
-                   "hidden_evidence": list(HIDDEN), "offset_strength": list(STRENGTHS)},
-          "chosen_settings_key": "(prior_weight, turn_torso, turn_side, smooth3d, hidden_evidence, offset_strength)",
+                   "hidden_evidence": list(HIDDEN), "offset_scale": list(SCALES)},
+          "chosen_settings_key": "(prior_weight, turn_torso, turn_side, smooth3d, hidden_evidence, offset_scale)",
           "summary": summary, "per_subject_mpjpe_m": per_subject, "folds": folds,
           "goal": {"mpjpe_m_mean": 0.05, "mpjpe_m_worst_subject": 0.07, "wave_m": 0.05, "fps": 60},
           "clips": rows}, a.out)  # fmt: skip

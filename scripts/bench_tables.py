@@ -298,26 +298,30 @@ def monocular_prior() -> str:
     rows = [[f"**all {s['clips']} clips, {s['subjects']} subjects**", both("mpjpe_m_current"),
              both("mpjpe_m_held_out_prior") + f"; worst subject {_f(s['worst_subject']['mpjpe_m'], 3)} "
              f"({s['worst_subject']['subject']}) (goal {g['mpjpe_m_mean']} / {g['mpjpe_m_worst_subject']})",
-             both("mpjpe_m_held_out_prior_no_turn"), both("mpjpe_m_no_prior_fold_smoothing"),
+             both("mpjpe_m_held_out_prior_no_turn"), both("mpjpe_m_held_out_prior_no_hidden"),
+             both("mpjpe_m_held_out_prior_own_offsets"), both("mpjpe_m_no_prior_fold_smoothing"),
              both("mpjpe_m_current_user_body"), both("mpjpe_m_held_out_prior_user_body"),
              both("mpjpe_m_procedural_prior"), f"{_f(s['mpjpe_m_true_2d_current']['mean'], 3)} / "
              f"**{_f(s['mpjpe_m_true_2d_held_out_prior']['mean'], 3)}**", f"min {_f(s['fps_min'], 0)}",
              str(s["joint_limit_violations"])]]
     for k, v in d["clips"].items():
         f = d["folds"][v["subject"]]
-        turn = ("torso in the plane" if f.get("turn_torso") is None else
-                f"torso turned below cos {f['turn_torso']:g}, near side >= {f.get('turn_side', 0):g}")  # fmt: skip
+        turn = ("torso in the plane" if f["turn_torso"] is None else
+                f"torso turned below cos {f['turn_torso']:g}, near side >= {f['turn_side']:g}")  # fmt: skip
+        hidden = "hidden joints at their peaks" if f["hidden_evidence"] is None else f"hidden below {f['hidden_evidence']:g}"
         rows.append([f"{k} (fold: {'prior, arm weight ' + str(f['prior_weight']) if f['prior'] else 'no prior'}, "
-                     f"{turn}, 3-D smoothing {f['smooth3d']:g})", _f(v["mpjpe_m_current"], 3),
-                     _f(v["mpjpe_m_held_out_prior"], 3), _f(v["mpjpe_m_held_out_prior_no_turn"], 3),
-                     _f(v["mpjpe_m_no_prior_fold_smoothing"], 3),
+                     f"{turn}, 3-D smoothing {f['smooth3d']:g}, {hidden}, offset prior scale {f['offset_scale']:g})",
+                     _f(v["mpjpe_m_current"], 3), _f(v["mpjpe_m_held_out_prior"], 3),
+                     _f(v["mpjpe_m_held_out_prior_no_turn"], 3), _f(v["mpjpe_m_held_out_prior_no_hidden"], 3),
+                     _f(v["mpjpe_m_held_out_prior_own_offsets"], 3), _f(v["mpjpe_m_no_prior_fold_smoothing"], 3),
                      _f(v["mpjpe_m_current_user_body"], 3), _f(v["mpjpe_m_held_out_prior_user_body"], 3),
                      _f(v["mpjpe_m_procedural_prior"], 3),
                      f"{_f(v['mpjpe_m_true_2d_current'], 3)} / {_f(v['mpjpe_m_true_2d_held_out_prior'], 3)}",
                      _f(v["fps"], 0), str(v["joint_limit_violations"])])
     return _table(["clip (the settings its fold chose on the other subjects)", "MPJPE (m), current",
                    "MPJPE (m), the fold's settings (prior of the other subjects)",
-                   "the same, torso in the image plane", "no prior, the fold's 3-D smoothing",
+                   "the same, torso in the image plane", "the same, hidden joints at their map peaks",
+                   "the same, the performer's own offsets only", "no prior, the fold's 3-D smoothing",
                    "current, body from clicked joints + height",
                    "prior, body from clicked joints + height", "procedural prior",
                    "true 2-D joints: current / prior", "fps", "limit violations"], rows)  # fmt: skip

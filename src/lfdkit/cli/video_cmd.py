@@ -50,8 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--joints", help="joints.json: the joints clicked in those frames (calibrates the joint offsets)")
     q.add_argument("--offset-prior", metavar="FILE", help="other performers' joint offsets (`video offsets`): the "
                    "offsets measured on the clicked joints are shrunk toward them (a few frames measure them noisily)")  # fmt: skip
-    q.add_argument("--offset-strength", type=float, default=None, metavar="K",
-                   help="the offset prior's weight in clicked frames (default: lfdkit.vision.offset_prior.OFFSET_STRENGTH)")  # fmt: skip
+    q.add_argument("--offset-scale", type=float, default=None, metavar="S",
+                   help="how much the clicked frames' scatter is trusted against the spread between people "
+                        "(0: the performer's own offsets; default: lfdkit.vision.offset_prior.OFFSET_SCALE)")  # fmt: skip
     q.add_argument("--out", required=True, help="suit.json")
     q.set_defaults(func=_calibrate)
     q = s.add_parser("offsets", help="measure the suit's joint offsets on mocap of other people (for `video calibrate "
@@ -121,6 +122,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--turn-side", type=float, default=None, metavar="S",
                    help="... and the near side's cue at least S strong (0-1; default: TrackerConfig's)")  # fmt: skip
     q.add_argument("--no-turn-torso", action="store_true", help="keep the torso parallel to the image plane (the paper's)")
+    q.add_argument("--hidden-evidence", type=float, default=None, metavar="E",
+                   help="an arm joint whose joint map has less evidence than E (0-1) is hidden behind the body and "
+                        "bridged over time (default: TrackerConfig's)")  # fmt: skip
+    q.add_argument("--no-hidden", action="store_true", help="every joint at its map's peak, hidden or not (the paper's)")
     q.add_argument("--prior-weight", type=float, default=3.0, help="weight of an arm's prior cost in its path (default 3)")
     q.add_argument("--smooth3d", type=float, default=None, metavar="FRAMES",
                    help="temporal smoothing of the chosen 3-D poses and arm commands (frames; default: TrackerConfig's)")  # fmt: skip
@@ -287,16 +292,16 @@ def _calibrate(args: argparse.Namespace) -> int:
     if args.joints:
         names, J = _read_joints(args.joints, len(frames))
         kw = {"joints2d": J, "joint_names": names}
-    if args.offset_prior or args.offset_strength is not None:
+    if args.offset_prior or args.offset_scale is not None:
         from lfdkit.vision.offset_prior import OffsetPrior
 
         if not args.joints:
-            raise InvalidArgument("--offset-prior/--offset-strength shrink the joint offsets: give the clicked joints "
+            raise InvalidArgument("--offset-prior/--offset-scale shrink the joint offsets: give the clicked joints "
                                   "(--joints, or a --from DIR that lists them)")  # fmt: skip
-        if args.offset_strength is not None:
-            if not args.offset_strength >= 0:
-                raise InvalidArgument(f"--offset-strength is a number of frames >= 0, got {args.offset_strength}")
-            kw["offset_strength"] = args.offset_strength
+        if args.offset_scale is not None:
+            if not args.offset_scale >= 0:
+                raise InvalidArgument(f"--offset-scale is a number >= 0, got {args.offset_scale}")
+            kw["offset_scale"] = args.offset_scale
         if args.offset_prior:
             kw["offset_prior"] = OffsetPrior.load(args.offset_prior)
     suit = calibrate(np.array(frames), np.array(labels), **kw)
@@ -378,6 +383,10 @@ def _tracker_config(args: argparse.Namespace):
         changes["turn_torso"] = args.turn_torso
     if args.turn_side is not None:
         changes["turn_side"] = args.turn_side
+    if args.no_hidden:
+        changes["hidden_evidence"] = None
+    elif args.hidden_evidence is not None:
+        changes["hidden_evidence"] = args.hidden_evidence
     if args.elbow_peaks:
         changes["elbow_axes"] = None
     if args.joint_arm_path:
@@ -444,6 +453,7 @@ def _imitate(args: argparse.Namespace) -> int:
         "joints_out_of_view": int(res["missing"].sum()),  # joint-frames past the frame's edge (stand-ins)
         "frames_with_joints_out_of_view": int(res["missing"].any(axis=1).sum()),
         "frames_torso_turned": int((res["turn"] != 0).sum()),  # the torso out of the image plane (turn_torso)
+        "hidden_joints": int(res["hidden"].sum()),  # arm joint-frames hidden behind the body, bridged over time
         **feas,
         "smoothness": _smoothness(q),
         "smoothness_best_candidate": _smoothness(robot_trajectory(res, robot, 30.0, which="best").positions),

@@ -180,7 +180,7 @@ def detect_frames(frames, suit: SuitModel, *, config: TrackerConfig | None = Non
     lost: list[int] = []
     side: list[float] = []
     evidence: list[np.ndarray] = []
-    none = np.full(len(TRACKED), np.nan)
+    no_evidence = np.full(len(TRACKED), np.nan)
     idx = [TRACKED.index(n) for n in _NEED]
     n = len(frames) if hasattr(frames, "__len__") else None
     for t, frame in enumerate(bar(frames, total=n, desc="tracking", unit="frame")):
@@ -192,12 +192,12 @@ def detect_frames(frames, suit: SuitModel, *, config: TrackerConfig | None = Non
             peaks.append(None)
             elbows.append({})
             side.append(float("nan"))
-            evidence.append(none)
+            evidence.append(no_evidence)
             continue
         peaks.append(c2)
         elbows.append(det.bent_elbows(parts, maps))
         side.append(det.near_side(parts))
-        evidence.append(np.array([maps.evidence.get(n, np.nan) for n in TRACKED]))
+        evidence.append(np.array([maps.evidence.get(j, np.nan) for j in TRACKED]))
     return Detections(peaks, elbows, lost, np.array(side, float), np.array(evidence, float).reshape(-1, len(TRACKED)))
 
 

@@ -35,7 +35,7 @@ class TrackerConfig:
     prior_weight : with a pose prior (:class:`lfdkit.vision.pose_prior.PosePrior`), the weight of each arm
         candidate's prior cost in its path's cost (the legs are chosen by the prior alone)
     hidden_evidence : an arm joint whose two parts' blurred maps meet with at most this product
-        (:attr:`lfdkit.vision.detect.JointMaps.evidence`; about 0.25 where they are seen to meet) is hidden
+        (:attr:`lfdkit.vision.detect.JointMaps.evidence`; mostly 0.05-0.2 where they are seen to meet) is hidden
         behind the body and bridged over time from the frames where it is seen
         (:func:`lfdkit.vision.lift.bridge_hidden`; None: its map's peak, wherever the noise puts it: the paper's)
     smooth3d : Gaussian smoothing of the chosen 3-D poses (relative to the pelvis) and the arm commands over

@@ -9,7 +9,7 @@ import numpy as np
 from lfdkit.errors import DataError
 from lfdkit.vision.detect import Detector, joint_positions, offsets_from_peaks
 from lfdkit.vision.lift import BodyProportions
-from lfdkit.vision.offset_prior import OFFSET_STRENGTH, OffsetPrior, shrink_offsets
+from lfdkit.vision.offset_prior import OFFSET_SCALE, OffsetPrior, shrink_offsets
 from lfdkit.vision.suit import JOINTS, PATCHES, SuitModel, SuitSpec
 
 __all__ = ["CALIB_CANDIDATES", "CALIB_FRAMES", "calibrate", "part_pixels", "choose_calibration_frames"]
@@ -33,7 +33,7 @@ def calibrate(
     joints2d: np.ndarray | None = None,
     joint_names: list[str] | None = None,
     offset_prior: OffsetPrior | None = None,
-    offset_strength: float = OFFSET_STRENGTH,
+    offset_scale: float = OFFSET_SCALE,
 ) -> SuitModel:
     """Fit one RGB Gaussian per label from a frame (H, W, 3) and its label image (H, W) (0 = background,
     k = names[k-1]), or from several: frames (N, H, W, 3) and labels (N, H, W), pixels pooled. Every part
@@ -42,7 +42,8 @@ def calibrate(
     With ``joints2d`` ((J, 2) or (N, J, 2) pixels of ``joint_names``, default the tracked joints; NaN =
     not labelled) the joints clicked in the same frames also calibrate the joint offsets (peak -> joint) and
     the performer's bone ratios (``body_ratios``); with an ``offset_prior`` (other performers' offsets,
-    :mod:`lfdkit.vision.offset_prior`) the offsets are shrunk toward it by ``offset_strength`` frames."""
+    :mod:`lfdkit.vision.offset_prior`) the offsets are shrunk toward it
+    (:func:`lfdkit.vision.offset_prior.shrink_offsets` with ``offset_scale``)."""
     names = names or SuitSpec().labels
     frame = np.asarray(frame)
     rgb = frame[..., :3].astype(float) / (255.0 if frame.dtype == np.uint8 else 1.0)
@@ -78,7 +79,7 @@ def calibrate(
         det = Detector(suit)
         peaks = np.array([joint_positions(det.joint_maps(det.part_maps(f)), joint_names) for f in frames])
         own, suit.offset_frames = offsets_from_peaks(peaks, J, joint_names)
-        suit.offsets = shrink_offsets(own, suit.offset_frames, offset_prior, offset_strength)
+        suit.offsets = shrink_offsets(own, suit.offset_frames, offset_prior, offset_scale)
         if {"neck", "l_hip", "r_hip"} <= set(joint_names):
             suit.body_ratios = BodyProportions.from_image_joints(J, joint_names).ratios
     return suit

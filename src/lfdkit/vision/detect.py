@@ -45,7 +45,7 @@ HIDEABLE = ("l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wris
 SIDE_LIMBS = ("upper_arm", "forearm", "thigh", "shin")
 
 __all__ = ["Detector", "JointMaps", "ELBOW_LIMBS", "HIDEABLE", "map_peak", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets",
-           "offsets_from_peaks"]
+           "offset_terms", "offsets_from_peaks"]
 
 
 @dataclass(frozen=True)
@@ -56,8 +56,9 @@ class JointMaps:
     scale : k, the maps' downsampling from the frame (map pixel (x, y) is frame pixel ((x + .5) k - .5, ...))
     out_of_view : the joints judged past the frame's edge (their maps are not to be trusted)
     evidence : upper-body joint (:data:`lfdkit.vision.suit.JOINTS`) -> the largest value of the product of
-        its two parts' blurred maps before normalising (0..1): about 0.25 where two parts are seen to
-        meet, near 0 where one is hidden (the far arm of a body turned side on) and the map's peak is noise
+        its two parts' blurred maps before normalising (0..1): mostly 0.05-0.2 where two parts are seen to
+        meet (the shared CMU clips at 320 x 240), below 0.01 where one is hidden (the far arm of a body turned
+        side on) and the map's peak is noise
     """
 
     maps: dict[str, np.ndarray]
@@ -413,18 +414,25 @@ def fit_joint_offsets(
                               joints2d, names)[0]  # fmt: skip
 
 
+def offset_terms(peaks: np.ndarray, joints2d: np.ndarray, names: list[str]) -> np.ndarray:
+    """Per frame and joint the move from map peak (N, J, 2) to the true or labelled joint (N, J, 2) px of
+    ``names``, in torso lengths along :func:`body_axes` (N, J, 2): (a, b); NaN where either is NaN."""
+    peaks, J = np.asarray(peaks, float), np.asarray(joints2d, float)
+    if J.shape != peaks.shape or J.ndim != 3:
+        raise DataError(f"labelled joints {J.shape} do not match the peaks {peaks.shape} (frames x joints x 2)")
+    u, v, s = body_axes(peaks, names)
+    d = (J - peaks) / s[:, None, None]
+    return np.stack([np.einsum("tjk,tk->tj", d, u), np.einsum("tjk,tk->tj", d, v)], axis=-1)
+
+
 def offsets_from_peaks(
     peaks: np.ndarray, joints2d: np.ndarray, names: list[str]
 ) -> tuple[dict[str, tuple[float, float]], dict[str, int]]:
     """The joint offsets (:func:`fit_joint_offsets`) from map peaks (N, J, 2) and the true or labelled joints
     (N, J, 2) pixels of ``names`` (NaN: not labelled / not detected): (joint -> the mean (a, b) in torso
     lengths along :func:`body_axes`, joint -> the frames it is the mean of)."""
-    peaks, J = np.asarray(peaks, float), np.asarray(joints2d, float)
-    if J.shape != peaks.shape or J.ndim != 3:
-        raise DataError(f"labelled joints {J.shape} do not match the peaks {peaks.shape} (frames x joints x 2)")
-    u, v, s = body_axes(peaks, names)
-    d = (J - peaks) / s[:, None, None]
-    a, b = np.einsum("tjk,tk->tj", d, u), np.einsum("tjk,tk->tj", d, v)
+    ab = offset_terms(peaks, joints2d, names)
+    a, b = ab[..., 0], ab[..., 1]
     seen = np.isfinite(a) & np.isfinite(b)
     n = seen.sum(0)
     out, counts = {}, {}

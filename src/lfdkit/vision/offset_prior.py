@@ -5,15 +5,19 @@ A joint map peaks where its two parts meet in the image, not at the joint; :func
 measures the move from peak to joint on the joints clicked in the calibration frames (the suit's joint
 offsets). From four frames that estimate is noisy: a leg crossing the other or a turned torso in one of them
 moves a joint's mean by a tenth of a torso length, and a whole clip is lifted with it. The offsets depend on
-the suit and the detector far more than on the person, so many frames of other people wearing the suit pin
-them down; the performer's own frames then correct them:
+the suit and the detector more than on the person, so many frames of other people wearing the suit pin them
+down, and the performer's own frames then correct them, per joint and axis, as a normal model of the two:
 
-    offset = (n * own + k * prior) / (n + k)
+    offset = w * own + (1 - w) * prior,    w = tau^2 / (tau^2 + scale * sigma^2 / n)
 
-per joint, n the frames the joint was clicked in, k the prior's strength in frames
-(:data:`OFFSET_STRENGTH`). :func:`fit_offset_prior` builds the prior by filming mocap of other people in the
-suit (:class:`lfdkit.vision.render.SuitRenderer`, colours calibrated on their own frames as a user does) and
-comparing every frame's map peaks with the true joints; ``lfdkit video offsets`` is its command line.
+tau^2 the variance of the offset between people (the prior's clips), sigma^2 its variance between the frames
+of one clip, n the frames the joint was clicked in, ``scale`` (:data:`OFFSET_SCALE`) how much the frames'
+scatter is trusted (0: the performer's own offsets). A joint that people place alike and frames scatter
+(a knee) takes mostly the prior's; one the performer shows consistently apart from the others (the
+neck of a skeleton whose neck landmark sits elsewhere) keeps its own. :func:`fit_offset_prior` builds the
+prior by filming mocap of other people in the suit (:class:`lfdkit.vision.render.SuitRenderer`, colours
+calibrated on their own frames as a user does) and comparing every frame's map peaks with the true joints;
+``lfdkit video offsets`` is its command line.
 """
 
 from __future__ import annotations
@@ -26,27 +30,49 @@ import numpy as np
 
 from lfdkit.errors import FormatError, InvalidArgument
 
-__all__ = ["OFFSET_STRENGTH", "OffsetPrior", "fit_offset_prior", "clip_offsets", "mean_offsets", "shrink_offsets"]
+__all__ = ["OFFSET_SCALE", "ClipOffsets", "OffsetPrior", "fit_offset_prior", "clip_offsets", "mean_offsets",
+           "shrink_offsets"]
 
 FORMAT = "lfdkit-offset-prior"
-#: The prior's weight in calibration frames (k above; ``video calibrate --offset-strength``): what the inner
+#: How much the frames' scatter is trusted against the spread between people (``scale`` above; ``video
+#: calibrate --offset-scale``): 1 is the normal model as it stands; the default is what the inner
 #: leave-one-subject-out of ``bench/monocular_prior.py`` chose in most folds.
-OFFSET_STRENGTH = 4.0
+OFFSET_SCALE = 1.0
+
+Pair = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class ClipOffsets:
+    """One clip's joint offsets over its frames (:func:`clip_offsets`): joint -> the mean (a, b) in torso lengths
+    along the body's image axes, joint -> its variance (a, b) between the frames, and the frames counted."""
+
+    mean: dict[str, Pair]
+    var: dict[str, Pair]
+    frames: dict[str, int]
 
 
 @dataclass(frozen=True)
 class OffsetPrior:
-    """Joint offsets of other performers: joint -> (a, b) in torso lengths along the body's image axes
-    (as :attr:`lfdkit.vision.suit.SuitModel.offsets`), the mean over ``clips`` clips (each clip one vote),
-    and what they were measured on (``sources``)."""
+    """Joint offsets of other performers (:func:`mean_offsets`): ``offsets`` joint -> (a, b) in torso lengths
+    along the body's image axes (as :attr:`lfdkit.vision.suit.SuitModel.offsets`), the mean over ``clips``
+    clips (each clip one vote); ``between`` joint -> the variance (a, b) of the clips' means (tau^2 above);
+    ``within`` joint -> the mean over the clips of the variance between a clip's frames (sigma^2); what they
+    were measured on (``sources``)."""
 
-    offsets: dict[str, tuple[float, float]]
-    clips: int = 1
+    offsets: dict[str, Pair]
+    between: dict[str, Pair]
+    within: dict[str, Pair]
+    clips: int
     sources: list[str] = field(default_factory=list)
 
     def save(self, path: str | Path) -> None:
+        def pairs(d: dict[str, Pair]) -> dict[str, list[float]]:
+            return {k: list(v) for k, v in d.items()}
+
         Path(path).write_text(json.dumps({"format": FORMAT, "version": 1, "clips": self.clips, "sources": self.sources,
-                                          "joint_offsets": {k: list(v) for k, v in self.offsets.items()}}, indent=1) + "\n")  # fmt: skip
+                                          "joint_offsets": pairs(self.offsets), "between": pairs(self.between),
+                                          "within": pairs(self.within)}, indent=1) + "\n")  # fmt: skip
 
     @classmethod
     def load(cls, path: str | Path) -> OffsetPrior:
@@ -57,62 +83,88 @@ class OffsetPrior:
             d = json.loads(p.read_text())
             if not isinstance(d, dict) or d.get("format") != FORMAT:
                 raise ValueError(f"format {d.get('format') if isinstance(d, dict) else None!r}, expected {FORMAT!r}")
-            offsets = {str(k): (float(v[0]), float(v[1])) for k, v in d["joint_offsets"].items()}
-            out = cls(offsets, int(d.get("clips", 1)), [str(s) for s in d.get("sources", [])])
+            def pairs(key: str) -> dict[str, Pair]:
+                return {str(k): (float(v[0]), float(v[1])) for k, v in d[key].items()}
+
+            out = cls(pairs("joint_offsets"), pairs("between"), pairs("within"), int(d["clips"]),
+                      [str(s) for s in d.get("sources", [])])  # fmt: skip
         except (ValueError, KeyError, TypeError, IndexError, AttributeError, UnicodeDecodeError) as e:
             raise FormatError(f"{p}: not an offset prior ({e})") from None
-        if not all(np.isfinite(v).all() for v in out.offsets.values()):
-            raise FormatError(f"{p}: joint offsets must be finite numbers")
+        values = [*out.offsets.values(), *out.between.values(), *out.within.values()]
+        if not all(np.isfinite(v).all() for v in values) or any(min(v) < 0 for v in [*out.between.values(), *out.within.values()]):
+            raise FormatError(f"{p}: joint offsets must be finite numbers and their variances >= 0")
+        if set(out.between) != set(out.offsets) or set(out.within) != set(out.offsets):
+            raise FormatError(f"{p}: every joint needs its offset, its variance between clips and within them")
         return out
 
 
 def shrink_offsets(
-    own: dict[str, tuple[float, float]],
-    frames: dict[str, int],
-    prior: OffsetPrior | None,
-    strength: float = OFFSET_STRENGTH,
-) -> dict[str, tuple[float, float]]:
+    own: dict[str, Pair], frames: dict[str, int], prior: OffsetPrior | None, scale: float = OFFSET_SCALE
+) -> dict[str, Pair]:
     """The performer's offsets ``own`` (each the mean of ``frames[joint]`` clicked frames) shrunk toward
-    ``prior``'s by ``strength`` frames: (n own + k prior) / (n + k) per joint; a joint the performer never
-    clicked takes the prior's, one the prior lacks keeps its own. No prior or strength 0: ``own``."""
-    if not strength >= 0:
-        raise InvalidArgument(f"the offset prior's strength is a number of frames >= 0, got {strength}")
-    if prior is None or strength == 0:
+    ``prior``'s, per joint and axis w own + (1 - w) prior with w = tau^2 / (tau^2 + scale sigma^2 / n) (the
+    module's docstring); a joint the performer never clicked takes the prior's, one the prior lacks keeps
+    its own. No prior or ``scale`` 0: ``own``."""
+    if not scale >= 0:
+        raise InvalidArgument(f"the offset prior's scale is a number >= 0, got {scale}")
+    if prior is None or scale == 0:
         return dict(own)
     out = {}
     for j in sorted(set(own) | set(prior.offsets), key=lambda n: (n not in own, n)):
         if j not in prior.offsets:
             out[j] = own[j]
             continue
-        n = float(frames.get(j, 1)) if j in own else 0.0
-        a = np.asarray(own.get(j, (0.0, 0.0)), float)
-        m = (n * a + strength * np.asarray(prior.offsets[j], float)) / (n + strength)
+        if j not in own:
+            out[j] = prior.offsets[j]
+            continue
+        tau2, sig2 = np.asarray(prior.between[j], float), np.asarray(prior.within[j], float)
+        n = max(int(frames.get(j, 1)), 1)
+        den = tau2 + scale * sig2 / n
+        w = np.divide(tau2, den, out=np.ones(2), where=den > 0)  # no spread anywhere: the performer's own
+        m = w * np.asarray(own[j], float) + (1 - w) * np.asarray(prior.offsets[j], float)
         out[j] = (float(m[0]), float(m[1]))
     return out
 
 
-def clip_offsets(peaks: list[np.ndarray | None], joints2d: np.ndarray, names: list[str]) -> dict[str, tuple[float, float]]:
+def clip_offsets(peaks: list[np.ndarray | None], joints2d: np.ndarray, names: list[str]) -> ClipOffsets:
     """The joint offsets over every tracked frame of a clip: map peaks per frame ((N, J, 2) candidates, the
     peaks first, or None = lost; :attr:`lfdkit.systems.monocular.Detections.peaks`) against its true joints
-    (T, J, 2) px of ``names``."""
-    from lfdkit.vision.detect import offsets_from_peaks
+    (T, J, 2) px of ``names``: their mean, their variance between the frames and the frames counted."""
+    from lfdkit.vision.detect import offset_terms
 
     J = np.asarray(joints2d, float)
-    ok = [t for t, c in enumerate(peaks) if c is not None]
     if len(J) != len(peaks):
         raise InvalidArgument(f"{len(J)} frames of true joints for {len(peaks)} frames of peaks")
+    ok = [t for t, c in enumerate(peaks) if c is not None]
     if not ok:
-        return {}
-    return offsets_from_peaks(np.array([peaks[t][0] for t in ok]), J[ok], names)[0]
+        return ClipOffsets({}, {}, {})
+    ab = offset_terms(np.array([peaks[t][0] for t in ok]), J[ok], names)  # (F, J, 2)
+    mean, var, frames = {}, {}, {}
+    for k, name in enumerate(names):
+        x = ab[:, k][np.isfinite(ab[:, k]).all(axis=1)]
+        if len(x):
+            mean[name] = (float(x[:, 0].mean()), float(x[:, 1].mean()))
+            var[name] = (float(x[:, 0].var()), float(x[:, 1].var()))
+            frames[name] = len(x)
+    return ClipOffsets(mean, var, frames)
 
 
-def mean_offsets(per_clip: list[dict[str, tuple[float, float]]], sources: list[str] | None = None) -> OffsetPrior:
-    """The prior of several clips' offsets (:func:`clip_offsets`): per joint the mean over the clips that have it."""
-    if not per_clip:
-        raise InvalidArgument("no clips to fit an offset prior on")
-    joints = sorted({j for c in per_clip for j in c})
-    mean = {j: tuple(float(x) for x in np.mean([c[j] for c in per_clip if j in c], axis=0)) for j in joints}
-    return OffsetPrior(mean, len(per_clip), list(sources or []))  # type: ignore[arg-type]
+def mean_offsets(per_clip: list[ClipOffsets], sources: list[str] | None = None) -> OffsetPrior:
+    """The prior of several clips' offsets (:func:`clip_offsets`; at least two: the spread between people is
+    part of it): per joint the mean over the clips that have it, the variance of their means (over the
+    clips, n - 1) and the mean of their variances between frames. A joint seen in one clip only is left out."""
+    if len(per_clip) < 2:
+        raise InvalidArgument(f"an offset prior needs clips of at least 2 performers, got {len(per_clip)}")
+    offsets, between, within = {}, {}, {}
+    for j in sorted({j for c in per_clip for j in c.mean}):
+        have = [c for c in per_clip if j in c.mean]
+        if len(have) < 2:
+            continue
+        m = np.array([c.mean[j] for c in have])
+        offsets[j] = (float(m[:, 0].mean()), float(m[:, 1].mean()))
+        between[j] = tuple(float(x) for x in m.var(axis=0, ddof=1))
+        within[j] = tuple(float(x) for x in np.mean([c.var[j] for c in have], axis=0))
+    return OffsetPrior(offsets, between, within, len(per_clip), list(sources or []))  # type: ignore[arg-type]
 
 
 def fit_offset_prior(
@@ -126,7 +178,8 @@ def fit_offset_prior(
     """An offset prior from mocap files of other people (BVH, ASF/AMC, C3D; as ``lfdkit video prior``): each
     filmed in the suit at 30 fps as ``video render --distance auto`` films it, the colours calibrated on
     ``calib_frames`` of its own frames (default :data:`lfdkit.vision.calibrate.CALIB_FRAMES`), every frame's
-    map peaks compared with the true joints (:func:`clip_offsets`); the mean over the files."""
+    map peaks compared with the true joints (:func:`clip_offsets`); :func:`mean_offsets` over the files
+    (at least two)."""
     from lfdkit.motion.io import load_motion
     from lfdkit.motion.ops import at_rate
     from lfdkit.progress import bar
@@ -134,6 +187,8 @@ def fit_offset_prior(
     from lfdkit.vision.calibrate import calibrate
     from lfdkit.vision.render import TRACKED, framing_renderer
 
+    if len(paths) < 2:
+        raise InvalidArgument(f"an offset prior needs clips of at least 2 performers, got {len(paths)}")
     per_clip, sources = [], []
     for p in bar([Path(x) for x in paths], desc="offsets", unit="clip"):
         m = load_motion(p, asf=asf)
