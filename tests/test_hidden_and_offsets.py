@@ -11,24 +11,16 @@ import pytest
 from lfdkit.errors import DataError, FormatError, InvalidArgument
 from lfdkit.motion.ops import resample
 from lfdkit.motion.synth import synth
-from lfdkit.vision import Detector, SuitModel, SuitRenderer, calibrate
+from lfdkit.vision import Detector, SuitModel, calibrate
 from lfdkit.vision.render import TRACKED
+from tests import test_vision
+
+rendered = test_vision.rendered  # the vision tests' fixture: a procedural wave filmed in the suit
 
 BASE = {"head": (160, 40), "neck": (160, 60), "l_shoulder": (175, 62), "r_shoulder": (145, 62),
         "l_elbow": (180, 80), "r_elbow": (140, 80), "l_wrist": (182, 98), "r_wrist": (138, 98),
         "l_hip": (168, 110), "r_hip": (152, 110), "l_knee": (169, 140), "r_knee": (151, 140),
         "l_ankle": (170, 170), "r_ankle": (150, 170)}  # fmt: skip
-
-
-@pytest.fixture(scope="module")
-def rendered():
-    m = resample(synth("wave", 1), 30.0)
-    r = SuitRenderer(m, size=(160, 120), seed=0)
-    try:
-        frames, labels = r.render([0, 20, 40], labels=True)
-    except Exception as e:  # noqa: BLE001
-        pytest.skip(f"no offscreen rendering here: {e}")
-    return r, frames, labels, r.truth()
 
 
 def _walking_body(T: int = 20) -> np.ndarray:
@@ -78,7 +70,7 @@ def test_bridge_hidden_interpolates_relative_to_the_hips():
 
 def test_evidence_is_low_where_a_part_is_missing(rendered):
     """The evidence of a joint is the peak of its two parts' product before normalising: well above the default
-    threshold (0.01) where both are seen, 0 when one part is gone (its map then peaks on nothing)."""
+    threshold (0.02) where both are seen, 0 when one part is gone (its map then peaks on nothing)."""
     r, frames, labels, truth = rendered
     det = Detector(calibrate(frames[0], labels[0]))
     parts = det.part_maps(frames[1])

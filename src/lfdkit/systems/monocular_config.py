@@ -40,9 +40,9 @@ class TrackerConfig:
         (:func:`lfdkit.vision.lift.bridge_hidden`; None: its map's peak, wherever the noise puts it: the paper's)
     smooth3d : Gaussian smoothing of the chosen 3-D poses (relative to the pelvis) and the arm commands over
         time, frames (0 = off)
-    (``prior_weight``, ``turn_torso``, ``turn_side`` and ``smooth3d``: what the inner leave-one-subject-out
-    of ``bench/monocular_prior.py`` chose in most folds: 3 for the weight (flat from 0.3 up), 0.9 and 0.1
-    for the turn, 3 frames)
+    (``prior_weight``, ``turn_torso``, ``turn_side``, ``smooth3d`` and ``hidden_evidence``: what the inner
+    leave-one-subject-out of ``bench/monocular_prior.py`` chose in most folds: 3 for the weight (flat from
+    0.3 up), 0.9 and 0.1 for the turn, 3 frames, 0.02 for the hidden joints (18 of 19 folds))
     downsample : the part and joint maps at 1/downsample of the frame's resolution (1: full resolution,
         lower error on lossless frames at a fifth of the frame rate, docs/vision.md)
     seed : the candidates' sampling
@@ -62,7 +62,7 @@ class TrackerConfig:
     turn_side: float = 0.1
     prior_weight: float = 3.0
     smooth3d: float = 3.0
-    hidden_evidence: float | None = 0.01
+    hidden_evidence: float | None = 0.02
     downsample: int = 2
     seed: int = 0
 

@@ -35,9 +35,10 @@ __all__ = ["OFFSET_SCALE", "ClipOffsets", "OffsetPrior", "fit_offset_prior", "cl
 
 FORMAT = "lfdkit-offset-prior"
 #: How much the frames' scatter is trusted against the spread between people (``scale`` above; ``video
-#: calibrate --offset-scale``): 1 is the normal model as it stands; the default is what the inner
-#: leave-one-subject-out of ``bench/monocular_prior.py`` chose in most folds.
-OFFSET_SCALE = 1.0
+#: calibrate --offset-scale``): 1 is the normal model as it stands; 0.5, what the inner leave-one-subject-out
+#: of ``bench/monocular_prior.py`` chose in most folds (14 of 19; the rest 0.25), trusts the performer's own
+#: frames twice as much (their scatter on one performer is less than the variance of all the prior's frames).
+OFFSET_SCALE = 0.5
 
 Pair = tuple[float, float]
 
