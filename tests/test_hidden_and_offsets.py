@@ -66,6 +66,8 @@ def test_bridge_hidden_interpolates_relative_to_the_hips():
     out = bridge_hidden(s2, every)
     assert not out[:, w].any() and np.isnan(s2[3][0, w]).all()
     np.testing.assert_array_equal(s2[10][0], noisy[10])
+    with pytest.raises(InvalidArgument, match="hidden must be"):
+        bridge_hidden(s2, every[:5])
 
 
 def test_evidence_is_low_where_a_part_is_missing(rendered):

@@ -501,6 +501,8 @@ def bridge_hidden(samples: list[np.ndarray | None], hidden: np.ndarray) -> np.nd
     from lfdkit.vision.render import TRACKED
 
     hidden = np.asarray(hidden, bool)
+    if hidden.shape != (len(samples), len(TRACKED)):
+        raise InvalidArgument(f"hidden must be (frames, joints) = ({len(samples)}, {len(TRACKED)}), got {hidden.shape}")
     ok = [t for t, c in enumerate(samples) if c is not None]
     done = np.zeros_like(hidden)
     if len(ok) < 2 or not hidden[ok].any():

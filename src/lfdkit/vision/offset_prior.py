@@ -37,7 +37,7 @@ FORMAT = "lfdkit-offset-prior"
 #: How much the frames' scatter is trusted against the spread between people (``scale`` above; ``video
 #: calibrate --offset-scale``): 1 is the normal model as it stands; 0.5, what the inner leave-one-subject-out
 #: of ``bench/monocular_prior.py`` chose in most folds (14 of 19; the rest 0.25), trusts the performer's own
-#: frames twice as much (their scatter on one performer is less than the variance of all the prior's frames).
+#: frames twice as much as the model does.
 OFFSET_SCALE = 0.5
 
 Pair = tuple[float, float]
@@ -84,6 +84,7 @@ class OffsetPrior:
             d = json.loads(p.read_text())
             if not isinstance(d, dict) or d.get("format") != FORMAT:
                 raise ValueError(f"format {d.get('format') if isinstance(d, dict) else None!r}, expected {FORMAT!r}")
+
             def pairs(key: str) -> dict[str, Pair]:
                 return {str(k): (float(v[0]), float(v[1])) for k, v in d[key].items()}
 
@@ -155,7 +156,7 @@ def mean_offsets(per_clip: list[ClipOffsets], sources: list[str] | None = None) 
     part of it): per joint the mean over the clips that have it, the variance of their means (over the
     clips, n - 1) and the mean of their variances between frames. A joint seen in one clip only is left out."""
     if len(per_clip) < 2:
-        raise InvalidArgument(f"an offset prior needs clips of at least 2 performers, got {len(per_clip)}")
+        raise InvalidArgument(f"an offset prior needs at least 2 clips (of different people), got {len(per_clip)}")
     offsets, between, within = {}, {}, {}
     for j in sorted({j for c in per_clip for j in c.mean}):
         have = [c for c in per_clip if j in c.mean]
@@ -189,7 +190,7 @@ def fit_offset_prior(
     from lfdkit.vision.render import TRACKED, framing_renderer
 
     if len(paths) < 2:
-        raise InvalidArgument(f"an offset prior needs clips of at least 2 performers, got {len(paths)}")
+        raise InvalidArgument(f"an offset prior needs at least 2 clips (of different people), got {len(paths)}")
     per_clip, sources = [], []
     for p in bar([Path(x) for x in paths], desc="offsets", unit="clip"):
         m = load_motion(p, asf=asf)
