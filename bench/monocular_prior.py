@@ -148,13 +148,19 @@ def _inner_job(args: tuple) -> tuple[str, str, np.ndarray]:
     return outer, inner, g / n
 
 
-def _placed(clip: dict, clips: dict, exclude: set[str], scale: float) -> list:
-    """A clip's 2-D candidates with its own joint offsets shrunk (``scale``) toward the offsets of every clip of
-    the subjects not in ``exclude`` (as ``video calibrate --offset-prior``)."""
-    from lfdkit.vision.offset_prior import mean_offsets, shrink_offsets
+def _offset_prior(clips: dict, exclude: set[str]):
+    """The offset prior of every clip of the subjects not in ``exclude`` (as ``video offsets`` on them)."""
+    from lfdkit.vision.offset_prior import mean_offsets
 
-    prior = mean_offsets([c["clip_offsets"] for c in clips.values() if c["subject"] not in exclude])
-    return clip["detections"].placed(shrink_offsets(clip["own_offsets"], clip["offset_frames"], prior, scale))
+    return mean_offsets([c["clip_offsets"] for c in clips.values() if c["subject"] not in exclude])
+
+
+def _placed(clip: dict, offset_prior, scale: float) -> list:
+    """A clip's 2-D candidates with its own joint offsets shrunk (``scale``) toward ``offset_prior``'s (as
+    ``video calibrate --offset-prior``)."""
+    from lfdkit.vision.offset_prior import shrink_offsets
+
+    return clip["detections"].placed(shrink_offsets(clip["own_offsets"], clip["offset_frames"], offset_prior, scale))
 
 
 def _stage2_job(args: tuple) -> tuple[str, str, np.ndarray]:
@@ -163,12 +169,12 @@ def _stage2_job(args: tuple) -> tuple[str, str, np.ndarray]:
     from lfdkit.metrics import mpjpe
 
     clips, outer, inner, (w, turn, sigma) = args
-    prior = _fit(clips, {outer, inner})
+    prior, offsets = _fit(clips, {outer, inner}), _offset_prior(clips, {outer, inner})
     mine = [c for c in clips.values() if c["subject"] == inner]
     g = np.zeros((len(SCALES), len(HIDDEN)))
     for c in mine:
         for a, k in enumerate(SCALES):
-            cands = _placed(c, clips, {outer, inner}, k)
+            cands = _placed(c, offsets, k)
             for b, h in enumerate(HIDDEN):
                 g[a, b] += mpjpe(_smoothed(_lift(c, prior, w, samples=cands, turn=turn, hidden=h)[0], sigma)[0], c["cam"])
     return outer, inner, g / len(mine)
@@ -243,11 +249,11 @@ def main() -> None:
                     "inner_current_m": round(float(g[0, 0, 0]), 4), "inner_no_turn_m": round(float(g[wa, 0, sb]), 4),
                     "inner_no_hidden_m": round(float(g2[ka, 0]), 4),
                     "inner_own_offsets_m": round(float(g2[0, hb]), 4)}  # fmt: skip
-        prior = _fit(clips, {s})
+        prior, offsets = _fit(clips, {s}), _offset_prior(clips, {s})
         for label, c in clips.items():
             if c["subject"] != s:
                 continue
-            cands = _placed(c, clips, {s}, k)  # the offsets shrunk toward the other subjects'
+            cands = _placed(c, offsets, k)  # the offsets shrunk toward the other subjects'
             cur, _ = _lift(c, None, None)
             res, lift_s = _lift(c, prior, w, samples=cands, turn=turn, hidden=hid)
             P, q = _smoothed(res, sigma)

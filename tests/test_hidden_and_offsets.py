@@ -145,7 +145,8 @@ def test_offsets_from_peaks_recovers_known_offsets():
     ab = rng.normal(0, 0.1, (len(TRACKED), 2))
     J = peaks + s[:, None, None] * (ab[None, :, :1] * u[:, None] + ab[None, :, 1:] * v[:, None])
     J[1:3, TRACKED.index("r_knee")] = np.nan  # not clicked in two frames
-    off, counts = offsets_from_peaks(peaks, J, TRACKED)
+    got = offsets_from_peaks(peaks, J, TRACKED)
+    off, counts = got.mean, got.frames
     for k, name in enumerate(TRACKED):
         np.testing.assert_allclose(off[name], ab[k], atol=1e-9)
     assert counts["r_knee"] == 3 and counts["neck"] == 5

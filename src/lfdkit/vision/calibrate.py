@@ -78,8 +78,9 @@ def calibrate(
         J = J if J.ndim == 3 else J[None]
         det = Detector(suit)
         peaks = np.array([joint_positions(det.joint_maps(det.part_maps(f)), joint_names) for f in frames])
-        own, suit.offset_frames = offsets_from_peaks(peaks, J, joint_names)
-        suit.offsets = shrink_offsets(own, suit.offset_frames, offset_prior, offset_scale)
+        own = offsets_from_peaks(peaks, J, joint_names)
+        suit.offset_frames = own.frames
+        suit.offsets = shrink_offsets(own.mean, own.frames, offset_prior, offset_scale)
         if {"neck", "l_hip", "r_hip"} <= set(joint_names):
             suit.body_ratios = BodyProportions.from_image_joints(J, joint_names).ratios
     return suit

@@ -45,7 +45,7 @@ HIDEABLE = ("l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wris
 SIDE_LIMBS = ("upper_arm", "forearm", "thigh", "shin")
 
 __all__ = ["Detector", "JointMaps", "ELBOW_LIMBS", "HIDEABLE", "map_peak", "joint_positions", "body_axes", "apply_offsets", "fit_joint_offsets",
-           "offset_terms", "offsets_from_peaks"]
+           "ClipOffsets", "offsets_from_peaks"]
 
 
 @dataclass(frozen=True)
@@ -401,6 +401,16 @@ def apply_offsets(P: np.ndarray, offsets: dict[str, tuple[float, float]], names:
     return np.asarray(P, float) + s[..., None, None] * d
 
 
+@dataclass(frozen=True)
+class ClipOffsets:
+    """Joint offsets measured over frames (:func:`offsets_from_peaks`): joint -> the mean (a, b) in torso lengths
+    along :func:`body_axes`, joint -> its variance (a, b) between the frames, joint -> the frames counted."""
+
+    mean: dict[str, tuple[float, float]]
+    var: dict[str, tuple[float, float]]
+    frames: dict[str, int]
+
+
 def fit_joint_offsets(
     det: Detector, frames: np.ndarray, joints2d: np.ndarray, names: list[str]
 ) -> dict[str, tuple[float, float]]:
@@ -411,33 +421,24 @@ def fit_joint_offsets(
     silhouette ends above the neck and inside the shoulders (measured 8 px and 4-8 px at 320x240). The
     offsets are a property of the suit and the detector, so they are fitted once at calibration."""
     return offsets_from_peaks(np.array([joint_positions(det.joint_maps(det.part_maps(f)), names) for f in frames]),
-                              joints2d, names)[0]  # fmt: skip
+                              joints2d, names).mean  # fmt: skip
 
 
-def offset_terms(peaks: np.ndarray, joints2d: np.ndarray, names: list[str]) -> np.ndarray:
-    """Per frame and joint the move from map peak (N, J, 2) to the true or labelled joint (N, J, 2) px of
-    ``names``, in torso lengths along :func:`body_axes` (N, J, 2): (a, b); NaN where either is NaN."""
+def offsets_from_peaks(peaks: np.ndarray, joints2d: np.ndarray, names: list[str]) -> ClipOffsets:
+    """The joint offsets (:func:`fit_joint_offsets`) from map peaks (N, J, 2) and the true or labelled joints
+    (N, J, 2) pixels of ``names`` (NaN: not labelled / not detected): per joint the move from peak to joint in
+    torso lengths along :func:`body_axes`, its mean and variance over the frames where both are known."""
     peaks, J = np.asarray(peaks, float), np.asarray(joints2d, float)
     if J.shape != peaks.shape or J.ndim != 3:
         raise DataError(f"labelled joints {J.shape} do not match the peaks {peaks.shape} (frames x joints x 2)")
     u, v, s = body_axes(peaks, names)
     d = (J - peaks) / s[:, None, None]
-    return np.stack([np.einsum("tjk,tk->tj", d, u), np.einsum("tjk,tk->tj", d, v)], axis=-1)
-
-
-def offsets_from_peaks(
-    peaks: np.ndarray, joints2d: np.ndarray, names: list[str]
-) -> tuple[dict[str, tuple[float, float]], dict[str, int]]:
-    """The joint offsets (:func:`fit_joint_offsets`) from map peaks (N, J, 2) and the true or labelled joints
-    (N, J, 2) pixels of ``names`` (NaN: not labelled / not detected): (joint -> the mean (a, b) in torso
-    lengths along :func:`body_axes`, joint -> the frames it is the mean of)."""
-    ab = offset_terms(peaks, joints2d, names)
-    a, b = ab[..., 0], ab[..., 1]
-    seen = np.isfinite(a) & np.isfinite(b)
-    n = seen.sum(0)
-    out, counts = {}, {}
+    ab = np.stack([np.einsum("tjk,tk->tj", d, u), np.einsum("tjk,tk->tj", d, v)], axis=-1)  # (N, J, 2)
+    mean, var, frames = {}, {}, {}
     for k, name in enumerate(names):
-        if n[k]:
-            out[name] = (float(a[seen[:, k], k].mean()), float(b[seen[:, k], k].mean()))
-            counts[name] = int(n[k])
-    return out, counts
+        x = ab[:, k][np.isfinite(ab[:, k]).all(axis=1)]
+        if len(x):
+            mean[name] = (float(x[:, 0].mean()), float(x[:, 1].mean()))
+            var[name] = (float(x[:, 0].var()), float(x[:, 1].var()))
+            frames[name] = len(x)
+    return ClipOffsets(mean, var, frames)

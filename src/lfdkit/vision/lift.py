@@ -518,10 +518,11 @@ def bridge_hidden(samples: list[np.ndarray | None], hidden: np.ndarray) -> np.nd
         if not hid.any() or not seen.any():
             continue
         rel = (P[:, j] - pel) / np.maximum(s, 1e-9)
-        for k in np.flatnonzero(hid & np.isfinite(P[:, j]).all(axis=1)):  # out of view stays so
-            new = pel[k] + s[k] * np.array([np.interp(x[k], x[seen], rel[seen, c]) for c in range(2)])
+        ks = np.flatnonzero(hid & np.isfinite(P[:, j]).all(axis=1))  # out of view stays so
+        new = pel[ks] + s[ks] * np.stack([np.interp(x[ks], x[seen], rel[seen, c]) for c in range(2)], axis=1)
+        for k, q in zip(ks, new, strict=True):
             c = samples[ok[k]]
-            c[:, j] += new - c[0, j]
+            c[:, j] += q - c[0, j]
             done[ok[k], j] = True
     return done
 

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from lfdkit.errors import FormatError, InvalidArgument
+from lfdkit.vision.detect import ClipOffsets, offsets_from_peaks
 
 __all__ = ["OFFSET_SCALE", "ClipOffsets", "OffsetPrior", "fit_offset_prior", "clip_offsets", "mean_offsets",
            "shrink_offsets"]
@@ -41,16 +42,6 @@ FORMAT = "lfdkit-offset-prior"
 OFFSET_SCALE = 0.5
 
 Pair = tuple[float, float]
-
-
-@dataclass(frozen=True)
-class ClipOffsets:
-    """One clip's joint offsets over its frames (:func:`clip_offsets`): joint -> the mean (a, b) in torso lengths
-    along the body's image axes, joint -> its variance (a, b) between the frames, and the frames counted."""
-
-    mean: dict[str, Pair]
-    var: dict[str, Pair]
-    frames: dict[str, int]
 
 
 @dataclass(frozen=True)
@@ -77,21 +68,17 @@ class OffsetPrior:
 
     @classmethod
     def load(cls, path: str | Path) -> OffsetPrior:
-        p = Path(path)
-        if not p.is_file():
-            raise InvalidArgument(f"{p}: no such offset prior (write one with `lfdkit video offsets`)")
-        try:
-            d = json.loads(p.read_text())
-            if not isinstance(d, dict) or d.get("format") != FORMAT:
-                raise ValueError(f"format {d.get('format') if isinstance(d, dict) else None!r}, expected {FORMAT!r}")
+        from lfdkit.vision.tagged_json import load_tagged
 
+        def parse(d: dict) -> OffsetPrior:
             def pairs(key: str) -> dict[str, Pair]:
                 return {str(k): (float(v[0]), float(v[1])) for k, v in d[key].items()}
 
-            out = cls(pairs("joint_offsets"), pairs("between"), pairs("within"), int(d["clips"]),
-                      [str(s) for s in d.get("sources", [])])  # fmt: skip
-        except (ValueError, KeyError, TypeError, IndexError, AttributeError, UnicodeDecodeError) as e:
-            raise FormatError(f"{p}: not an offset prior ({e})") from None
+            return cls(pairs("joint_offsets"), pairs("between"), pairs("within"), int(d["clips"]),
+                       [str(s) for s in d.get("sources", [])])
+
+        p = Path(path)
+        out = load_tagged(p, FORMAT, "offset prior", "lfdkit video offsets", parse)
         values = [*out.offsets.values(), *out.between.values(), *out.within.values()]
         if not all(np.isfinite(v).all() for v in values) or any(min(v) < 0 for v in [*out.between.values(), *out.within.values()]):
             raise FormatError(f"{p}: joint offsets must be finite numbers and their variances >= 0")
@@ -132,23 +119,13 @@ def clip_offsets(peaks: list[np.ndarray | None], joints2d: np.ndarray, names: li
     """The joint offsets over every tracked frame of a clip: map peaks per frame ((N, J, 2) candidates, the
     peaks first, or None = lost; :attr:`lfdkit.systems.monocular.Detections.peaks`) against its true joints
     (T, J, 2) px of ``names``: their mean, their variance between the frames and the frames counted."""
-    from lfdkit.vision.detect import offset_terms
-
     J = np.asarray(joints2d, float)
     if len(J) != len(peaks):
         raise InvalidArgument(f"{len(J)} frames of true joints for {len(peaks)} frames of peaks")
     ok = [t for t, c in enumerate(peaks) if c is not None]
     if not ok:
         return ClipOffsets({}, {}, {})
-    ab = offset_terms(np.array([peaks[t][0] for t in ok]), J[ok], names)  # (F, J, 2)
-    mean, var, frames = {}, {}, {}
-    for k, name in enumerate(names):
-        x = ab[:, k][np.isfinite(ab[:, k]).all(axis=1)]
-        if len(x):
-            mean[name] = (float(x[:, 0].mean()), float(x[:, 1].mean()))
-            var[name] = (float(x[:, 0].var()), float(x[:, 1].var()))
-            frames[name] = len(x)
-    return ClipOffsets(mean, var, frames)
+    return offsets_from_peaks(np.array([peaks[t][0] for t in ok]), J[ok], names)
 
 
 def mean_offsets(per_clip: list[ClipOffsets], sources: list[str] | None = None) -> OffsetPrior:

@@ -182,17 +182,12 @@ class PosePrior:
 
     @classmethod
     def load(cls, path: str | Path) -> PosePrior:
+        from lfdkit.vision.tagged_json import load_tagged
+
         p = Path(path)
-        if not p.is_file():
-            raise InvalidArgument(f"{p}: no such pose prior (write one with `lfdkit video prior`)")
-        try:
-            d = json.loads(p.read_text())
-            if not isinstance(d, dict) or d.get("format") != FORMAT:
-                raise ValueError(f"format {d.get('format') if isinstance(d, dict) else None!r}, expected {FORMAT!r}")
-            out = cls(list(d["names"]), np.array(d["mean"], float), np.array(d["components"], float),
-                      np.array(d["variances"], float), float(d["noise"]), list(d.get("sources", [])))  # fmt: skip
-        except (ValueError, KeyError, TypeError) as e:
-            raise FormatError(f"{p}: not a pose prior ({e})") from None
+        out = load_tagged(p, FORMAT, "pose prior", "lfdkit video prior", lambda d: cls(
+            list(d["names"]), np.array(d["mean"], float), np.array(d["components"], float),
+            np.array(d["variances"], float), float(d["noise"]), list(d.get("sources", []))))  # fmt: skip
         D = len(_kept(out.names))
         if out.mean.shape != (D,) or out.components.shape[1:] != (D,) or len(out.variances) != len(out.components):
             raise FormatError(f"{p}: pose prior arrays disagree with its {len(out.names)} joints")
